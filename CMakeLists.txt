@@ -1,0 +1,65 @@
+# undulab: a validation testbed for reduced models of lateral undulatory locomotion.
+cmake_minimum_required(VERSION 3.20)
+project(undulab VERSION 0.1.0 LANGUAGES C CXX)
+
+option(UL_WITH_BULLET "Build the Bullet btMultiBody twin (needs bullet-float64)" ON)
+option(UL_WITH_RENDER "Build the OSMesa/libpng renderer" ON)
+option(UL_BUILD_TESTS "Build the ctest suite" ON)
+option(UL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(UL_WERROR "Treat warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# Warnings and determinism (no FMA contraction, never -ffast-math).
+set(UL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wvla -Wimplicit-fallthrough)
+set(UL_C_WARNINGS -Wmissing-prototypes -Wstrict-prototypes)
+if(UL_WERROR)
+  list(APPEND UL_WARNINGS -Werror)
+endif()
+add_compile_options(-ffp-contract=off
+  "$<$<COMPILE_LANGUAGE:C>:${UL_WARNINGS};${UL_C_WARNINGS}>"
+  "$<$<COMPILE_LANGUAGE:CXX>:${UL_WARNINGS}>")
+# Asserts stay on in every build type (the RelWithDebInfo default drops -DNDEBUG).
+string(REPLACE "-DNDEBUG" "" CMAKE_C_FLAGS_RELWITHDEBINFO "${CMAKE_C_FLAGS_RELWITHDEBINFO}")
+string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+string(REPLACE "-DNDEBUG" "" CMAKE_C_FLAGS_RELEASE "${CMAKE_C_FLAGS_RELEASE}")
+string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
+
+if(UL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(src/scene)
+
+# Optional engines and outputs: each folder decides whether its dependency is present.
+if(EXISTS ${CMAKE_SOURCE_DIR}/src/bullet/CMakeLists.txt)
+  add_subdirectory(src/bullet)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/compare/CMakeLists.txt)
+  add_subdirectory(compare)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/src/render/CMakeLists.txt)
+  add_subdirectory(src/render)
+endif()
+
+add_subdirectory(src/cli)
+
+if(UL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

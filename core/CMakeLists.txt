@@ -1,0 +1,13 @@
+# ul_core: the reduced model in C11 (libm only).
+add_library(ul_core STATIC
+  status.c
+  params.c
+  physics.c
+  integrate.c
+  sim.c
+  metrics.c
+  run.c
+  trajectory.c)
+target_include_directories(ul_core PUBLIC include PRIVATE .)
+target_compile_definitions(ul_core PRIVATE _XOPEN_SOURCE=700)
+target_link_libraries(ul_core PUBLIC m)

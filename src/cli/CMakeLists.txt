@@ -1,0 +1,19 @@
+# undulab: the command-line program. One source file per subcommand; add new ones
+# to UL_CLI_SOURCES (and one line to kCommands in main.c), and the libraries they
+# need to target_link_libraries below.
+set(UL_CLI_SOURCES
+  main.c
+  cli_util.c
+  cmd_run.c
+  cmd_bench.c
+  cmd_render.c)
+
+add_executable(undulab ${UL_CLI_SOURCES})
+target_include_directories(undulab PRIVATE .)
+# clock_gettime, isatty, fileno (progress line on stderr)
+target_compile_definitions(undulab PRIVATE _POSIX_C_SOURCE=200809L
+  UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
+target_link_libraries(undulab PRIVATE ul_scene ul_core)
+# undulab render: the renderer, the Bullet twin (--engine bullet|both run on a thread)
+find_package(Threads REQUIRED)
+target_link_libraries(undulab PRIVATE ul_render ul_bullet Threads::Threads)

@@ -1,0 +1,54 @@
+# ul_render: off-screen drawing (OSMesa), PNG files (libpng), MP4 video (FFmpeg).
+# Each back end is optional: a missing one (or UL_WITH_RENDER=OFF) leaves the
+# library in place with the affected calls returning UL_ERR_BACKEND, so the rest
+# of undulab builds and `undulab render` says what is missing.
+add_library(ul_render STATIC
+  view.c
+  font.c
+  context.c
+  draw.c
+  png_io.c
+  png_pool.c
+  video.c)
+target_include_directories(ul_render PUBLIC include PRIVATE .)
+target_compile_definitions(ul_render PRIVATE _XOPEN_SOURCE=700)
+find_package(Threads REQUIRED)
+target_link_libraries(ul_render PUBLIC ul_core PRIVATE Threads::Threads m)
+
+set(UL_RENDER_GL OFF)
+set(UL_RENDER_PNG OFF)
+set(UL_RENDER_VIDEO OFF)
+if(UL_WITH_RENDER)
+  # OSMesa exports the gl* entry points itself: link only -lOSMesa.
+  pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+  if(OSMESA_FOUND)
+    target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_OSMESA GL_GLEXT_PROTOTYPES)
+    target_link_libraries(ul_render PRIVATE PkgConfig::OSMESA)
+    set(UL_RENDER_GL ON)
+  else()
+    message(WARNING "ul_render: OSMesa (libosmesa6-dev) not found: rendering disabled")
+  endif()
+  find_package(PNG)
+  if(PNG_FOUND)
+    target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_PNG)
+    target_link_libraries(ul_render PRIVATE PNG::PNG)
+    set(UL_RENDER_PNG ON)
+  else()
+    message(WARNING "ul_render: libpng not found: PNG output disabled")
+  endif()
+  pkg_check_modules(FFMPEG IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+  if(FFMPEG_FOUND)
+    target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_FFMPEG)
+    target_link_libraries(ul_render PRIVATE PkgConfig::FFMPEG)
+    set(UL_RENDER_VIDEO ON)
+  else()
+    message(WARNING "ul_render: FFmpeg libraries not found: `undulab render --video` will write frames instead")
+  endif()
+else()
+  message(STATUS "ul_render: UL_WITH_RENDER=OFF: rendering disabled")
+endif()
+message(STATUS "ul_render: OpenGL (OSMesa) ${UL_RENDER_GL}, PNG ${UL_RENDER_PNG}, video (FFmpeg) ${UL_RENDER_VIDEO}")
+# Visible to tests/render, which skips (exit 77) what is not built.
+set(UL_RENDER_GL ${UL_RENDER_GL} PARENT_SCOPE)
+set(UL_RENDER_PNG ${UL_RENDER_PNG} PARENT_SCOPE)
+set(UL_RENDER_VIDEO ${UL_RENDER_VIDEO} PARENT_SCOPE)

@@ -1,0 +1,245 @@
+/* undulab render: off-screen pictures of runs. An OSMesa (software OpenGL, no
+ * display, no GPU) context draws a pose of a trajectory -- shaded links, joints,
+ * the driven end marked, a ground grid with a labelled scale bar, the trail of
+ * the centre of mass (and of the driven end) and optionally a second body
+ * (the Bullet twin) overlaid as a ghost -- or a strobe figure of postures at
+ * evenly spaced times. Images are written as PNG (libpng), optionally by a pool
+ * of encoder threads, and as H.264 MP4 through the FFmpeg libraries.
+ *
+ * Each back end is optional at build time. Without OSMesa the context and
+ * drawing calls return UL_ERR_BACKEND "built without OSMesa"; without libpng
+ * the PNG calls do the same; without FFmpeg the video calls do. The camera
+ * maths (ulrView) never needs a back end, so tests can project world points
+ * to pixels with exactly the transform the renderer uses.
+ *
+ * Coordinates: world points are in metres (x right, y up, the core's frame).
+ * Images are top-down: row 0 is the top of the picture. ulr_view_project()
+ * returns (col, row) in that convention; the pixel containing a world point is
+ * (floor(col), floor(row)).
+ *
+ * The library never prints and never exits. Functions that can fail return a
+ * ulStatus and write a readable message into err (err_sz bytes; err may be NULL).
+ * One ulrContext belongs to one thread at a time (OpenGL contexts are current
+ * per thread); the PNG pool's workers never touch OpenGL.
+ */
+#ifndef UL_RENDER_H
+#define UL_RENDER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ul/core.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ULR_MIN_SIZE 16    /* smallest image side, pixels */
+#define ULR_MAX_SIZE 8192  /* largest image side, pixels */
+
+/* ---- back ends ------------------------------------------------------------------ */
+
+/* 1 if the library was built with the back end, else 0. */
+int ulr_have_gl(void);     /* OSMesa: contexts, frames, strobes */
+int ulr_have_png(void);    /* libpng: ulr_png_save / ulr_png_load / the pool */
+int ulr_have_video(void);  /* FFmpeg (libavformat, libavcodec, libswscale): MP4 */
+
+/* ---- images ----------------------------------------------------------------------- */
+
+/* An 8-bit RGB image, top-down, rows packed (stride = 3 * width bytes). */
+typedef struct ulrImage {
+  int width, height;  /* pixels */
+  uint8_t* data;      /* width * height * 3 bytes, owned */
+} ulrImage;
+
+/* Allocates a black width x height image. UL_ERR_RANGE for sides outside
+ * 1..ULR_MAX_SIZE, UL_ERR_NOMEM. On failure im is left empty. */
+ulStatus ulr_image_init(ulrImage* im, int width, int height);
+void ulr_image_destroy(ulrImage* im);  /* frees data, leaves it empty; NULL is a no-op */
+
+/* Pointer to pixel (col, row) of an image (row 0 = top). No bounds check. */
+static inline uint8_t* ulr_image_at(const ulrImage* im, int col, int row) {
+  return im->data + ((size_t)row * (size_t)im->width + (size_t)col) * 3u;
+}
+
+/* Checks that width x height is a usable image size: both in
+ * ULR_MIN_SIZE..ULR_MAX_SIZE. UL_OK or UL_ERR_RANGE with the reason. */
+ulStatus ulr_size_check(int width, int height, char* err, size_t err_sz);
+
+/* ---- camera ------------------------------------------------------------------------- */
+
+/* Orthographic top view: the world point (cx, cy) sits at the image centre and
+ * one metre is `scale` pixels. Build it with ulr_view_fit or ulr_view_follow, or
+ * fill it in directly. */
+typedef struct ulrView {
+  int width, height;  /* image size, pixels */
+  double cx, cy;      /* world point at the centre of the image, m */
+  double scale;       /* pixels per metre (> 0) */
+} ulrView;
+
+/* One body to draw: its geometry and its trajectory. Neither pointer is kept
+ * after the call that takes it. */
+typedef struct ulrBody {
+  const ulParams* params;     /* nlink, length and omega are used */
+  const ulTrajectory* traj;   /* samples in increasing time; at least one */
+  const char* label;          /* legend text ("native", "bullet"); Nullable */
+} ulrBody;
+
+/* World point -> image coordinates (col, row), row 0 at the top. */
+void ulr_view_project(const ulrView* v, double x, double y, double* col, double* row);
+
+/* Fixed camera: the view that fits every body point (with the body's width) of
+ * every sample with time in [t0, t1] of all nbodies bodies, leaving `margin`
+ * (fraction of each side, 0..0.45) free. The scale never exceeds what shows
+ * one body length across the smaller image side. */
+void ulr_view_fit(int width, int height, const ulrBody* bodies, int nbodies, double t0,
+                  double t1, double margin, ulrView* out);
+
+/* Following camera at time t: centred on the centre of mass of bodies[0],
+ * averaged over one drive period around t (so the picture does not wobble at
+ * the gait frequency; clipped to the trajectory at its ends); scale fixed by the
+ * body length (about 2.2 body lengths across, 1.3 down), so speed can be judged
+ * against the grid. */
+void ulr_view_follow(int width, int height, const ulrBody* body, double t, ulrView* out);
+
+/* Index of the sample of tr nearest in time to t (0 for an empty trajectory). */
+size_t ulr_sample_index(const ulTrajectory* tr, double t);
+
+/* ---- style ---------------------------------------------------------------------------- */
+
+typedef struct ulrStyle {
+  int samples;          /* multisample anti-aliasing: 1 = off, 4 = default (context only) */
+  int shading;          /* 1: links shaded as tubes; 0: flat colour */
+  int grid;             /* ground grid */
+  int scale_bar;        /* scale bar labelled in m / cm / mm */
+  int com_trail;        /* trail of the centre of mass */
+  int head_trail;       /* trail of the driven end P_N */
+  int joints;           /* joint discs */
+  int mark_driven;      /* red marker on the driven end P_N */
+  int time_label;       /* "t = 1.25 s" (frames) */
+  int legend;           /* body labels, when drawing more than one body */
+  double trail_time;    /* s of trail behind the current time; 0 = from the window start */
+  double body_radius;   /* half-width of the body as a fraction of its length (default 0.035) */
+  float background[3];  /* ground colour, RGB 0..1 */
+  float body[3];        /* colour of bodies[0] */
+  float ghost[3];       /* colour of bodies[1] (overlaid, translucent) */
+  float ghost_alpha;    /* opacity of bodies[1], 0..1 */
+  const char* caption;  /* text at the top left (scene title); Nullable, not kept */
+} ulrStyle;
+
+/* The default style (everything on, 4x anti-aliasing, tube shading). */
+ulrStyle ulr_style_default(void);
+
+/* Colour of posture i of n in a strobe (i = 0 earliest): a ramp from pale blue
+ * to deep orange, so early postures fade and late ones stand out. RGB 0..1. */
+void ulr_strobe_color(int i, int n, float rgb[3]);
+
+/* ---- context and drawing (OSMesa) -------------------------------------------------------- */
+
+typedef struct ulrContext ulrContext;  /* opaque: OSMesa context, colour buffer, MSAA target */
+
+/* Makes an off-screen context of width x height pixels with `samples`-fold
+ * anti-aliasing (1 = none; clamped to what the driver offers). The context is
+ * made current on the calling thread; draw with it from that thread only.
+ * NULL on failure with a message. Free with ulr_context_free. Nullable: err. */
+ulrContext* ulr_context_make(int width, int height, int samples, char* err, size_t err_sz);
+void ulr_context_free(ulrContext* c);  /* NULL is a no-op */
+
+int ulr_context_width(const ulrContext* c);
+int ulr_context_height(const ulrContext* c);
+
+/* Copies the last drawn picture into im (which must be width x height of the
+ * context), flipping OpenGL's bottom-up rows to top-down. */
+ulStatus ulr_context_read(const ulrContext* c, ulrImage* im, char* err, size_t err_sz);
+
+/* Draws one frame at time t: ground, grid, trails of every body over
+ * [t_from, t] (or the last style->trail_time s of it), bodies[0] in the body
+ * colour, bodies[1] (if nbodies == 2) overlaid as a ghost, scale bar, time label,
+ * legend and caption. Each body is drawn at its sample nearest to t. nbodies is
+ * 1 or 2. UL_OK, UL_ERR_ARG (bad arguments, view size differs from the context),
+ * UL_ERR_BACKEND (OpenGL error or built without OSMesa). */
+ulStatus ulr_draw_frame(ulrContext* c, const ulrView* v, const ulrStyle* style,
+                        const ulrBody* bodies, int nbodies, double t_from, double t,
+                        char* err, size_t err_sz);
+
+/* Draws a strobe figure: nposes postures (2..256) of bodies[0] at the samples
+ * nearest to the evenly spaced times t0 + i (t1 - t0) / (nposes - 1), coloured
+ * with ulr_strobe_color (early first, so later ones lie on top), with the centre
+ * of mass trail over [t0, t1]. If nbodies == 2 the second body's postures at
+ * the same times are overlaid as ghost outlines. Errors as ulr_draw_frame. */
+ulStatus ulr_draw_strobe(ulrContext* c, const ulrView* v, const ulrStyle* style,
+                         const ulrBody* bodies, int nbodies, double t0, double t1, int nposes,
+                         char* err, size_t err_sz);
+
+/* Time of the strobe posture i: the time of the sample nearest to
+ * t0 + i (t1 - t0) / (nposes - 1) in tr. */
+double ulr_strobe_time(const ulTrajectory* tr, double t0, double t1, int i, int nposes);
+
+/* ---- PNG (libpng) --------------------------------------------------------------------------- */
+
+/* Writes im as an 8-bit RGB PNG at zlib level `level` (0..9; 1 is fast and
+ * good for these flat pictures). The file is written next to path under a
+ * temporary name and renamed over path only when complete, so path never holds
+ * a partial image; on failure the temporary file is removed. UL_ERR_IO. */
+ulStatus ulr_png_save(const char* path, const ulrImage* im, int level, char* err, size_t err_sz);
+
+/* Reads a PNG (any colour type / bit depth) into im as 8-bit RGB (alpha
+ * dropped). im is initialised by the call; free it with ulr_image_destroy. */
+ulStatus ulr_png_load(const char* path, ulrImage* im, char* err, size_t err_sz);
+
+/* A pool of encoder threads writing PNG files (with ulr_png_save) in the
+ * background while the caller draws the next frame. */
+typedef struct ulrPngPool ulrPngPool;
+
+/* threads: 1..64 workers; queue: images waiting before ulr_png_pool_submit blocks
+ * (>= 1). NULL on failure with a message. */
+ulrPngPool* ulr_png_pool_make(int threads, int queue, int level, char* err, size_t err_sz);
+
+/* Queues im for writing to path (copied). The pool takes ownership of im->data
+ * and leaves im empty, also on failure. Blocks while the queue is full. Returns
+ * the first error of an earlier write, if any (nothing more is written then). */
+ulStatus ulr_png_pool_submit(ulrPngPool* p, const char* path, ulrImage* im, char* err,
+                             size_t err_sz);
+
+/* Waits until every queued image is written. UL_OK or the first error. The
+ * pool can take more work afterwards. */
+ulStatus ulr_png_pool_wait(ulrPngPool* p, char* err, size_t err_sz);
+
+/* Stops the workers (after the queued images are written) and frees the pool. */
+void ulr_png_pool_free(ulrPngPool* p);  /* NULL is a no-op */
+
+/* ---- video (FFmpeg) ------------------------------------------------------------------------------ */
+
+typedef struct ulrVideo ulrVideo;  /* opaque: muxer, encoder, scaler, temporary file */
+
+/* Starts an H.264 (libx264, yuv420p) MP4 of width x height pixels at fps frames
+ * per second; crf is the x264 constant rate factor (0..51, 0 = default 20).
+ * width and height must be even. The file is written under a temporary name next
+ * to path and renamed to path by ulr_video_finish. NULL on failure with a
+ * message. ulr_video_make quiets FFmpeg's own logging (av_log_set_level) since
+ * the library never prints; FFmpeg's errors come back as messages instead. */
+ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int crf, char* err,
+                         size_t err_sz);
+
+/* Queues one frame (the next in time; im must be width x height; it is copied).
+ * A thread of the video converts and encodes it while the caller draws the next
+ * one; blocks while 3 frames are waiting. An encoding error shows up at a later
+ * write or at ulr_video_finish. */
+ulStatus ulr_video_write(ulrVideo* v, const ulrImage* im, char* err, size_t err_sz);
+
+/* Encodes what is queued, flushes the encoder, writes the trailer and renames
+ * the file to path. */
+ulStatus ulr_video_finish(ulrVideo* v, char* err, size_t err_sz);
+
+/* Frees the video; if ulr_video_finish did not succeed the temporary file is
+ * removed, so nothing half-written stays behind. NULL is a no-op. */
+void ulr_video_free(ulrVideo* v);
+
+/* Frames accepted by ulr_video_write so far. */
+long ulr_video_frames(const ulrVideo* v);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* UL_RENDER_H */

@@ -1,0 +1,446 @@
+/* undulab render: H.264 MP4 video through the FFmpeg libraries (libavformat
+ * muxer, libavcodec's libx264 encoder, libswscale for RGB -> yuv420p in BT.709).
+ * Conversion and encoding run on a thread of their own, fed through a short
+ * queue, so they overlap the drawing of the next frame.
+ * The file is written under a temporary name in the target's directory and
+ * renamed into place by ulr_video_finish; ulr_video_free removes an unfinished
+ * one. Without FFmpeg at build time every call fails with UL_ERR_BACKEND. */
+#include <errno.h>
+#include <sys/stat.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "render_internal.h"
+
+#ifdef UL_RENDER_HAVE_FFMPEG
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/imgutils.h>
+#include <libavutil/opt.h>
+#include <libswscale/swscale.h>
+#include <pthread.h>
+
+int ulr_have_video(void) { return 1; }
+
+#define VIDEO_QUEUE 3 /* frames waiting for the encoder thread */
+
+struct ulrVideo {
+  AVFormatContext* oc;  /* MP4 muxer */
+  AVCodecContext* cc;   /* H.264 encoder */
+  AVStream* st;
+  struct SwsContext* sws;
+  AVFrame* frame;       /* yuv420p frame being encoded */
+  AVPacket* pkt;
+  char* path;           /* target, owned */
+  char* tmp;            /* temporary file written until finish, owned */
+  int width, height;
+  long frames;          /* frames accepted by ulr_video_write */
+  long encoded;         /* frames the encoder thread has sent (its pts counter) */
+  int finished;         /* 1 once renamed into place */
+
+  /* encoder thread: converts and encodes queued frames while the caller draws
+     the next one. The queue holds copies in preallocated slots. */
+  pthread_t thread;
+  int thread_started;
+  pthread_mutex_t mu;
+  pthread_cond_t have_work, have_room;
+  ulrImage slots[VIDEO_QUEUE];
+  int head, count;
+  int stop;             /* no more frames: drain the queue and exit */
+  ulStatus status;      /* first error of the thread */
+  char msg[512];
+};
+
+static void av_err(char* err, size_t err_sz, const char* what, const char* path, int code) {
+  char buf[AV_ERROR_MAX_STRING_SIZE] = "";
+  av_strerror(code, buf, sizeof buf);
+  ulr_set_err(err, err_sz, "%s: %s: %s", path, what, buf);
+}
+
+static char* dup_str(const char* s) {
+  size_t n = strlen(s) + 1;
+  char* d = malloc(n);
+  if (d) {
+    memcpy(d, s, n);
+  }
+  return d;
+}
+
+static void* encoder_thread(void* arg);
+
+ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int crf, char* err,
+                         size_t err_sz) {
+  if (!path || !path[0]) {
+    ulr_set_err(err, err_sz, "video: no output path");
+    return NULL;
+  }
+  if (ulr_size_check(width, height, err, err_sz) != UL_OK) {
+    return NULL;
+  }
+  if ((width % 2) || (height % 2)) {
+    ulr_set_err(err, err_sz, "video: H.264 yuv420p needs an even width and height (got %dx%d)",
+                width, height);
+    return NULL;
+  }
+  if (fps < 1 || fps > 240) {
+    ulr_set_err(err, err_sz, "video: fps must be 1..240 (got %d)", fps);
+    return NULL;
+  }
+  if (crf < 0 || crf > 51) {
+    ulr_set_err(err, err_sz, "video: crf must be 0..51 (got %d)", crf);
+    return NULL;
+  }
+  if (crf == 0) {
+    crf = 20;
+  }
+  ulrVideo* v = calloc(1, sizeof *v);
+  if (!v) {
+    ulr_set_err(err, err_sz, "out of memory");
+    return NULL;
+  }
+  v->width = width;
+  v->height = height;
+  v->path = dup_str(path);
+  size_t n = strlen(path) + 16;
+  v->tmp = malloc(n);
+  if (!v->path || !v->tmp) {
+    ulr_set_err(err, err_sz, "out of memory");
+    goto fail;
+  }
+  snprintf(v->tmp, n, "%s.partXXXXXX", path);
+  {
+    int fd = mkstemp(v->tmp);
+    if (fd < 0) {
+      ulr_set_err(err, err_sz, "%s: cannot create: %s", path, strerror(errno));
+      free(v->tmp);
+      v->tmp = NULL;
+      goto fail;
+    }
+    (void)fchmod(fd, 0644);
+    close(fd);
+  }
+
+  av_log_set_level(AV_LOG_QUIET); /* the library never prints */
+  int rc = avformat_alloc_output_context2(&v->oc, NULL, "mp4", v->tmp);
+  if (rc < 0 || !v->oc) {
+    av_err(err, err_sz, "cannot set up the MP4 muxer", path, rc);
+    goto fail;
+  }
+  const AVCodec* codec = avcodec_find_encoder_by_name("libx264");
+  int is_x264 = codec != NULL;
+  if (!codec) {
+    codec = avcodec_find_encoder(AV_CODEC_ID_H264);
+  }
+  if (!codec) {
+    ulr_set_err(err, err_sz, "%s: FFmpeg has no H.264 encoder (libx264)", path);
+    goto fail;
+  }
+  v->st = avformat_new_stream(v->oc, NULL);
+  v->cc = avcodec_alloc_context3(codec);
+  v->frame = av_frame_alloc();
+  v->pkt = av_packet_alloc();
+  if (!v->st || !v->cc || !v->frame || !v->pkt) {
+    ulr_set_err(err, err_sz, "out of memory setting up the video encoder");
+    goto fail;
+  }
+  v->cc->width = width;
+  v->cc->height = height;
+  v->cc->time_base = (AVRational){1, fps};
+  v->cc->framerate = (AVRational){fps, 1};
+  v->cc->pix_fmt = AV_PIX_FMT_YUV420P;
+  v->cc->gop_size = 2 * fps;
+  v->cc->thread_count = 0; /* as many encoder threads as cores */
+  v->cc->color_range = AVCOL_RANGE_MPEG;
+  v->cc->colorspace = AVCOL_SPC_BT709;
+  v->cc->color_primaries = AVCOL_PRI_BT709;
+  v->cc->color_trc = AVCOL_TRC_BT709;
+  if (v->oc->oformat->flags & AVFMT_GLOBALHEADER) {
+    v->cc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+  }
+  if (is_x264) {
+    char crf_s[16];
+    snprintf(crf_s, sizeof crf_s, "%d", crf);
+    av_opt_set(v->cc->priv_data, "preset", "veryfast", 0);
+    av_opt_set(v->cc->priv_data, "tune", "animation", 0);
+    av_opt_set(v->cc->priv_data, "crf", crf_s, 0);
+  }
+  rc = avcodec_open2(v->cc, codec, NULL);
+  if (rc < 0) {
+    av_err(err, err_sz, "cannot open the H.264 encoder", path, rc);
+    goto fail;
+  }
+  rc = avcodec_parameters_from_context(v->st->codecpar, v->cc);
+  if (rc < 0) {
+    av_err(err, err_sz, "cannot copy encoder parameters", path, rc);
+    goto fail;
+  }
+  v->st->time_base = v->cc->time_base;
+  rc = avio_open(&v->oc->pb, v->tmp, AVIO_FLAG_WRITE);
+  if (rc < 0) {
+    av_err(err, err_sz, "cannot open for writing", path, rc);
+    goto fail;
+  }
+  {
+    AVDictionary* opts = NULL;
+    av_dict_set(&opts, "movflags", "+faststart", 0); /* index first: plays while loading */
+    rc = avformat_write_header(v->oc, &opts);
+    av_dict_free(&opts);
+  }
+  if (rc < 0) {
+    av_err(err, err_sz, "cannot write the MP4 header", path, rc);
+    goto fail;
+  }
+  v->frame->format = AV_PIX_FMT_YUV420P;
+  v->frame->width = width;
+  v->frame->height = height;
+  rc = av_frame_get_buffer(v->frame, 0);
+  if (rc < 0) {
+    av_err(err, err_sz, "cannot allocate a video frame", path, rc);
+    goto fail;
+  }
+  v->sws = sws_getContext(width, height, AV_PIX_FMT_RGB24, width, height, AV_PIX_FMT_YUV420P,
+                          SWS_BICUBIC, NULL, NULL, NULL);
+  if (!v->sws) {
+    ulr_set_err(err, err_sz, "%s: cannot set up RGB -> yuv420p conversion", path);
+    goto fail;
+  }
+  /* full-range RGB in, limited-range BT.709 out, matching the stream's tags */
+  sws_setColorspaceDetails(v->sws, sws_getCoefficients(SWS_CS_ITU709), 1,
+                           sws_getCoefficients(SWS_CS_ITU709), 0, 0, 1 << 16, 1 << 16);
+  for (int i = 0; i < VIDEO_QUEUE; ++i) {
+    if (ulr_image_init(&v->slots[i], width, height) != UL_OK) {
+      ulr_set_err(err, err_sz, "out of memory for the video frame queue");
+      goto fail;
+    }
+  }
+  v->status = UL_OK;
+  pthread_mutex_init(&v->mu, NULL);
+  pthread_cond_init(&v->have_work, NULL);
+  pthread_cond_init(&v->have_room, NULL);
+  if (pthread_create(&v->thread, NULL, encoder_thread, v) != 0) {
+    pthread_cond_destroy(&v->have_room);
+    pthread_cond_destroy(&v->have_work);
+    pthread_mutex_destroy(&v->mu);
+    ulr_set_err(err, err_sz, "%s: cannot start the encoder thread", path);
+    goto fail;
+  }
+  v->thread_started = 1;
+  return v;
+fail:
+  ulr_video_free(v);
+  return NULL;
+}
+
+/* Sends f (NULL = flush) to the encoder and writes every packet it returns. */
+static ulStatus encode(ulrVideo* v, AVFrame* f, char* err, size_t err_sz) {
+  int rc = avcodec_send_frame(v->cc, f);
+  if (rc < 0) {
+    av_err(err, err_sz, "encoding failed", v->path, rc);
+    return UL_ERR_BACKEND;
+  }
+  for (;;) {
+    rc = avcodec_receive_packet(v->cc, v->pkt);
+    if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) {
+      return UL_OK;
+    }
+    if (rc < 0) {
+      av_err(err, err_sz, "encoding failed", v->path, rc);
+      return UL_ERR_BACKEND;
+    }
+    av_packet_rescale_ts(v->pkt, v->cc->time_base, v->st->time_base);
+    v->pkt->stream_index = v->st->index;
+    rc = av_interleaved_write_frame(v->oc, v->pkt);
+    if (rc < 0) {
+      av_err(err, err_sz, "write failed", v->path, rc);
+      return UL_ERR_IO;
+    }
+  }
+}
+
+/* Encoder thread: takes queued frames in order, converts them to yuv420p, frees
+ * the slot and encodes. After an error it only drains the queue. */
+static void* encoder_thread(void* arg) {
+  ulrVideo* v = arg;
+  for (;;) {
+    pthread_mutex_lock(&v->mu);
+    while (v->count == 0 && !v->stop) {
+      pthread_cond_wait(&v->have_work, &v->mu);
+    }
+    if (v->count == 0) {
+      pthread_mutex_unlock(&v->mu);
+      return NULL;
+    }
+    ulrImage* im = &v->slots[v->head];
+    int failed = (v->status != UL_OK);
+    pthread_mutex_unlock(&v->mu);
+
+    char msg[512] = "";
+    ulStatus s = UL_OK;
+    if (!failed) {
+      int rc = av_frame_make_writable(v->frame);
+      if (rc < 0) {
+        av_err(msg, sizeof msg, "cannot reuse the video frame", v->path, rc);
+        s = UL_ERR_BACKEND;
+      } else {
+        const uint8_t* src[1] = {im->data};
+        const int stride[1] = {3 * im->width};
+        sws_scale(v->sws, src, stride, 0, im->height, v->frame->data, v->frame->linesize);
+      }
+    }
+    pthread_mutex_lock(&v->mu); /* the slot is free again */
+    v->head = (v->head + 1) % VIDEO_QUEUE;
+    v->count--;
+    pthread_cond_signal(&v->have_room);
+    pthread_mutex_unlock(&v->mu);
+
+    if (!failed && s == UL_OK) {
+      v->frame->pts = v->encoded++;
+      s = encode(v, v->frame, msg, sizeof msg);
+    }
+    if (s != UL_OK) {
+      pthread_mutex_lock(&v->mu);
+      if (v->status == UL_OK) {
+        v->status = s;
+        memcpy(v->msg, msg, sizeof v->msg);
+      }
+      pthread_cond_broadcast(&v->have_room);
+      pthread_mutex_unlock(&v->mu);
+    }
+  }
+}
+
+/* Stops the encoder thread after it has drained the queue. */
+static void stop_thread(ulrVideo* v) {
+  if (!v->thread_started) {
+    return;
+  }
+  pthread_mutex_lock(&v->mu);
+  v->stop = 1;
+  pthread_cond_broadcast(&v->have_work);
+  pthread_mutex_unlock(&v->mu);
+  pthread_join(v->thread, NULL);
+  v->thread_started = 0;
+  pthread_cond_destroy(&v->have_room);
+  pthread_cond_destroy(&v->have_work);
+  pthread_mutex_destroy(&v->mu);
+}
+
+ulStatus ulr_video_write(ulrVideo* v, const ulrImage* im, char* err, size_t err_sz) {
+  if (!v || !im || !im->data || im->width != v->width || im->height != v->height) {
+    ulr_set_err(err, err_sz, "video: frame must be %dx%d", v ? v->width : 0, v ? v->height : 0);
+    return UL_ERR_ARG;
+  }
+  if (v->finished || !v->thread_started) {
+    ulr_set_err(err, err_sz, "video: already finished");
+    return UL_ERR_ARG;
+  }
+  pthread_mutex_lock(&v->mu);
+  while (v->count == VIDEO_QUEUE && v->status == UL_OK) {
+    pthread_cond_wait(&v->have_room, &v->mu);
+  }
+  ulStatus s = v->status;
+  if (s != UL_OK) {
+    ulr_set_err(err, err_sz, "%s", v->msg);
+    pthread_mutex_unlock(&v->mu);
+    return s;
+  }
+  int slot = (v->head + v->count) % VIDEO_QUEUE;
+  pthread_mutex_unlock(&v->mu);
+  /* only this thread fills free slots, so the copy needs no lock */
+  memcpy(v->slots[slot].data, im->data, (size_t)im->width * (size_t)im->height * 3u);
+  pthread_mutex_lock(&v->mu);
+  v->count++;
+  pthread_cond_signal(&v->have_work);
+  pthread_mutex_unlock(&v->mu);
+  v->frames++;
+  return UL_OK;
+}
+
+ulStatus ulr_video_finish(ulrVideo* v, char* err, size_t err_sz) {
+  if (!v || v->finished || !v->thread_started) {
+    ulr_set_err(err, err_sz, "video: nothing to finish");
+    return UL_ERR_ARG;
+  }
+  stop_thread(v); /* every queued frame is encoded (or the first error kept) */
+  if (v->status != UL_OK) {
+    ulr_set_err(err, err_sz, "%s", v->msg);
+    return v->status;
+  }
+  ulStatus s = encode(v, NULL, err, err_sz);
+  if (s != UL_OK) {
+    return s;
+  }
+  int rc = av_write_trailer(v->oc);
+  if (rc < 0) {
+    av_err(err, err_sz, "cannot write the MP4 index", v->path, rc);
+    return UL_ERR_IO;
+  }
+  rc = avio_closep(&v->oc->pb);
+  if (rc < 0) {
+    av_err(err, err_sz, "close failed", v->path, rc);
+    return UL_ERR_IO;
+  }
+  if (rename(v->tmp, v->path) != 0) {
+    ulr_set_err(err, err_sz, "%s: cannot rename the finished video into place: %s", v->path,
+                strerror(errno));
+    return UL_ERR_IO;
+  }
+  v->finished = 1;
+  return UL_OK;
+}
+
+void ulr_video_free(ulrVideo* v) {
+  if (!v) {
+    return;
+  }
+  stop_thread(v);
+  if (v->oc && v->oc->pb) {
+    avio_closep(&v->oc->pb);
+  }
+  if (v->tmp && !v->finished) {
+    unlink(v->tmp);
+  }
+  for (int i = 0; i < VIDEO_QUEUE; ++i) {
+    ulr_image_destroy(&v->slots[i]);
+  }
+  sws_freeContext(v->sws);
+  av_packet_free(&v->pkt);
+  av_frame_free(&v->frame);
+  avcodec_free_context(&v->cc);
+  avformat_free_context(v->oc);
+  free(v->tmp);
+  free(v->path);
+  free(v);
+}
+
+long ulr_video_frames(const ulrVideo* v) { return v ? v->frames : 0; }
+
+#else /* !UL_RENDER_HAVE_FFMPEG */
+
+int ulr_have_video(void) { return 0; }
+
+ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int crf, char* err,
+                         size_t err_sz) {
+  (void)path, (void)width, (void)height, (void)fps, (void)crf;
+  ulr_set_err(err, err_sz, "built without FFmpeg: video output is not available");
+  return NULL;
+}
+
+ulStatus ulr_video_write(ulrVideo* v, const ulrImage* im, char* err, size_t err_sz) {
+  (void)v, (void)im;
+  ulr_set_err(err, err_sz, "built without FFmpeg: video output is not available");
+  return UL_ERR_BACKEND;
+}
+
+ulStatus ulr_video_finish(ulrVideo* v, char* err, size_t err_sz) {
+  (void)v;
+  ulr_set_err(err, err_sz, "built without FFmpeg: video output is not available");
+  return UL_ERR_BACKEND;
+}
+
+void ulr_video_free(ulrVideo* v) { (void)v; }
+long ulr_video_frames(const ulrVideo* v) { (void)v; return 0; }
+
+#endif

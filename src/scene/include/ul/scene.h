@@ -1,0 +1,115 @@
+/* undulab scenes: INI scene files (parsed with Debian's libinih) -> one ulsScene,
+ * the single source of truth every engine runs from. Every key of a file and of
+ * --set overrides is checked: unknown section or key, missing or unparsable value,
+ * NaN/inf, out of range and contradictory keys are errors naming the file, the
+ * line, the key, the value and the rule. scenes/README.md documents every key.
+ */
+#ifndef UL_SCENE_H
+#define UL_SCENE_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "ul/core.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ULS_MAX_ENTRIES 32   /* [expect] and [tolerance] entries per scene */
+#define ULS_NAME_MAX 48
+#define ULS_MAX_KEYS 48      /* capacity of ulsProvenance.line (the scene key table is smaller) */
+#define ULS_LINE_SET (-1)    /* ulsProvenance.line value of a key set by uls_scene_set (--set) */
+
+/* Friction treatment of the Bullet twin (scene key bullet.friction). */
+typedef enum ulsBulletFriction {
+  ULS_BULLET_APPLIED = 0, /* the paper's law applied as forces in a per-link callback */
+  ULS_BULLET_CONTACT,     /* ground contact + per-link Coulomb constraint rows (dry only) */
+  ULS_BULLET_FRICTION_COUNT
+} ulsBulletFriction;
+
+/* Where the keys of a scene came from, and list lengths that uls_scene_finish()
+ * resolves against the final body.links. Bookkeeping of the loader: read it
+ * through uls_scene_key_line(); do not write it. */
+typedef struct ulsProvenance {
+  int line[ULS_MAX_KEYS]; /* per scene key (the loader's table order): 0 = not set (default),
+                             > 0 = line in ulsScene.path, ULS_LINE_SET = --set */
+  int n_stiffness;        /* body.stiffness values given: 0 = none (default), 1 = all joints,
+                             N-1 = one per joint (any other count fails in uls_scene_finish) */
+  int n_damping;          /* body.damping values given, same rules */
+  int n_theta;            /* initial.theta / theta_deg values given: 0 or exactly N-1 */
+} ulsProvenance;
+
+/* A named number: [expect] speed = 0.027, [tolerance] cot = 0.01. */
+typedef struct ulsEntry {
+  char name[ULS_NAME_MAX];  /* metric name as in `undulab run --json` (speed, cot, power, ...) */
+  double value;             /* [expect]: SI value; [tolerance]: relative tolerance */
+  int line;                 /* line in the scene file (0 = built-in or --set) */
+} ulsEntry;
+
+typedef struct ulsScene {
+  ulParams params;                   /* body, environment, gait, run: what the engines get */
+  char path[512];                    /* file it came from, "" for the built-in default */
+  char title[128];                   /* [scene] title, optional */
+  ulsEntry expect[ULS_MAX_ENTRIES];  /* [expect]: values the source (the paper) reports */
+  int n_expect;
+  ulsEntry tolerance[ULS_MAX_ENTRIES]; /* [tolerance]: relative tolerance per metric */
+  int n_tolerance;
+  double bullet_dt;                  /* [bullet] dt, s; 0 = the twin's default */
+  ulsBulletFriction bullet_friction; /* [bullet] friction */
+  ulsProvenance src;                 /* where each key came from (loader bookkeeping) */
+} ulsScene;
+
+/* The built-in default scene (the paper's base case, ul_params_default()). */
+void uls_scene_default(ulsScene* out);
+
+/* Loads a scene file on top of the default. path NULL -> the built-in default.
+ * UL_OK, UL_ERR_IO, UL_ERR_PARSE or UL_ERR_RANGE with "file:line: key = value: rule".
+ * Call uls_scene_finish() after any uls_scene_set() overrides. Nullable: err. */
+ulStatus uls_scene_load(const char* path, ulsScene* out, char* err, size_t err_sz);
+
+/* Same as uls_scene_load, from an open stream; name is used in messages and stored
+ * as ulsScene.path (may be NULL: "<stream>"). The stream is not closed. Nullable: name, err. */
+ulStatus uls_scene_read(FILE* f, const char* name, ulsScene* out, char* err, size_t err_sz);
+
+/* Same as uls_scene_load, from a NUL-terminated INI text (tests, generated scenes).
+ * Nullable: name (default "<string>"), err. */
+ulStatus uls_scene_parse_string(const char* text, const char* name, ulsScene* out, char* err,
+                                size_t err_sz);
+
+/* Applies one "section.key=value" override (the --set syntax), checked like a line
+ * of the file. Nullable: err. */
+ulStatus uls_scene_set(ulsScene* sc, const char* assignment, char* err, size_t err_sz);
+
+/* Resolves cross-key rules (amplitude vs amplitude_deg, frequency vs omega, ...)
+ * and validates the result with ul_params_validate(). Must be called once after
+ * loading and overriding, before running. Nullable: err. */
+ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz);
+
+/* Looks up an [expect] / [tolerance] entry by metric name; NULL if absent. */
+const ulsEntry* uls_scene_expect(const ulsScene* sc, const char* name);
+const ulsEntry* uls_scene_tolerance(const ulsScene* sc, const char* name);
+
+/* Where "section.key" (e.g. "body.length") was set: > 0 line in sc->path,
+ * ULS_LINE_SET for --set, 0 if not set (default) or not a scene key. [expect] and
+ * [tolerance] entries carry their own ulsEntry.line. */
+int uls_scene_key_line(const ulsScene* sc, const char* key);
+
+/* 1 if name is a metric allowed in [expect] (for_tolerance = 0) or in [tolerance]
+ * (for_tolerance = 1), else 0. The list is in src/scene/scene.c (kMetrics). */
+int uls_metric_known(const char* name, int for_tolerance);
+
+/* Name of a Bullet friction treatment as in scene files ("applied", "contact"); "?" if out of range. */
+const char* uls_bullet_friction_name(ulsBulletFriction f);
+
+/* Writes the scene as an INI file that loads back to the same ulsScene (all keys,
+ * explicit values, %.17g). For reports ("the scene as run"). UL_ERR_IO on failure;
+ * UL_ERR_ARG if sc or f is NULL or the title cannot be written as an INI value
+ * (control characters, surrounding blanks, or a blank followed by ';'). */
+ulStatus uls_scene_write(const ulsScene* sc, FILE* f);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* UL_SCENE_H */

@@ -1,0 +1,1222 @@
+/* Scene files: INI text (parsed by Debian's libinih) -> ulsScene.
+ *
+ * libinih splits the text into sections, keys and values; this file checks every
+ * key against one table (kKeys, plus kMetrics for [expect] and [tolerance]) and
+ * turns it into ulParams fields with SI units. A reader callback counts lines and
+ * classifies each raw line (section header, key, indented continuation, comment)
+ * before libinih sees it, so that every message names file:line, the key, the
+ * value and the rule broken. Keys whose meaning depends on other keys (a list of
+ * N-1 stiffness values against body.links, run.end against run.start) are resolved
+ * in uls_scene_finish(), which then hands the result to ul_params_validate() and
+ * maps its message back to the line of the key it names.
+ *
+ * The loader never prints and never exits; it keeps no mutable globals (libinih's
+ * run-time options are left at their defaults).
+ */
+#include "ul/scene.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <ini.h>
+
+/* ---- sections and keys --------------------------------------------------------- */
+
+typedef enum SectionId {
+  S_SCENE = 0,
+  S_BODY,
+  S_ENVIRONMENT,
+  S_GAIT,
+  S_INITIAL,
+  S_RUN,
+  S_EXPECT,
+  S_TOLERANCE,
+  S_BULLET,
+  S_COUNT
+} SectionId;
+
+static const char* const kSections[S_COUNT] = {
+    "scene", "body", "environment", "gait", "initial", "run", "expect", "tolerance", "bullet"};
+
+#define SECTION_LIST "scene, body, environment, gait, initial, run, expect, tolerance, bullet"
+
+typedef enum KeyId {
+  K_TITLE = 0,
+  K_LINKS,
+  K_LENGTH,
+  K_MASS,
+  K_STIFFNESS,
+  K_DAMPING,
+  K_KIND,
+  K_MU_T,
+  K_MU_N,
+  K_C_T,
+  K_C_N,
+  K_GRAVITY,
+  K_FRICTION_EPS,
+  K_AMPLITUDE,
+  K_AMPLITUDE_DEG,
+  K_OMEGA,
+  K_FREQUENCY,
+  K_PHASE,
+  K_PHASE_DEG,
+  K_THETA,
+  K_THETA_DEG,
+  K_START,
+  K_END,
+  K_PROTOCOL,
+  K_INTEGRATOR,
+  K_RTOL,
+  K_ATOL,
+  K_SAMPLE_DT,
+  K_MAX_STEPS,
+  K_PERIODIC_TOL,
+  K_PERIODIC_CYCLES,
+  K_MAX_CYCLES,
+  K_BULLET_DT,
+  K_BULLET_FRICTION,
+  K_COUNT
+} KeyId;
+
+_Static_assert(K_COUNT <= ULS_MAX_KEYS, "ULS_MAX_KEYS too small for the key table");
+
+typedef enum KeyType {
+  KT_STRING = 0, /* free text */
+  KT_NUMBER,     /* one double */
+  KT_INT,        /* one integer (int or long field) */
+  KT_LIST,       /* comma/space separated doubles, may continue on indented lines */
+  KT_ENUM        /* one word out of a fixed set */
+} KeyType;
+
+typedef enum RuleKind {
+  R_NONE = 0,  /* any finite value */
+  R_GT,        /* v > lo */
+  R_GE,        /* v >= lo */
+  R_OC,        /* lo < v <= hi */
+  R_CC         /* lo <= v <= hi */
+} RuleKind;
+
+/* Groups of keys that set one quantity in different units: at most one per source. */
+enum { G_NONE = 0, G_AMPLITUDE, G_OMEGA, G_PHASE, G_THETA };
+
+#define DEG (UL_PI / 180.0)
+#define STR_(x) #x
+#define STR(x) STR_(x)
+
+typedef struct KeyDef {
+  SectionId section;
+  const char* name;
+  KeyType type;
+  int group;         /* G_*: keys of one group are alternative spellings */
+  double scale;      /* stored value = scale * written value (deg -> rad, Hz -> rad/s) */
+  RuleKind rule;
+  double lo, hi;     /* bounds of the rule, in the written unit */
+  const char* rule_text; /* the rule as printed in messages: "must be > 0 m" */
+} KeyDef;
+
+static const KeyDef kKeys[K_COUNT] = {
+    [K_TITLE] = {S_SCENE, "title", KT_STRING, G_NONE, 1, R_NONE, 0, 0, ""},
+    [K_LINKS] = {S_BODY, "links", KT_INT, G_NONE, 1, R_CC, 2, UL_MAX_LINKS,
+                 "must be an integer in [2, " STR(UL_MAX_LINKS) "]"},
+    [K_LENGTH] = {S_BODY, "length", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0 m"},
+    [K_MASS] = {S_BODY, "mass", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0 kg"},
+    [K_STIFFNESS] = {S_BODY, "stiffness", KT_LIST, G_NONE, 1, R_GE, 0, 0, "must be >= 0 N m/rad"},
+    [K_DAMPING] = {S_BODY, "damping", KT_LIST, G_NONE, 1, R_GE, 0, 0, "must be >= 0 N m s/rad"},
+    [K_KIND] = {S_ENVIRONMENT, "kind", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
+                "must be one of dry, viscous, hybrid"},
+    [K_MU_T] = {S_ENVIRONMENT, "mu_t", KT_NUMBER, G_NONE, 1, R_GE, 0, 0,
+                "must be >= 0 (dimensionless)"},
+    [K_MU_N] = {S_ENVIRONMENT, "mu_n", KT_NUMBER, G_NONE, 1, R_GE, 0, 0,
+                "must be >= 0 (dimensionless)"},
+    [K_C_T] = {S_ENVIRONMENT, "c_t", KT_NUMBER, G_NONE, 1, R_GE, 0, 0, "must be >= 0 N s/m^2"},
+    [K_C_N] = {S_ENVIRONMENT, "c_n", KT_NUMBER, G_NONE, 1, R_GE, 0, 0, "must be >= 0 N s/m^2"},
+    [K_GRAVITY] = {S_ENVIRONMENT, "gravity", KT_NUMBER, G_NONE, 1, R_GT, 0, 0,
+                   "must be > 0 m/s^2"},
+    [K_FRICTION_EPS] = {S_ENVIRONMENT, "friction_eps", KT_NUMBER, G_NONE, 1, R_GT, 0, 0,
+                        "must be > 0 m/s"},
+    [K_AMPLITUDE] = {S_GAIT, "amplitude", KT_NUMBER, G_AMPLITUDE, 1, R_OC, 0, UL_PI / 2,
+                     "must be in (0, pi/2] rad"},
+    [K_AMPLITUDE_DEG] = {S_GAIT, "amplitude_deg", KT_NUMBER, G_AMPLITUDE, DEG, R_OC, 0, 90,
+                         "must be in (0, 90] degrees"},
+    [K_OMEGA] = {S_GAIT, "omega", KT_NUMBER, G_OMEGA, 1, R_GT, 0, 0, "must be > 0 rad/s"},
+    [K_FREQUENCY] = {S_GAIT, "frequency", KT_NUMBER, G_OMEGA, 2 * UL_PI, R_GT, 0, 0,
+                     "must be > 0 Hz"},
+    [K_PHASE] = {S_GAIT, "phase", KT_NUMBER, G_PHASE, 1, R_NONE, 0, 0, "must be finite (rad)"},
+    [K_PHASE_DEG] = {S_GAIT, "phase_deg", KT_NUMBER, G_PHASE, DEG, R_NONE, 0, 0,
+                     "must be finite (degrees)"},
+    [K_THETA] = {S_INITIAL, "theta", KT_LIST, G_THETA, 1, R_CC, -UL_PI, UL_PI,
+                 "must be in [-pi, pi] rad"},
+    [K_THETA_DEG] = {S_INITIAL, "theta_deg", KT_LIST, G_THETA, DEG, R_CC, -180, 180,
+                     "must be in [-180, 180] degrees"},
+    [K_START] = {S_RUN, "start", KT_NUMBER, G_NONE, 1, R_GE, 0, 0, "must be >= 0 s"},
+    [K_END] = {S_RUN, "end", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0 s"},
+    [K_PROTOCOL] = {S_RUN, "protocol", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
+                    "must be one of window, periodic"},
+    [K_INTEGRATOR] = {S_RUN, "integrator", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
+                      "must be one of rodas4, dopri5"},
+    [K_RTOL] = {S_RUN, "rtol", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0"},
+    [K_ATOL] = {S_RUN, "atol", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0"},
+    [K_SAMPLE_DT] = {S_RUN, "sample_dt", KT_NUMBER, G_NONE, 1, R_GE, 0, 0,
+                     "must be >= 0 s (0 = 1/64 of a cycle)"},
+    [K_MAX_STEPS] = {S_RUN, "max_steps", KT_INT, G_NONE, 1, R_GE, 1, 0,
+                     "must be an integer >= 1"},
+    [K_PERIODIC_TOL] = {S_RUN, "periodic_tol", KT_NUMBER, G_NONE, 1, R_GT, 0, 0,
+                        "must be > 0 (relative)"},
+    [K_PERIODIC_CYCLES] = {S_RUN, "periodic_cycles", KT_INT, G_NONE, 1, R_CC, 1, 1000000,
+                           "must be an integer in [1, 1000000]"},
+    [K_MAX_CYCLES] = {S_RUN, "max_cycles", KT_INT, G_NONE, 1, R_CC, 1, 100000000,
+                      "must be an integer in [1, 100000000]"},
+    [K_BULLET_DT] = {S_BULLET, "dt", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0 s"},
+    [K_BULLET_FRICTION] = {S_BULLET, "friction", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
+                           "must be one of applied, contact"},
+};
+
+/* Metric names of [expect] and [tolerance]: the keys of `undulab run --json` that a
+ * source can report, plus (tolerance only) the trajectory discrepancies of compare/.
+ * Extend here; scenes/README.md lists them. */
+typedef struct MetricDef {
+  const char* name;
+  int in_expect; /* 1: allowed in [expect] and [tolerance]; 0: [tolerance] only */
+} MetricDef;
+
+static const MetricDef kMetrics[] = {
+    {"speed", 1},      {"distance", 1},         {"duration", 1},   {"cot", 1},
+    {"cot_min", 1},    {"power", 1},            {"energy_per_cycle", 1}, {"efficiency", 1},
+    {"dissipated", 1}, {"work", 1},             {"delta_u", 1},    {"residual", 1},
+    {"path_rms", 0},   {"head_rms", 0},         {"amplitude", 0},  {"phase_lag", 0},
+};
+#define N_METRICS ((int)(sizeof kMetrics / sizeof kMetrics[0]))
+
+static const char* const kBulletFrictionNames[ULS_BULLET_FRICTION_COUNT] = {"applied", "contact"};
+
+/* ---- parser state ------------------------------------------------------------------- */
+
+typedef enum LineKind { L_COMMENT = 0, L_SECTION, L_KEY, L_CONTINUATION } LineKind;
+
+typedef struct Parser {
+  ulsScene* sc;
+  const char* name;      /* file name for messages; NULL = a --set override */
+  /* input: exactly one of f / text */
+  FILE* f;
+  const char* text;
+  size_t pos;
+  /* position */
+  int line;              /* current line, 1-based; ULS_LINE_SET for --set */
+  LineKind kind;         /* what the current raw line is */
+  int in_section;        /* a valid [section] header has been seen */
+  int key_in_section;    /* a key line followed the last header: indented lines continue it */
+  int stop;              /* first error recorded: feed libinih no more lines */
+  /* result */
+  ulStatus status;
+  char* err;
+  size_t err_sz;
+} Parser;
+
+static int is_set_override(const Parser* ps) { return ps->name == NULL; }
+
+/* Writes "where: message" into err. where is "file:line" or "--set". */
+static ulStatus fail_at(Parser* ps, ulStatus s, const char* fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static ulStatus fail_at(Parser* ps, ulStatus s, const char* fmt, ...) {
+  if (ps->status == UL_OK) {
+    ps->status = s;
+    if (ps->err && ps->err_sz > 0) {
+      char msg[768];
+      va_list ap;
+      va_start(ap, fmt);
+      vsnprintf(msg, sizeof msg, fmt, ap);
+      va_end(ap);
+      if (is_set_override(ps)) {
+        snprintf(ps->err, ps->err_sz, "--set: %s", msg);
+      } else {
+        snprintf(ps->err, ps->err_sz, "%s:%d: %s", ps->name, ps->line, msg);
+      }
+    }
+  }
+  ps->stop = 1;
+  return s;
+}
+
+/* Plain formatted message (no place prefix). */
+static ulStatus fail_msg(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+static ulStatus fail_msg(ulStatus s, char* err, size_t err_sz, const char* fmt, ...) {
+  if (err && err_sz > 0) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, err_sz, fmt, ap);
+    va_end(ap);
+  }
+  return s;
+}
+
+/* ---- small helpers ------------------------------------------------------------------- */
+
+static int section_id(const char* s) {
+  for (int i = 0; i < S_COUNT; ++i) {
+    if (strcmp(s, kSections[i]) == 0) return i;
+  }
+  return -1;
+}
+
+static int key_id(int section, const char* name) {
+  for (int k = 0; k < K_COUNT; ++k) {
+    if ((int)kKeys[k].section == section && strcmp(kKeys[k].name, name) == 0) return k;
+  }
+  return -1;
+}
+
+static int metric_id(const char* name) {
+  for (int i = 0; i < N_METRICS; ++i) {
+    if (strcmp(kMetrics[i].name, name) == 0) return i;
+  }
+  return -1;
+}
+
+/* "body.links, length, mass, ..." for unknown-key messages. */
+static void section_keys(int section, char* out, size_t out_sz) {
+  size_t n = 0;
+  out[0] = '\0';
+  for (int k = 0; k < K_COUNT; ++k) {
+    if ((int)kKeys[k].section != section) continue;
+    int w = snprintf(out + n, out_sz - n, "%s%s", n ? ", " : "", kKeys[k].name);
+    if (w < 0 || (size_t)w >= out_sz - n) break;
+    n += (size_t)w;
+  }
+}
+
+static void metric_list(int for_tolerance, char* out, size_t out_sz) {
+  size_t n = 0;
+  out[0] = '\0';
+  for (int i = 0; i < N_METRICS; ++i) {
+    if (!for_tolerance && !kMetrics[i].in_expect) continue;
+    int w = snprintf(out + n, out_sz - n, "%s%s", n ? ", " : "", kMetrics[i].name);
+    if (w < 0 || (size_t)w >= out_sz - n) break;
+    n += (size_t)w;
+  }
+}
+
+/* Parses one double that must fill the whole string. 0 ok, 1 not a number,
+ * 2 not finite (nan, inf, overflow). */
+static int parse_double(const char* s, double* out) {
+  char* end = NULL;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s) return 1;
+  while (isspace((unsigned char)*end)) ++end;
+  if (*end != '\0') return 1;
+  if (!isfinite(v)) return 2;
+  *out = v;
+  return 0;
+}
+
+/* Parses one decimal integer that must fill the whole string. 0 ok, 1 not an integer, 2 overflow. */
+static int parse_integer(const char* s, long long* out) {
+  char* end = NULL;
+  errno = 0;
+  long long v = strtoll(s, &end, 10);
+  if (end == s) return 1;
+  while (isspace((unsigned char)*end)) ++end;
+  if (*end != '\0') return 1;
+  if (errno == ERANGE) return 2;
+  *out = v;
+  return 0;
+}
+
+static int rule_ok(const KeyDef* kd, double v) {
+  switch (kd->rule) {
+    case R_NONE: return 1;
+    case R_GT: return v > kd->lo;
+    case R_GE: return v >= kd->lo;
+    case R_OC: return v > kd->lo && v <= kd->hi;
+    case R_CC: return v >= kd->lo && v <= kd->hi;
+  }
+  return 0;
+}
+
+/* Hint for values that look like a '#' comment after the value (libinih only strips ' ;'). */
+static const char* comment_hint(const char* v) {
+  return strchr(v, '#') ? " (comments after a value start with ' ;', not '#')" : "";
+}
+
+/* ---- provenance: duplicates, contradictions, overrides ------------------------------ */
+
+/* Two settings come from the same source if both are file lines or both are --set. */
+static int same_source(int a, int b) { return (a > 0) == (b > 0); }
+
+static void describe_source(int line, char* out, size_t out_sz) {
+  if (line > 0) {
+    snprintf(out, out_sz, "line %d", line);
+  } else {
+    snprintf(out, out_sz, "--set");
+  }
+}
+
+/* Records that key is set by the current source. Within one source a key may be set
+ * once and one spelling per group (amplitude or amplitude_deg); a --set replaces
+ * what the file said, in either spelling. */
+static ulStatus claim_key(Parser* ps, int key) {
+  int* lines = ps->sc->src.line;
+  int here = ps->line;
+  char where[32];
+  const KeyDef* kd = &kKeys[key];
+  if (lines[key] != 0 && same_source(lines[key], here)) {
+    describe_source(lines[key], where, sizeof where);
+    if (is_set_override(ps)) {
+      return fail_at(ps, UL_ERR_PARSE, "%s.%s: given twice with --set", kSections[kd->section],
+                     kd->name);
+    }
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: duplicate key (first set at %s)",
+                   kSections[kd->section], kd->name, where);
+  }
+  if (kd->group != G_NONE) {
+    for (int k = 0; k < K_COUNT; ++k) {
+      if (k == key || kKeys[k].group != kd->group || lines[k] == 0) continue;
+      if (same_source(lines[k], here)) {
+        describe_source(lines[k], where, sizeof where);
+        return fail_at(ps, UL_ERR_RANGE, "%s.%s contradicts %s.%s (%s): give only one of them",
+                       kSections[kd->section], kd->name, kSections[kKeys[k].section],
+                       kKeys[k].name, where);
+      }
+      lines[k] = 0; /* a --set replaces the file's other spelling */
+    }
+  }
+  lines[key] = here;
+  return UL_OK;
+}
+
+/* ---- applying one key ------------------------------------------------------------------ */
+
+static double* number_field(ulsScene* sc, int key) {
+  ulParams* p = &sc->params;
+  switch (key) {
+    case K_LENGTH: return &p->length;
+    case K_MASS: return &p->mass;
+    case K_MU_T: return &p->mu_t;
+    case K_MU_N: return &p->mu_n;
+    case K_C_T: return &p->c_t;
+    case K_C_N: return &p->c_n;
+    case K_GRAVITY: return &p->gravity;
+    case K_FRICTION_EPS: return &p->friction_eps;
+    case K_AMPLITUDE: case K_AMPLITUDE_DEG: return &p->amplitude;
+    case K_OMEGA: case K_FREQUENCY: return &p->omega;
+    case K_PHASE: case K_PHASE_DEG: return &p->phase;
+    case K_START: return &p->t_start;
+    case K_END: return &p->t_end;
+    case K_RTOL: return &p->rtol;
+    case K_ATOL: return &p->atol;
+    case K_SAMPLE_DT: return &p->sample_dt;
+    case K_PERIODIC_TOL: return &p->periodic_tol;
+    case K_BULLET_DT: return &sc->bullet_dt;
+    default: return NULL;
+  }
+}
+
+static ulStatus apply_number(Parser* ps, int key, const char* value) {
+  const KeyDef* kd = &kKeys[key];
+  const char* sec = kSections[kd->section];
+  double v = 0;
+  int rc = parse_double(value, &v);
+  if (rc == 1) {
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: not a number%s", sec, kd->name, value,
+                   comment_hint(value));
+  }
+  if (rc == 2) {
+    return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: must be a finite number", sec, kd->name, value);
+  }
+  if (!rule_ok(kd, v)) {
+    return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: %s", sec, kd->name, value, kd->rule_text);
+  }
+  double* field = number_field(ps->sc, key);
+  if (!field) return fail_at(ps, UL_ERR_ARG, "%s.%s: internal error (no field)", sec, kd->name);
+  *field = kd->scale * v;
+  return UL_OK;
+}
+
+static ulStatus apply_integer(Parser* ps, int key, const char* value) {
+  const KeyDef* kd = &kKeys[key];
+  const char* sec = kSections[kd->section];
+  long long v = 0;
+  int rc = parse_integer(value, &v);
+  if (rc == 1) {
+    double d = 0;
+    const char* what = parse_double(value, &d) == 0 ? "not an integer" : "not a number";
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: %s%s", sec, kd->name, value, what,
+                   comment_hint(value));
+  }
+  if (rc == 2 || !rule_ok(kd, (double)v) || v > 4000000000000000000LL) {
+    return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: %s", sec, kd->name, value, kd->rule_text);
+  }
+  ulParams* p = &ps->sc->params;
+  switch (key) {
+    case K_LINKS: p->nlink = (int)v; break;
+    case K_PERIODIC_CYCLES: p->periodic_cycles = (int)v; break;
+    case K_MAX_CYCLES: p->max_cycles = (int)v; break;
+    case K_MAX_STEPS: p->max_steps = (long)v; break;
+    default: return fail_at(ps, UL_ERR_ARG, "%s.%s: internal error (no field)", sec, kd->name);
+  }
+  return UL_OK;
+}
+
+static ulStatus apply_enum(Parser* ps, int key, const char* value) {
+  const KeyDef* kd = &kKeys[key];
+  ulParams* p = &ps->sc->params;
+  switch (key) {
+    case K_KIND:
+      for (int i = 0; i < UL_ENV_COUNT; ++i) {
+        if (strcmp(value, ul_env_name((ulEnvKind)i)) == 0) {
+          p->env = (ulEnvKind)i;
+          return UL_OK;
+        }
+      }
+      break;
+    case K_PROTOCOL:
+      for (int i = 0; i < UL_PROTOCOL_COUNT; ++i) {
+        if (strcmp(value, ul_protocol_name((ulProtocol)i)) == 0) {
+          p->protocol = (ulProtocol)i;
+          return UL_OK;
+        }
+      }
+      break;
+    case K_INTEGRATOR:
+      for (int i = 0; i < UL_INTEGRATOR_COUNT; ++i) {
+        if (strcmp(value, ul_integrator_name((ulIntegrator)i)) == 0) {
+          p->integrator = (ulIntegrator)i;
+          return UL_OK;
+        }
+      }
+      break;
+    case K_BULLET_FRICTION:
+      for (int i = 0; i < ULS_BULLET_FRICTION_COUNT; ++i) {
+        if (strcmp(value, kBulletFrictionNames[i]) == 0) {
+          ps->sc->bullet_friction = (ulsBulletFriction)i;
+          return UL_OK;
+        }
+      }
+      break;
+    default: break;
+  }
+  return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: %s", kSections[kd->section], kd->name, value,
+                 kd->rule_text);
+}
+
+/* Title: printable text that survives uls_scene_write (libinih would read " ;" as a comment). */
+static int title_writable(const char* s, size_t* len_out) {
+  size_t n = strlen(s);
+  if (len_out) *len_out = n;
+  if (n == 0) return 1;
+  if (isspace((unsigned char)s[0]) || isspace((unsigned char)s[n - 1])) return 0;
+  for (size_t i = 0; i < n; ++i) {
+    unsigned char c = (unsigned char)s[i];
+    if (c < 0x20 || c == 0x7f) return 0;
+    if (c == ';' && i > 0 && isspace((unsigned char)s[i - 1])) return 0;
+  }
+  return 1;
+}
+
+static ulStatus apply_title(Parser* ps, const char* value) {
+  size_t n = 0;
+  if (!title_writable(value, &n)) {
+    return fail_at(ps, UL_ERR_RANGE,
+                   "scene.title = %s: must be printable text without a blank before ';'", value);
+  }
+  if (n >= sizeof ps->sc->title) {
+    return fail_at(ps, UL_ERR_RANGE, "scene.title: longer than %d characters",
+                   (int)sizeof ps->sc->title - 1);
+  }
+  memcpy(ps->sc->title, value, n + 1);
+  return UL_OK;
+}
+
+/* List of doubles separated by commas and/or blanks. append: an indented continuation
+ * line adds to the values given so far. */
+static ulStatus apply_list(Parser* ps, int key, const char* value, int append) {
+  const KeyDef* kd = &kKeys[key];
+  const char* sec = kSections[kd->section];
+  ulsScene* sc = ps->sc;
+  double* dst = NULL;
+  int* count = NULL;
+  switch (key) {
+    case K_STIFFNESS: dst = sc->params.stiffness; count = &sc->src.n_stiffness; break;
+    case K_DAMPING: dst = sc->params.damping; count = &sc->src.n_damping; break;
+    case K_THETA: case K_THETA_DEG: dst = sc->params.init_theta; count = &sc->src.n_theta; break;
+    default: return fail_at(ps, UL_ERR_ARG, "%s.%s: internal error (not a list)", sec, kd->name);
+  }
+  if (!append) *count = 0;
+
+  const char* s = value;
+  int item = 0;
+  for (;;) {
+    while (*s == ' ' || *s == '\t') ++s;
+    /* one item: up to the next comma or blank */
+    const char* b = s;
+    while (*s && *s != ',' && *s != ' ' && *s != '\t') ++s;
+    size_t n = (size_t)(s - b);
+    while (*s == ' ' || *s == '\t') ++s;
+    if (n == 0) {
+      if (*s == '\0' && item > 0) break; /* trailing blanks after the last item */
+      return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: empty list item", sec, kd->name, value);
+    }
+    ++item;
+    char buf[64];
+    if (n >= sizeof buf) {
+      return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: item %d is not a number", sec, kd->name,
+                     value, item);
+    }
+    memcpy(buf, b, n);
+    buf[n] = '\0';
+    double v = 0;
+    int rc = parse_double(buf, &v);
+    if (rc == 1) {
+      return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: item %d (%s) is not a number%s", sec,
+                     kd->name, value, item, buf, comment_hint(buf));
+    }
+    if (rc == 2) {
+      return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: item %d (%s) must be a finite number", sec,
+                     kd->name, value, item, buf);
+    }
+    if (!rule_ok(kd, v)) {
+      return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: item %d (%s) %s", sec, kd->name, value, item,
+                     buf, kd->rule_text);
+    }
+    if (*count >= UL_MAX_JOINTS) {
+      return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: more than %d values (at most one per joint)",
+                     sec, kd->name, value, UL_MAX_JOINTS);
+    }
+    dst[(*count)++] = kd->scale * v;
+    if (*s == ',') {
+      ++s;
+      while (*s == ' ' || *s == '\t') ++s;
+      if (*s == '\0') {
+        return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: empty list item after the last ','", sec,
+                       kd->name, value);
+      }
+    } else if (*s == '\0') {
+      break;
+    }
+  }
+  return UL_OK;
+}
+
+/* [expect] / [tolerance] metric = number. */
+static ulStatus apply_entry(Parser* ps, int section, const char* name, const char* value, int cont) {
+  const char* sec = kSections[section];
+  int for_tol = (section == S_TOLERANCE);
+  char list[512];
+  if (cont) {
+    return fail_at(ps, UL_ERR_PARSE,
+                   "%s.%s: this line is indented, so INI reads it as a continuation of %s.%s; "
+                   "remove the indentation",
+                   sec, name, sec, name);
+  }
+  int m = metric_id(name);
+  if (m < 0 || (!for_tol && !kMetrics[m].in_expect)) {
+    metric_list(for_tol, list, sizeof list);
+    if (m >= 0) {
+      return fail_at(ps, UL_ERR_PARSE,
+                     "%s.%s = %s: %s compares two runs, so it belongs in [tolerance] only "
+                     "(expect metrics: %s)",
+                     sec, name, value, name, list);
+    }
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: unknown metric (%s metrics: %s)", sec, name,
+                   value, sec, list);
+  }
+  if (*value == '\0') {
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: empty value (a number is required)", sec, name);
+  }
+  double v = 0;
+  int rc = parse_double(value, &v);
+  if (rc == 1) {
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: not a number%s", sec, name, value,
+                   comment_hint(value));
+  }
+  if (rc == 2) {
+    return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: must be a finite number", sec, name, value);
+  }
+  if (for_tol && !(v > 0)) {
+    return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: a relative tolerance must be > 0", sec, name,
+                   value);
+  }
+  ulsEntry* entries = for_tol ? ps->sc->tolerance : ps->sc->expect;
+  int* n = for_tol ? &ps->sc->n_tolerance : &ps->sc->n_expect;
+  int line = is_set_override(ps) ? 0 : ps->line;
+  for (int i = 0; i < *n; ++i) {
+    if (strcmp(entries[i].name, name) != 0) continue;
+    if ((entries[i].line > 0) == (line > 0)) {
+      if (line == 0) return fail_at(ps, UL_ERR_PARSE, "%s.%s: given twice with --set", sec, name);
+      return fail_at(ps, UL_ERR_PARSE, "%s.%s: duplicate key (first set at line %d)", sec, name,
+                     entries[i].line);
+    }
+    entries[i].value = v;
+    entries[i].line = line;
+    return UL_OK;
+  }
+  if (*n >= ULS_MAX_ENTRIES) {
+    return fail_at(ps, UL_ERR_RANGE, "%s.%s: more than %d entries in [%s]", sec, name,
+                   ULS_MAX_ENTRIES, sec);
+  }
+  ulsEntry* e = &entries[(*n)++];
+  memset(e, 0, sizeof *e);
+  snprintf(e->name, sizeof e->name, "%s", name);
+  e->value = v;
+  e->line = line;
+  return UL_OK;
+}
+
+/* One key = value of the file (or of --set). cont: the line is an indented continuation. */
+static ulStatus apply(Parser* ps, const char* section, const char* name, const char* value,
+                      int cont) {
+  char list[512];
+  int sec = section_id(section);
+  if (sec < 0) {
+    if (*section == '\0') {
+      return fail_at(ps, UL_ERR_PARSE, "%s = %s: key outside any [section]", name, value);
+    }
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown section [%s] (sections: " SECTION_LIST ")",
+                   section, name, section);
+  }
+  if (sec == S_EXPECT || sec == S_TOLERANCE) return apply_entry(ps, sec, name, value, cont);
+
+  int key = key_id(sec, name);
+  if (key < 0) {
+    section_keys(sec, list, sizeof list);
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)", section, name,
+                   section, list);
+  }
+  const KeyDef* kd = &kKeys[key];
+  if (cont) {
+    if (kd->type != KT_LIST) {
+      return fail_at(ps, UL_ERR_PARSE,
+                     "%s.%s: this line is indented, so INI reads it as a continuation of %s.%s "
+                     "(only lists continue on indented lines); remove the indentation",
+                     section, name, section, name);
+    }
+    return apply_list(ps, key, value, 1);
+  }
+  if (*value == '\0') {
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: empty value (%s)", section, name,
+                   kd->type == KT_STRING ? "remove the key for no title" : kd->rule_text);
+  }
+  ulStatus st = claim_key(ps, key);
+  if (st != UL_OK) return st;
+  switch (kd->type) {
+    case KT_STRING: return apply_title(ps, value);
+    case KT_NUMBER: return apply_number(ps, key, value);
+    case KT_INT: return apply_integer(ps, key, value);
+    case KT_LIST: return apply_list(ps, key, value, 0);
+    case KT_ENUM: return apply_enum(ps, key, value);
+  }
+  return fail_at(ps, UL_ERR_ARG, "%s.%s: internal error (key type)", section, name);
+}
+
+/* ---- libinih callbacks -------------------------------------------------------------- */
+
+static int next_char(Parser* ps) {
+  if (ps->f) return getc(ps->f);
+  if (ps->text[ps->pos] == '\0') return EOF;
+  return (unsigned char)ps->text[ps->pos++];
+}
+
+/* Looks at a raw line the way libinih will, so that syntax errors get precise
+ * messages and indented continuation lines are known to the handler. */
+static void classify_line(Parser* ps, const char* raw) {
+  const char* s = raw;
+  if (ps->line == 1 && (unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB &&
+      (unsigned char)s[2] == 0xBF) {
+    s += 3; /* UTF-8 byte order mark: libinih skips it */
+  }
+  int indented = isspace((unsigned char)*s) != 0;
+  while (isspace((unsigned char)*s)) ++s;
+  if (*s == '\0' || *s == ';' || *s == '#') {
+    ps->kind = L_COMMENT;
+    return;
+  }
+  /* libinih: an indented line after a key continues that key's value */
+  if (indented && ps->key_in_section) {
+    ps->kind = L_CONTINUATION;
+    if (*s == '[') {
+      fail_at(ps, UL_ERR_PARSE,
+              "indented section header: INI reads an indented line after a key as a "
+              "continuation of that key; start '[' in the first column");
+    }
+    return;
+  }
+  if (*s == '[') {
+    ps->kind = L_SECTION;
+    const char* close = strchr(s, ']');
+    if (!close) {
+      fail_at(ps, UL_ERR_PARSE, "section header without closing ']'");
+      return;
+    }
+    char name[64];
+    size_t n = (size_t)(close - s - 1);
+    if (n >= sizeof name) n = sizeof name - 1;
+    memcpy(name, s + 1, n);
+    name[n] = '\0';
+    const char* rest = close + 1;
+    while (isspace((unsigned char)*rest)) ++rest;
+    if (*rest != '\0' && *rest != ';' && *rest != '#') {
+      fail_at(ps, UL_ERR_PARSE, "unexpected text after [%s]", name);
+      return;
+    }
+    if (section_id(name) < 0) {
+      fail_at(ps, UL_ERR_PARSE, "unknown section [%s] (sections: " SECTION_LIST ")", name);
+      return;
+    }
+    ps->in_section = 1;
+    ps->key_in_section = 0;
+    return;
+  }
+  ps->kind = L_KEY;
+  /* libinih: the name ends at the first '=' or ':' (before an inline " ;" comment) */
+  const char* sep = NULL;
+  for (const char* c = s; *c; ++c) {
+    if (*c == '=' || *c == ':') {
+      sep = c;
+      break;
+    }
+    if (*c == ';' && c > s && isspace((unsigned char)c[-1])) break;
+  }
+  if (!sep) {
+    char shown[64];
+    snprintf(shown, sizeof shown, "%s", s);
+    size_t m = strlen(shown);
+    while (m > 0 && isspace((unsigned char)shown[m - 1])) shown[--m] = '\0';
+    fail_at(ps, UL_ERR_PARSE, "'%s': expected 'key = value', a [section] header or a comment",
+            shown);
+    return;
+  }
+  if (!ps->in_section) {
+    char key[64];
+    size_t n = (size_t)(sep - s);
+    if (n >= sizeof key) n = sizeof key - 1;
+    memcpy(key, s, n);
+    key[n] = '\0';
+    while (n > 0 && isspace((unsigned char)key[n - 1])) key[--n] = '\0';
+    fail_at(ps, UL_ERR_PARSE, "%s: key outside any [section]", key);
+    return;
+  }
+  ps->key_in_section = 1;
+}
+
+/* ini_reader: one line per call (like fgets), counting lines; stops feeding
+ * libinih after the first error. */
+static char* read_line(char* str, int num, void* stream) {
+  Parser* ps = (Parser*)stream;
+  if (ps->stop || num < 2) return NULL;
+  size_t cap = (size_t)num - 1, n = 0;
+  int got = 0, too_long = 0, nul = 0;
+  for (;;) {
+    int c = next_char(ps);
+    if (c == EOF) break;
+    got = 1;
+    if (c == '\0') nul = 1;
+    if (c == '\n') {
+      if (n < cap) str[n++] = '\n';
+      break;
+    }
+    if (n < cap) {
+      str[n++] = (char)c;
+    } else {
+      too_long = 1; /* keep reading to the end of the line, then fail */
+    }
+  }
+  if (!got) return NULL;
+  str[n] = '\0';
+  ps->line++;
+  if (nul) {
+    fail_at(ps, UL_ERR_PARSE, "NUL byte in the line (not a text file?)");
+    return NULL;
+  }
+  if (too_long) {
+    fail_at(ps, UL_ERR_PARSE, "line longer than %d characters (continue lists on indented lines)",
+            num - 3);
+    return NULL;
+  }
+  classify_line(ps, str);
+  return ps->stop ? NULL : str;
+}
+
+static int on_key(void* user, const char* section, const char* name, const char* value) {
+  Parser* ps = (Parser*)user;
+  if (ps->status != UL_OK) return 0;
+  return apply(ps, section, name, value ? value : "", ps->kind == L_CONTINUATION) == UL_OK;
+}
+
+static ulStatus parse(Parser* ps) {
+  int rc = ini_parse_stream(read_line, ps, on_key, ps);
+  if (ps->status != UL_OK) return ps->status;
+  if (ps->f && ferror(ps->f)) {
+    return fail_msg(UL_ERR_IO, ps->err, ps->err_sz, "%s: read error: %s", ps->name,
+                    strerror(errno));
+  }
+  if (rc == -2) return fail_msg(UL_ERR_NOMEM, ps->err, ps->err_sz, "%s: out of memory", ps->name);
+  if (rc != 0) {
+    /* libinih found an error the line classifier did not (should not happen) */
+    ps->line = rc;
+    return fail_at(ps, UL_ERR_PARSE, "syntax error");
+  }
+  return UL_OK;
+}
+
+/* ---- public: loading ---------------------------------------------------------------- */
+
+void uls_scene_default(ulsScene* out) {
+  if (!out) return;
+  memset(out, 0, sizeof *out);
+  out->params = ul_params_default();
+  out->bullet_dt = 0.0;
+  out->bullet_friction = ULS_BULLET_APPLIED;
+}
+
+static ulStatus load_common(Parser* ps, const char* name, ulsScene* out) {
+  uls_scene_default(out);
+  snprintf(out->path, sizeof out->path, "%s", name);
+  ps->sc = out;
+  ps->name = name;
+  return parse(ps);
+}
+
+ulStatus uls_scene_read(FILE* f, const char* name, ulsScene* out, char* err, size_t err_sz) {
+  if (!f || !out) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_read: NULL argument");
+  Parser ps;
+  memset(&ps, 0, sizeof ps);
+  ps.f = f;
+  ps.err = err;
+  ps.err_sz = err_sz;
+  return load_common(&ps, name ? name : "<stream>", out);
+}
+
+ulStatus uls_scene_parse_string(const char* text, const char* name, ulsScene* out, char* err,
+                                size_t err_sz) {
+  if (!text || !out) {
+    return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_parse_string: NULL argument");
+  }
+  Parser ps;
+  memset(&ps, 0, sizeof ps);
+  ps.text = text;
+  ps.err = err;
+  ps.err_sz = err_sz;
+  return load_common(&ps, name ? name : "<string>", out);
+}
+
+ulStatus uls_scene_load(const char* path, ulsScene* out, char* err, size_t err_sz) {
+  if (!out) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_load: out is NULL");
+  if (!path) {
+    uls_scene_default(out);
+    return UL_OK;
+  }
+  FILE* f = fopen(path, "r");
+  if (!f) {
+    int e = errno;
+    uls_scene_default(out);
+    return fail_msg(UL_ERR_IO, err, err_sz, "%s: cannot open: %s", path, strerror(e));
+  }
+  ulStatus st = uls_scene_read(f, path, out, err, err_sz);
+  fclose(f);
+  return st;
+}
+
+/* ---- public: --set ---------------------------------------------------------------- */
+
+static void trim_copy(char* dst, size_t dst_sz, const char* b, const char* e) {
+  while (b < e && isspace((unsigned char)*b)) ++b;
+  while (e > b && isspace((unsigned char)e[-1])) --e;
+  size_t n = (size_t)(e - b);
+  if (n >= dst_sz) n = dst_sz - 1;
+  memcpy(dst, b, n);
+  dst[n] = '\0';
+}
+
+ulStatus uls_scene_set(ulsScene* sc, const char* assignment, char* err, size_t err_sz) {
+  if (!sc || !assignment) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_set: NULL argument");
+  Parser ps;
+  memset(&ps, 0, sizeof ps);
+  ps.sc = sc;
+  ps.name = NULL; /* messages say "--set" */
+  ps.line = ULS_LINE_SET;
+  ps.err = err;
+  ps.err_sz = err_sz;
+
+  const char* eq = strchr(assignment, '=');
+  const char* dot = strchr(assignment, '.');
+  if (!eq || !dot || dot > eq) {
+    return fail_at(&ps, UL_ERR_PARSE, "'%s': expected section.key=value (e.g. body.length=0.5)",
+                   assignment);
+  }
+  char section[64], name[64], value[1024];
+  trim_copy(section, sizeof section, assignment, dot);
+  trim_copy(name, sizeof name, dot + 1, eq);
+  size_t vlen = strlen(eq + 1);
+  if (vlen >= sizeof value) {
+    return fail_at(&ps, UL_ERR_PARSE, "%s.%s: value longer than %d characters", section, name,
+                   (int)sizeof value - 1);
+  }
+  trim_copy(value, sizeof value, eq + 1, eq + 1 + vlen);
+  if (section_id(section) < 0) {
+    return fail_at(&ps, UL_ERR_PARSE,
+                   "'%s': unknown section [%s] (sections: " SECTION_LIST ")", assignment, section);
+  }
+  return apply(&ps, section, name, value, 0);
+}
+
+/* ---- public: cross-key rules and validation --------------------------------------------- */
+
+/* Where a key was set, for finish messages: "file:line: ", "--set: " or "file: ". */
+static void key_place(const ulsScene* sc, int key, char* out, size_t out_sz) {
+  int line = sc->src.line[key];
+  /* a group member (amplitude_deg for amplitude) may have set the quantity */
+  if (line == 0 && kKeys[key].group != G_NONE) {
+    for (int k = 0; k < K_COUNT; ++k) {
+      if (kKeys[k].group == kKeys[key].group && sc->src.line[k] != 0) line = sc->src.line[k];
+    }
+  }
+  if (line > 0) {
+    snprintf(out, out_sz, "%s:%d: ", sc->path, line);
+  } else if (line == ULS_LINE_SET) {
+    snprintf(out, out_sz, "--set: ");
+  } else if (sc->path[0]) {
+    snprintf(out, out_sz, "%s: ", sc->path);
+  } else {
+    out[0] = '\0';
+  }
+}
+
+static void links_place(const ulsScene* sc, char* out, size_t out_sz) {
+  int line = sc->src.line[K_LINKS];
+  if (line > 0) {
+    snprintf(out, out_sz, " (line %d)", line);
+  } else if (line == ULS_LINE_SET) {
+    snprintf(out, out_sz, " (--set)");
+  } else {
+    snprintf(out, out_sz, " (default)");
+  }
+}
+
+/* A joint list: 1 value -> every joint; N-1 values -> one per joint; else an error. */
+static ulStatus resolve_joint_list(const ulsScene* sc, int key, double* values, int given,
+                                   int allow_one, char* err, size_t err_sz) {
+  int nj = sc->params.nlink - 1;
+  if (given == 0 || given == nj) return UL_OK;
+  if (given == 1 && allow_one) {
+    for (int j = 1; j < UL_MAX_JOINTS; ++j) values[j] = values[0];
+    return UL_OK;
+  }
+  char place[600], lp[32];
+  key_place(sc, key, place, sizeof place);
+  links_place(sc, lp, sizeof lp);
+  const KeyDef* kd = &kKeys[key];
+  if (allow_one) {
+    return fail_msg(UL_ERR_RANGE, err, err_sz,
+                    "%s%s.%s: %d values given, but body.links = %d%s needs 1 (all joints) or "
+                    "%d (one per joint)",
+                    place, kSections[kd->section], kd->name, given, sc->params.nlink, lp, nj);
+  }
+  return fail_msg(UL_ERR_RANGE, err, err_sz,
+                  "%s%s.%s: %d values given, but body.links = %d%s needs exactly %d "
+                  "(links 1..N-1, relative to the heading)",
+                  place, kSections[kd->section], kd->name, given, sc->params.nlink, lp, nj);
+}
+
+ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
+  if (!sc) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_finish: sc is NULL");
+  ulParams* p = &sc->params;
+  char place[600];
+  ulStatus st;
+
+  /* lists against the final body.links (which may come after them in the file) */
+  st = resolve_joint_list(sc, K_STIFFNESS, p->stiffness, sc->src.n_stiffness, 1, err, err_sz);
+  if (st != UL_OK) return st;
+  st = resolve_joint_list(sc, K_DAMPING, p->damping, sc->src.n_damping, 1, err, err_sz);
+  if (st != UL_OK) return st;
+  int theta_key = sc->src.line[K_THETA_DEG] != 0 ? K_THETA_DEG : K_THETA;
+  st = resolve_joint_list(sc, theta_key, p->init_theta, sc->src.n_theta, 0, err, err_sz);
+  if (st != UL_OK) return st;
+
+  /* measuring window */
+  if (!(p->t_end > p->t_start)) {
+    int key = sc->src.line[K_END] != 0 ? K_END : K_START;
+    key_place(sc, key, place, sizeof place);
+    return fail_msg(UL_ERR_RANGE, err, err_sz, "%srun.end = %.10g: must be > run.start = %.10g s",
+                    place, p->t_end, p->t_start);
+  }
+
+  /* the Bullet twin's contact treatment replaces dry friction; viscous has none */
+  if (sc->bullet_friction == ULS_BULLET_CONTACT && p->env == UL_ENV_VISCOUS) {
+    key_place(sc, K_BULLET_FRICTION, place, sizeof place);
+    return fail_msg(UL_ERR_RANGE, err, err_sz,
+                    "%sbullet.friction = contact: needs dry friction (environment.kind = dry or "
+                    "hybrid, not viscous)",
+                    place);
+  }
+
+  /* everything else: the core's rules; the message names "section.key" first */
+  char msg[512];
+  st = ul_params_validate(p, msg, sizeof msg);
+  if (st != UL_OK) {
+    char token[64];
+    size_t n = 0;
+    while (n + 1 < sizeof token && (islower((unsigned char)msg[n]) || isdigit((unsigned char)msg[n]) ||
+                                    msg[n] == '_' || msg[n] == '.')) {
+      token[n] = msg[n];
+      ++n;
+    }
+    token[n] = '\0';
+    int key = -1;
+    const char* dot = strchr(token, '.');
+    if (dot) {
+      char sec[32];
+      size_t m = (size_t)(dot - token);
+      if (m < sizeof sec) {
+        memcpy(sec, token, m);
+        sec[m] = '\0';
+        int s = section_id(sec);
+        if (s >= 0) key = key_id(s, dot + 1);
+      }
+    }
+    if (key >= 0) {
+      key_place(sc, key, place, sizeof place);
+    } else if (sc->path[0]) {
+      snprintf(place, sizeof place, "%s: ", sc->path);
+    } else {
+      place[0] = '\0';
+    }
+    return fail_msg(st, err, err_sz, "%s%s", place, msg);
+  }
+  return UL_OK;
+}
+
+/* ---- public: lookups ------------------------------------------------------------------- */
+
+static const ulsEntry* find_entry(const ulsEntry* e, int n, const char* name) {
+  if (!name) return NULL;
+  for (int i = 0; i < n; ++i) {
+    if (strcmp(e[i].name, name) == 0) return &e[i];
+  }
+  return NULL;
+}
+
+const ulsEntry* uls_scene_expect(const ulsScene* sc, const char* name) {
+  return sc ? find_entry(sc->expect, sc->n_expect, name) : NULL;
+}
+
+const ulsEntry* uls_scene_tolerance(const ulsScene* sc, const char* name) {
+  return sc ? find_entry(sc->tolerance, sc->n_tolerance, name) : NULL;
+}
+
+int uls_scene_key_line(const ulsScene* sc, const char* key) {
+  if (!sc || !key) return 0;
+  const char* dot = strchr(key, '.');
+  if (!dot) return 0;
+  for (int k = 0; k < K_COUNT; ++k) {
+    const char* sec = kSections[kKeys[k].section];
+    size_t m = strlen(sec);
+    if ((size_t)(dot - key) == m && strncmp(key, sec, m) == 0 && strcmp(dot + 1, kKeys[k].name) == 0) {
+      return sc->src.line[k];
+    }
+  }
+  return 0;
+}
+
+int uls_metric_known(const char* name, int for_tolerance) {
+  if (!name) return 0;
+  int m = metric_id(name);
+  return m >= 0 && (for_tolerance || kMetrics[m].in_expect);
+}
+
+const char* uls_bullet_friction_name(ulsBulletFriction f) {
+  return (f >= 0 && f < ULS_BULLET_FRICTION_COUNT) ? kBulletFrictionNames[f] : "?";
+}
+
+/* ---- public: writing ------------------------------------------------------------------- */
+
+/* "key = v1, v2, ..." with at most 4 values per line; further lines are indented
+ * continuations (libinih's multi-line values), so no line exceeds libinih's limit. */
+static void write_list(FILE* f, const char* key, const double* v, int n) {
+  fprintf(f, "%s = ", key);
+  for (int i = 0; i < n; ++i) {
+    if (i > 0) fputs(i % 4 == 0 ? "\n    " : ", ", f);
+    fprintf(f, "%.17g", v[i]);
+  }
+  fputc('\n', f);
+}
+
+static void write_joint_list(FILE* f, const char* key, const double* v, int nj) {
+  int uniform = 1;
+  for (int j = 1; j < nj; ++j) {
+    if (memcmp(&v[j], &v[0], sizeof v[0]) != 0) uniform = 0;
+  }
+  write_list(f, key, v, uniform ? 1 : nj);
+}
+
+ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
+  if (!sc || !f) return UL_ERR_ARG;
+  if (!title_writable(sc->title, NULL)) return UL_ERR_ARG;
+  const ulParams* p = &sc->params;
+  int nj = p->nlink - 1;
+  if (nj < 1 || nj > UL_MAX_JOINTS) return UL_ERR_ARG;
+
+  fputs("; undulab scene, all keys explicit (uls_scene_write); loads back to the same scene\n", f);
+  if (sc->path[0]) {
+    fputs("; source: ", f);
+    for (const char* c = sc->path; *c; ++c) fputc((unsigned char)*c < 0x20 ? '?' : *c, f);
+    fputc('\n', f);
+  }
+  if (sc->title[0]) fprintf(f, "\n[scene]\ntitle = %s\n", sc->title);
+
+  fprintf(f, "\n[body]\nlinks = %d\nlength = %.17g\nmass = %.17g\n", p->nlink, p->length, p->mass);
+  write_joint_list(f, "stiffness", p->stiffness, nj);
+  write_joint_list(f, "damping", p->damping, nj);
+
+  fprintf(f,
+          "\n[environment]\nkind = %s\nmu_t = %.17g\nmu_n = %.17g\nc_t = %.17g\nc_n = %.17g\n"
+          "gravity = %.17g\nfriction_eps = %.17g\n",
+          ul_env_name(p->env), p->mu_t, p->mu_n, p->c_t, p->c_n, p->gravity, p->friction_eps);
+
+  fprintf(f, "\n[gait]\namplitude = %.17g\nomega = %.17g\nphase = %.17g\n", p->amplitude, p->omega,
+          p->phase);
+
+  fputs("\n[initial]\n", f);
+  write_list(f, "theta", p->init_theta, nj);
+
+  fprintf(f,
+          "\n[run]\nstart = %.17g\nend = %.17g\nprotocol = %s\nintegrator = %s\nrtol = %.17g\n"
+          "atol = %.17g\nsample_dt = %.17g\nmax_steps = %ld\nperiodic_tol = %.17g\n"
+          "periodic_cycles = %d\nmax_cycles = %d\n",
+          p->t_start, p->t_end, ul_protocol_name(p->protocol), ul_integrator_name(p->integrator),
+          p->rtol, p->atol, p->sample_dt, p->max_steps, p->periodic_tol, p->periodic_cycles,
+          p->max_cycles);
+
+  if (sc->n_expect > 0) {
+    fputs("\n[expect]\n", f);
+    for (int i = 0; i < sc->n_expect; ++i) {
+      fprintf(f, "%s = %.17g\n", sc->expect[i].name, sc->expect[i].value);
+    }
+  }
+  if (sc->n_tolerance > 0) {
+    fputs("\n[tolerance]\n", f);
+    for (int i = 0; i < sc->n_tolerance; ++i) {
+      fprintf(f, "%s = %.17g\n", sc->tolerance[i].name, sc->tolerance[i].value);
+    }
+  }
+
+  fputs("\n[bullet]\n", f);
+  if (sc->bullet_dt > 0) fprintf(f, "dt = %.17g\n", sc->bullet_dt);
+  fprintf(f, "friction = %s\n", uls_bullet_friction_name(sc->bullet_friction));
+
+  if (fflush(f) != 0 || ferror(f)) return UL_ERR_IO;
+  return UL_OK;
+}

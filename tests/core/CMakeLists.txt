@@ -1,0 +1,4 @@
+add_executable(test_core test_core.c)
+target_link_libraries(test_core PRIVATE ul_core ul_test_support m)
+add_test(NAME core COMMAND test_core)
+set_tests_properties(core PROPERTIES LABELS core TIMEOUT 300)
