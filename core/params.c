@@ -41,7 +41,7 @@ ulParams ul_params_default(void) {
   /* Run: window protocol from rest (README.md, "Measuring window"). */
   p.protocol = UL_PROTOCOL_WINDOW;
   p.t_start = 0.0;
-  p.t_end = 10.0;
+  p.t_end = 20.0; /* s: [0, 20] s from rest reproduces section 3.1 (README, "Measuring window") */
   p.periodic_tol = 1e-4;
   p.periodic_cycles = 4;
   p.max_cycles = 400;

@@ -24,11 +24,16 @@ static ulStatus missing(char* err, size_t err_sz) {
 ulbOptions ulb_options_default(void) {
   ulbOptions o;
   memset(&o, 0, sizeof o);
-  o.dt = ULB_DT_DEFAULT;
+  o.dt = 0.0;
   o.friction = ULB_FRICTION_APPLIED;
   o.solver_iterations = 100;
   o.test_scale_mu_n = 1.0;
   return o;
+}
+
+double ulb_dt_default(const ulParams* p) {
+  (void)p;
+  return ULB_DT_DEFAULT;
 }
 
 const char* ulb_friction_name(ulbFriction f) {

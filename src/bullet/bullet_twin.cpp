@@ -146,6 +146,22 @@ class LinkFriction : public btMultiBodyConstraint {
   std::vector<double> jac_[2];
 };
 
+/* The drive: Bullet's joint motor, placed in the island of the body's colliders.
+ * (Bullet 3.24's motor takes the island of its own link's collider; in contact mode
+ * the driven joint belongs to a massless frame without one, and a constraint in no
+ * island never reaches the solver.) */
+class DriveMotor : public btMultiBodyJointMotor {
+ public:
+  DriveMotor(btMultiBody* body, int link) : btMultiBodyJointMotor(body, link, 0.0, kHuge) {}
+  int getIslandIdA() const override {
+    for (int i = 0; i < m_bodyA->getNumLinks(); ++i) {
+      if (m_bodyA->getLink(i).m_collider) return m_bodyA->getLink(i).m_collider->getIslandTag();
+    }
+    return -1;
+  }
+  int getIslandIdB() const override { return getIslandIdA(); }
+};
+
 /* ---- what to build ----------------------------------------------------------------- */
 
 struct Spec {
@@ -169,10 +185,21 @@ struct ulbWorld {
   bool apply_env = true; /* pf contributes forces */
   ulbOptions o{};
   bool contact = false;
-  Spec s;
+  Spec s;                /* SI */
   double inertia = 0;    /* m l^2 / 12, kg m^2 */
   double mu_t = 0, mu_n = 0; /* contact rows' coefficients */
-  double period = 1;
+  double period = 1;     /* s */
+
+  /* Bullet works in body units: length L, mass M, time 1/omega. Bullet 3.24's
+     articulated-body algorithm sets 1/D = 0 for a joint whose articulated inertia D is
+     below SIMD_EPSILON (2.2e-16), and a C. elegans link (m l^2 ~ 2e-16 kg m^2) would
+     freeze in SI; contact thresholds (0.02 m breaking distance) are absolute lengths
+     too. In body units every quantity Bullet sees is of order 1. Everything outside
+     Bullet (params, forces from ul_link_force, the ledger, samples) stays SI. */
+  struct Units {
+    double len = 1, mass = 1, time = 1;       /* m, kg, s */
+    double vel = 1, force = 1, energy = 1;    /* m/s, N, J (= N m, torque) */
+  } un;
 
   /* Bullet objects: infrastructure first, bodies next; the destructor takes them out
      of the world and deletes them in reverse order. */
@@ -186,19 +213,19 @@ struct ulbWorld {
   std::unique_ptr<btRigidBody> ground;
   std::unique_ptr<btMultiBody> mb;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
-  std::unique_ptr<btMultiBodyJointMotor> motor;
+  std::unique_ptr<DriveMotor> motor;
   std::vector<std::unique_ptr<LinkFriction>> rows;
 
-  /* state and ledger */
-  double t = 0;
+  /* state and ledger (SI) */
+  double t = 0;          /* s */
   long steps = 0;
   double work = 0, diss_f = 0, diss_d = 0, push_work = 0; /* J */
-  double u0 = 0, e_scale = 0;
-  double track_err = 0, h_min = 0, h_max = 0;
-  double load_min = 1, load_max = 1;  /* fraction of m g */
-  double jac_check = 0;  /* largest |Q.qd - sum F.v| / scale seen (test hook) */
-  std::vector<double> load; /* normal load per chain link from the last step, N */
-  btVector3 push{0, 0, 0};  /* probe only: constant force on the root link centre, N */
+  double u0 = 0, e_scale = 0;                             /* J */
+  double track_err = 0, h_min = 0, h_max = 0;             /* rad, s, s */
+  double load_min = 1, load_max = 1;  /* normal load / weight, extremes after the first cycle */
+  double jac_check = 0;  /* largest |Q.qd - sum F.v| / sum |F.v| seen (test hook) */
+  std::vector<double> load; /* normal load per chain link from the last step, body units */
+  btVector3 push{0, 0, 0};  /* probe only: constant force on the root link centre, body units */
 
   /* scratch, sized once */
   mutable std::vector<btVector3> omega, vel;
@@ -242,17 +269,17 @@ struct ulbWorld {
 
 namespace {
 
-/* Characteristic energy of one cycle (the same scale core uses for its checks). */
+/* Characteristic energy of one cycle (the same scale core uses for its checks), J. */
 double energy_scale(const ulParams& p, int n) {
   const double v = p.length * p.omega * p.amplitude;
   double f_scale = 0.0, k_max = 0.0;
   if (p.env != UL_ENV_VISCOUS) f_scale += p.mu_n * p.mass * p.gravity;
-  if (p.env != UL_ENV_DRY) f_scale += p.c_n * p.length * v;
+  if (p.env != UL_ENV_DRY) f_scale += p.c_n * p.length * std::fabs(v);
   for (int j = 0; j < n - 1; ++j) k_max = std::fmax(k_max, std::fmax(p.stiffness[j], p.damping[j] * p.omega));
   return f_scale * p.length * std::fabs(p.amplitude) + k_max * p.amplitude * p.amplitude + p.mass * v * v;
 }
 
-/* Absolute angles from Bullet's joint positions (native order). */
+/* Absolute angles from Bullet's joint positions (native order), rad. */
 void angles(const ulbWorld* w, double* th) {
   const int n = w->s.n;
   double a = w->mb->getJointPos(w->yaw_link(0));
@@ -263,17 +290,18 @@ void angles(const ulbWorld* w, double* th) {
   }
 }
 
-/* Kinetic energy from Bullet's link velocities plus the joints' elastic energy, J. */
+/* Kinetic energy from Bullet's link masses, inertias and velocities plus the joints'
+ * elastic energy, J. */
 void energy_parts(const ulbWorld* w, double* kinetic, double* elastic) {
   btMultiBody* mb = w->mb.get();
   mb->compTreeLinkVelocities(w->omega.data(), w->vel.data());
   double tk = 0.0;
   for (int k = 0; k < w->s.n; ++k) {
     const int L = w->mass_link(k);
-    const btVector3& v = w->vel[L + 1];
-    const btVector3& om = w->omega[L + 1];
+    const btVector3& v = w->vel[static_cast<size_t>(L) + 1];
+    const btVector3& om = w->omega[static_cast<size_t>(L) + 1];
     const btVector3& in = mb->getLinkInertia(L);
-    tk += 0.5 * w->s.m * v.length2() +
+    tk += 0.5 * mb->getLinkMass(L) * v.length2() +
           0.5 * (in.x() * om.x() * om.x() + in.y() * om.y() * om.y() + in.z() * om.z() * om.z());
   }
   double ve = 0.0;
@@ -281,7 +309,7 @@ void energy_parts(const ulbWorld* w, double* kinetic, double* elastic) {
     const double q = mb->getJointPos(w->yaw_link(k));
     ve += 0.5 * w->p.stiffness[w->native_joint(k)] * q * q;
   }
-  *kinetic = tk;
+  *kinetic = tk * w->un.energy;
   *elastic = ve;
 }
 
@@ -292,7 +320,7 @@ double energy(const ulbWorld* w) {
 }
 
 /* Sum of the contact solver's normal impulses on each chain link's sphere in the
- * last step, N s. */
+ * last step, body units. */
 void normal_impulses(const ulbWorld* w, std::vector<double>& out) {
   std::fill(out.begin(), out.end(), 0.0);
   btDispatcher* d = w->world->getDispatcher();
@@ -303,15 +331,38 @@ void normal_impulses(const ulbWorld* w, std::vector<double>& out) {
     if (!col || col->m_multiBody != w->mb.get()) continue;
     const int k = (col->m_link - 3) / 2;
     if (k < 0 || k >= w->s.n || w->mass_link(k) != col->m_link) continue;
-    for (int c = 0; c < man->getNumContacts(); ++c) out[static_cast<size_t>(k)] += man->getContactPoint(c).getAppliedImpulse();
+    for (int c = 0; c < man->getNumContacts(); ++c) {
+      out[static_cast<size_t>(k)] += man->getContactPoint(c).getAppliedImpulse();
+    }
   }
+}
+
+/* The default step: ULB_DT_DEFAULT, capped at 0.5 / w_fast for bodies whose explicit
+ * joint springs, joint dampers or viscous drag are fast (semi-implicit Euler is stable
+ * to dt w < 2; the cap keeps a factor 4). w_fast = max_j sqrt(k_j / J) + b_j / J + c_n l / m
+ * with J = m l^2 / 12 the smallest link inertia. Dry friction is not in w_fast: its
+ * regularised sgn chatters at coarse steps but stays bounded (the dt study shows the
+ * metrics converging through it). */
+double default_dt(const ulParams& p) {
+  const int n = p.nlink;
+  const double l = p.length / n, m = p.mass / n, jc = m * l * l / 12.0;
+  double w_fast = 0.0;
+  for (int j = 0; j < n - 1; ++j) {
+    w_fast = std::fmax(w_fast, std::sqrt(p.stiffness[j] / jc) + p.damping[j] / jc);
+  }
+  if (p.env != UL_ENV_DRY) w_fast += p.c_n * l / m;
+  const double period = 2.0 * UL_PI / p.omega;
+  double dt = ULB_DT_DEFAULT;
+  if (w_fast > 0.0) dt = std::fmin(dt, 0.5 / w_fast);
+  return std::fmin(dt, period / 16.0);
 }
 
 ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t err_sz) {
   const double period = 2.0 * UL_PI / p.omega;
-  if (!(std::isfinite(o.dt) && o.dt > 0.0 && o.dt <= period / 16.0)) {
+  if (!(std::isfinite(o.dt) && o.dt >= 0.0 && o.dt <= period / 16.0)) {
     return fail(UL_ERR_RANGE, err, err_sz,
-                "bullet.dt must be in (0, period/16 = %g] s (got %g)", period / 16.0, o.dt);
+                "bullet.dt must be 0 (default) or in (0, period/16 = %g] s (got %g)", period / 16.0,
+                o.dt);
   }
   if (o.friction < 0 || o.friction >= ULB_FRICTION_COUNT) {
     return fail(UL_ERR_RANGE, err, err_sz, "bullet.friction must be applied or contact");
@@ -332,9 +383,10 @@ ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t
   return UL_OK;
 }
 
-/* Builds the Bullet side of w from w->s (w->p, w->o, w->contact already set). */
+/* Builds the Bullet side of w from w->s (w->p, w->o, w->contact, w->un already set). */
 void build(ulbWorld* w) {
   const Spec& s = w->s;
+  const auto& un = w->un;
   const int n = s.n;
   w->config.reset(new btDefaultCollisionConfiguration());
   w->dispatcher.reset(new btCollisionDispatcher(w->config.get()));
@@ -343,20 +395,24 @@ void build(ulbWorld* w) {
   w->world.reset(new btMultiBodyDynamicsWorld(w->dispatcher.get(), w->broadphase.get(),
                                               w->solver.get(), w->config.get()));
   btMultiBodyDynamicsWorld* world = w->world.get();
-  world->setGravity(w->contact ? btVector3(0, 0, -w->p.gravity) : btVector3(0, 0, 0));
+  const double g = w->p.gravity * un.time * un.time / un.len;
+  world->setGravity(w->contact ? btVector3(0, 0, -g) : btVector3(0, 0, 0));
   /* Islands stay split (Bullet's default): in 3.24 the unsplit path hands the multibody
      solver the count of typed constraints instead of multibody constraints, which drops
      the drive motor and the Coulomb rows. Every link therefore has a collider, so that
      the body forms an island that carries its multibody constraints to the solver. */
   btContactSolverInfo& si = world->getSolverInfo();
   si.m_numIterations = w->o.solver_iterations;
-  si.m_leastSquaresResidualThreshold = 0;
+  /* The iterations stop early once the squared velocity corrections of a sweep fall
+     below (1e-9 L omega)^2 (L omega = 1 in body units): far below what any metric sees. */
+  si.m_leastSquaresResidualThreshold = 1e-18;
 
   /* Links: x and y carriers (massless), then the chain. Inertia in each link's frame
      (x along the link, z up): m l^2/12 in the plane, a slender rod's about its axis. */
-  const double r = kSphereFraction * s.l;
+  const double l = s.l / un.len, m = s.m / un.mass, jz = w->inertia / (un.mass * un.len * un.len);
+  const double r = kSphereFraction * l;
   const double z0 = w->contact ? r : 0.0;
-  const btVector3 in_link(0.5 * s.m * r * r, w->inertia, w->inertia);
+  const btVector3 in_link(0.5 * m * r * r, jz, jz);
   const btVector3 zero(0, 0, 0);
   const btQuaternion id = btQuaternion::getIdentity();
   const int nl = 2 + (w->contact ? 2 : 1) * n;
@@ -368,19 +424,19 @@ void build(ulbWorld* w) {
   mb->setupPrismatic(1, 0.0, zero, 0, id, btVector3(0, 1, 0), zero, zero, true);
   for (int k = 0; k < n; ++k) {
     const int parent = (k == 0) ? 1 : w->yaw_link(k - 1);
-    const btVector3 at_parent = (k == 0) ? zero : btVector3(-0.5 * s.l, 0, 0);
-    const btVector3 to_com = (k == 0) ? btVector3(0.5 * s.l, 0, 0) : btVector3(-0.5 * s.l, 0, 0);
+    const btVector3 at_parent = (k == 0) ? zero : btVector3(-0.5 * l, 0, 0);
+    const btVector3 to_com = (k == 0) ? btVector3(0.5 * l, 0, 0) : btVector3(-0.5 * l, 0, 0);
     if (w->contact) {
       mb->setupRevolute(w->yaw_link(k), 0.0, zero, parent, id, btVector3(0, 0, 1), at_parent, to_com, true);
-      mb->setupPrismatic(w->mass_link(k), s.m, in_link, w->yaw_link(k), id, btVector3(0, 0, 1), zero,
+      mb->setupPrismatic(w->mass_link(k), m, in_link, w->yaw_link(k), id, btVector3(0, 0, 1), zero,
                          zero, true);
     } else {
-      mb->setupRevolute(w->yaw_link(k), s.m, in_link, parent, id, btVector3(0, 0, 1), at_parent,
-                        to_com, true);
+      mb->setupRevolute(w->yaw_link(k), m, in_link, parent, id, btVector3(0, 0, 1), at_parent, to_com,
+                        true);
     }
   }
   mb->finalizeMultiDof();
-  mb->setLinearDamping(0.0);  /* Bullet's default 0.04 would dissipate unseen energy */
+  mb->setLinearDamping(0.0); /* Bullet's default 0.04 would dissipate energy the ledger misses */
   mb->setAngularDamping(0.0);
   mb->setMaxCoordinateVelocity(kHuge);
   mb->setMaxAppliedImpulse(kHuge);
@@ -388,21 +444,21 @@ void build(ulbWorld* w) {
   mb->setCanSleep(false);
 
   /* Initial state. */
-  mb->setJointPos(0, s.pivot[0]);
-  mb->setJointPos(1, s.pivot[1]);
-  mb->setJointVel(0, s.v_pivot[0]);
-  mb->setJointVel(1, s.v_pivot[1]);
+  mb->setJointPos(0, s.pivot[0] / un.len);
+  mb->setJointPos(1, s.pivot[1] / un.len);
+  mb->setJointVel(0, s.v_pivot[0] / un.vel);
+  mb->setJointVel(1, s.v_pivot[1] / un.vel);
   mb->setJointPos(w->yaw_link(0), s.theta[n - 1]);
-  mb->setJointVel(w->yaw_link(0), s.w_root);
+  mb->setJointVel(w->yaw_link(0), s.w_root * un.time);
   for (int k = 1; k < n; ++k) {
     mb->setJointPos(w->yaw_link(k), s.theta[n - 1 - k] - s.theta[n - k]);
-    mb->setJointVel(w->yaw_link(k), (k == 1) ? -s.w_root : 0.0);
+    mb->setJointVel(w->yaw_link(k), (k == 1) ? -s.w_root * un.time : 0.0);
   }
   world->addMultiBody(mb);
 
   /* A sphere at each link centre (applied mode: colliding with nothing, only to form
      the island); contact mode adds the ground plane and the Coulomb rows. */
-  w->load.assign(static_cast<size_t>(n), s.m * w->p.gravity);
+  w->load.assign(static_cast<size_t>(n), m * g);
   if (w->contact) {
     w->plane.reset(new btStaticPlaneShape(btVector3(0, 0, 1), 0));
     btRigidBody::btRigidBodyConstructionInfo ci(0.0, nullptr, w->plane.get(), zero);
@@ -434,7 +490,8 @@ void build(ulbWorld* w) {
   /* Drive: a position servo on the root joint that lands on the target at the end of
      the step: rhs velocity = kp erp (target - q) / dt + qd + kd (0 - qd) = (target - q) / dt. */
   if (s.driven) {
-    w->motor.reset(new btMultiBodyJointMotor(mb, w->yaw_link(0), 0.0, kHuge));
+    w->motor.reset(new DriveMotor(mb, w->yaw_link(0)));
+    w->motor->finalizeMultiDof(); /* allocates the impulse storage read by the ledger */
     w->motor->setErp(1.0);
     w->motor->setRhsClamp(SIMD_INFINITY);
     w->motor->setVelocityTarget(0.0, 1.0);
@@ -454,10 +511,12 @@ void build(ulbWorld* w) {
 
 /* Contact mode, before t = 0: one step with the body held still in the plane lets
  * the contact solver find each link's normal load; then the planar state is put
- * back exactly. The ledger and the clock do not see this step. */
+ * back exactly (the vertical sliders keep their settled state). The ledger and the
+ * clock do not see this step. */
 void settle(ulbWorld* w) {
   btMultiBody* mb = w->mb.get();
   const int nl = mb->getNumLinks();
+  const double h = w->o.dt / w->un.time;
   std::vector<double> q(static_cast<size_t>(nl)), qd(static_cast<size_t>(nl));
   for (int L = 0; L < nl; ++L) {
     q[static_cast<size_t>(L)] = mb->getJointPos(L);
@@ -469,12 +528,14 @@ void settle(ulbWorld* w) {
   for (auto& r : w->rows) r->set_bounds(0.0, 0.0);
   if (w->motor) w->motor->setPositionTarget(mb->getJointPos(w->yaw_link(0)), 1.0);
   mb->clearForcesAndTorques();
-  w->world->stepSimulation(w->o.dt, 0, w->o.dt);
+  w->world->stepSimulation(h, 0, h);
   normal_impulses(w, w->load);
-  for (double& f : w->load) f /= w->o.dt;
+  for (double& f : w->load) f /= h;
+  for (int k = 0; k < w->s.n; ++k) {
+    q[static_cast<size_t>(w->mass_link(k))] = mb->getJointPos(w->mass_link(k));
+    qd[static_cast<size_t>(w->mass_link(k))] = mb->getJointVel(w->mass_link(k));
+  }
   for (int L = 0; L < nl; ++L) {
-    const bool slider = w->contact && L >= 3 && (L - 3) % 2 == 0;
-    if (slider) continue; /* keep the settled vertical state */
     mb->setJointPos(L, q[static_cast<size_t>(L)]);
     mb->setJointVel(L, qd[static_cast<size_t>(L)]);
   }
@@ -482,7 +543,7 @@ void settle(ulbWorld* w) {
   mb->updateCollisionObjectWorldTransforms(w->scratch_q, w->scratch_o);
 }
 
-/* Finishes a world: options, derived constants, Bullet objects, initial ledger. */
+/* Finishes a world: options, units, derived constants, Bullet objects, initial ledger. */
 ulbWorld* make_world(const ulParams& p, const ulbOptions& o, const Spec& s, bool contact) {
   std::unique_ptr<ulbWorld> w(new ulbWorld());
   w->p = p;
@@ -491,6 +552,12 @@ ulbWorld* make_world(const ulParams& p, const ulbOptions& o, const Spec& s, bool
   w->s = s;
   w->inertia = s.m * s.l * s.l / 12.0;
   w->period = 2.0 * UL_PI / p.omega;
+  w->un.len = p.length;
+  w->un.mass = p.mass;
+  w->un.time = 1.0 / p.omega;
+  w->un.vel = w->un.len / w->un.time;
+  w->un.force = w->un.mass * w->un.len / (w->un.time * w->un.time);
+  w->un.energy = w->un.force * w->un.len;
   w->pf = p;
   w->pf.mu_n = p.mu_n * o.test_scale_mu_n;
   w->mu_t = p.mu_t;
@@ -536,92 +603,98 @@ ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, ulb
   if (!p) return fail(UL_ERR_ARG, err, err_sz, "params is NULL");
   ulStatus st;
   if (validate && (st = ul_params_validate(p, err, err_sz)) != UL_OK) return st;
-  const ulbOptions o = o_in ? *o_in : ulb_options_default();
+  ulbOptions o = o_in ? *o_in : ulb_options_default();
   if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
+  if (o.dt == 0.0) o.dt = default_dt(*p);
   *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT);
   return UL_OK;
 }
 
-/* One step of h seconds. */
-ulStatus step(ulbWorld* w, double h, char* err, size_t err_sz) {
+/* One step of h seconds. Forces are computed in SI and handed to Bullet in body
+ * units; the ledger adds every impulse times the midpoint generalised velocity. */
+ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
   btMultiBody* mb = w->mb.get();
   const Spec& s = w->s;
+  const auto& un = w->un;
   const int n = s.n;
+  const double h = h_si / un.time; /* body units */
   const size_t nd = static_cast<size_t>(w->ndof());
   const btScalar* v = mb->getVelocityVector();
   std::copy(v, v + nd, w->v0.begin());
-  mb->clearForcesAndTorques();
+  mb->clearForcesAndTorques(); /* never let forces pile up across steps */
 
   /* Environment forces from each link's Bullet velocity (link frame: x tangent,
      y normal), applied at the centre with the moment about it; their generalised
      force q_f (Bullet's Jacobian at this configuration) feeds the ledger. */
   std::fill(w->q_f.begin(), w->q_f.end(), 0.0);
-  if (w->apply_env || w->push.length2() > 0.0) {
+  const bool pushed = w->push.length2() > 0.0;
+  if (w->apply_env || pushed) {
     mb->compTreeLinkVelocities(w->omega.data(), w->vel.data());
-    double p_direct = 0.0, f_scale = 0.0;
+    double p_direct = 0.0, p_abs = 0.0;
     for (int k = 0; k < n; ++k) {
       const int L = w->mass_link(k);
-      btVector3 f(0, 0, 0), tq(0, 0, 0);
-      if (w->apply_env) {
-        const btVector3& vl = w->vel[L + 1];
-        double ft = 0.0, fn = 0.0, tau = 0.0;
-        ul_link_force(&w->pf, s.m, s.l, vl.x(), vl.y(), w->omega[L + 1].z(), &ft, &fn, &tau);
-        f = mb->localDirToWorld(L, btVector3(ft, fn, 0));
-        tq = btVector3(0, 0, tau);
-        p_direct += ft * vl.x() + fn * vl.y() + tau * w->omega[L + 1].z();
-        f_scale += std::fabs(ft * vl.x()) + std::fabs(fn * vl.y()) + std::fabs(tau * w->omega[L + 1].z());
-      }
-      if (k == 0 && w->push.length2() > 0.0) {
+      const btVector3 c = mb->localPosToWorld(L, btVector3(0, 0, 0));
+      if (k == 0 && pushed) {
         mb->addLinkForce(L, w->push);
-        const btVector3 c = mb->localPosToWorld(L, btVector3(0, 0, 0));
         mb->fillConstraintJacobianMultiDof(L, c, btVector3(0, 0, 0), w->push, w->q_push.data(),
                                            w->scratch_r, w->scratch_v, w->scratch_m);
       }
       if (!w->apply_env) continue;
+      const btVector3& vl = w->vel[static_cast<size_t>(L) + 1];
+      const double wz = w->omega[static_cast<size_t>(L) + 1].z();
+      double ft = 0.0, fn = 0.0, tau = 0.0;
+      ul_link_force(&w->pf, s.m, s.l, vl.x() * un.vel, vl.y() * un.vel, wz / un.time, &ft, &fn, &tau);
+      ft /= un.force;
+      fn /= un.force;
+      tau /= un.energy;
+      const btVector3 f = mb->localDirToWorld(L, btVector3(ft, fn, 0));
+      const btVector3 tq(0, 0, tau);
       mb->addLinkForce(L, f);
       mb->addLinkTorque(L, tq);
-      const btVector3 c = mb->localPosToWorld(L, btVector3(0, 0, 0));
       mb->fillConstraintJacobianMultiDof(L, c, tq, f, w->jac.data(), w->scratch_r, w->scratch_v,
                                          w->scratch_m);
       for (size_t i = 0; i < nd; ++i) w->q_f[i] += w->jac[i];
+      p_direct += ft * vl.x() + fn * vl.y() + tau * wz;
+      p_abs += std::fabs(ft * vl.x()) + std::fabs(fn * vl.y()) + std::fabs(tau * wz);
     }
-    if (w->apply_env) {
+    if (w->apply_env && p_abs > 0.0) {
       double p_jac = 0.0;
       for (size_t i = 0; i < nd; ++i) p_jac += w->q_f[i] * w->v0[i];
-      if (f_scale > 0.0) w->jac_check = std::fmax(w->jac_check, std::fabs(p_jac - p_direct) / f_scale);
+      w->jac_check = std::fmax(w->jac_check, std::fabs(p_jac - p_direct) / p_abs);
     }
   }
 
   /* Joint springs and dampers as joint torques. */
   for (int k = 1; k < n; ++k) {
     const int L = w->yaw_link(k), j = w->native_joint(k);
-    mb->addJointTorque(L, -w->p.stiffness[j] * mb->getJointPos(L) - w->p.damping[j] * mb->getJointVel(L));
+    const double tq = -w->p.stiffness[j] * mb->getJointPos(L) - w->p.damping[j] * mb->getJointVel(L) / un.time;
+    mb->addJointTorque(L, tq / un.energy);
   }
 
   /* Drive target at the end of the step; Coulomb row bounds from the last loads. */
   double target = 0.0;
   if (w->motor) {
-    ul_drive(&w->p, w->t + h, &target, nullptr, nullptr);
+    ul_drive(&w->p, w->t + h_si, &target, nullptr, nullptr);
     w->motor->setPositionTarget(target, 1.0);
     w->motor->setVelocityTarget(0.0, 1.0);
   }
-  for (int k = 0; k < static_cast<int>(w->rows.size()); ++k) {
-    const double nk = std::fmax(w->load[static_cast<size_t>(k)], 0.0);
-    w->rows[static_cast<size_t>(k)]->set_bounds(w->mu_t * nk * h, w->mu_n * nk * h);
+  for (size_t k = 0; k < w->rows.size(); ++k) {
+    const double nk = std::fmax(w->load[k], 0.0);
+    w->rows[k]->set_bounds(w->mu_t * nk * h, w->mu_n * nk * h);
   }
 
   w->world->stepSimulation(h, 0, h);
 
-  /* Ledger: every impulse of the step times the midpoint generalised velocity. */
+  /* Ledger (body units inside, J outside). */
   v = mb->getVelocityVector();
   for (size_t i = 0; i < nd; ++i) w->vm[i] = 0.5 * (w->v0[i] + v[i]);
   double p_env = 0.0;
   for (size_t i = 0; i < nd; ++i) p_env += w->q_f[i] * w->vm[i];
-  double d_env = -p_env * h;
-  if (w->push.length2() > 0.0) {
+  double d_env = -p_env * h; /* energy dissipated by the environment this step */
+  if (pushed) {
     double pw = 0.0;
     for (size_t i = 0; i < nd; ++i) pw += w->q_push[i] * w->vm[i];
-    w->push_work += h * pw;
+    w->push_work += h * pw * un.energy;
   }
   if (w->contact) {
     for (size_t k = 0; k < w->rows.size(); ++k) {
@@ -634,32 +707,35 @@ ulStatus step(ulbWorld* w, double h, char* err, size_t err_sz) {
     }
     std::vector<double>& ln = w->load;
     normal_impulses(w, ln);
+    const double g = w->p.gravity * un.time * un.time / un.len;
     for (int k = 0; k < n; ++k) {
-      const double zd = w->vm[static_cast<size_t>(ulbWorld::dof(w->mass_link(k)))];
-      d_env -= ln[static_cast<size_t>(k)] * zd;        /* contact normal impulse */
-      d_env += s.m * w->p.gravity * h * zd;           /* gravity */
+      const int L = w->mass_link(k);
+      const double zd = w->vm[static_cast<size_t>(ulbWorld::dof(L))];
+      const double mk = mb->getLinkMass(L);
+      d_env -= ln[static_cast<size_t>(k)] * zd; /* contact normal impulse */
+      d_env += mk * g * h * zd;                  /* gravity */
       ln[static_cast<size_t>(k)] /= h;
-      const double frac = ln[static_cast<size_t>(k)] / (s.m * w->p.gravity);
-      if (w->t > w->period) { /* after the first cycle (contacts established) */
+      const double frac = ln[static_cast<size_t>(k)] / (mk * g);
+      if (w->t > w->period) { /* after the first cycle: contacts established */
         w->load_min = std::fmin(w->load_min, frac);
         w->load_max = std::fmax(w->load_max, frac);
       }
     }
   }
-  w->diss_f += d_env;
+  w->diss_f += d_env * un.energy;
   for (int k = 1; k < n; ++k) {
     const size_t i = static_cast<size_t>(ulbWorld::dof(w->yaw_link(k)));
-    w->diss_d += h * w->p.damping[w->native_joint(k)] * w->v0[i] * w->vm[i];
+    w->diss_d += h_si * w->p.damping[w->native_joint(k)] * (w->v0[i] / un.time) * (w->vm[i] / un.time);
   }
   if (w->motor) {
     const size_t i = static_cast<size_t>(ulbWorld::dof(w->yaw_link(0)));
-    w->work += w->motor->getAppliedImpulse(0) * w->vm[i];
+    w->work += w->motor->getAppliedImpulse(0) * w->vm[i] * un.energy;
     w->track_err = std::fmax(w->track_err, std::fabs(mb->getJointPos(w->yaw_link(0)) - target));
   }
-  w->t += h;
+  w->t += h_si;
   w->steps++;
-  w->h_min = (w->steps == 1) ? h : std::fmin(w->h_min, h);
-  w->h_max = std::fmax(w->h_max, h);
+  w->h_min = (w->steps == 1) ? h_si : std::fmin(w->h_min, h_si);
+  w->h_max = std::fmax(w->h_max, h_si);
 
   /* Blow-up detection. */
   for (size_t i = 0; i < nd; ++i) {
@@ -670,8 +746,8 @@ ulStatus step(ulbWorld* w, double h, char* err, size_t err_sz) {
   }
   for (int L = 0; L < mb->getNumLinks(); ++L) {
     if (!std::isfinite(mb->getJointPos(L))) {
-      return fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin: non-finite joint position (link %d) at t = %.9g s",
-                  L, w->t);
+      return fail(UL_ERR_NUMERIC, err, err_sz,
+                  "bullet twin: non-finite joint position (link %d) at t = %.9g s", L, w->t);
     }
   }
   const double u = energy(w);
@@ -683,7 +759,7 @@ ulStatus step(ulbWorld* w, double h, char* err, size_t err_sz) {
     return fail(UL_ERR_NUMERIC, err, err_sz,
                 "bullet twin: runaway energy at t = %.9g s: U = %.3g J (scale %.3g J); bullet.dt = %g s "
                 "is probably too large for this body",
-                w->t, u, w->e_scale, h);
+                w->t, u, w->e_scale, h_si);
   }
   const double gap = std::fabs(w->work + w->push_work - ed - (u - w->u0));
   const double scale = std::fabs(w->work) + std::fabs(ed) + std::fabs(u) + std::fabs(w->u0) + w->e_scale;
@@ -691,7 +767,7 @@ ulStatus step(ulbWorld* w, double h, char* err, size_t err_sz) {
     return fail(UL_ERR_NUMERIC, err, err_sz,
                 "bullet twin: energy balance lost at t = %.9g s: W - Ed - dU = %.3g J against a scale "
                 "of %.3g J (unstable step; bullet.dt = %g s)",
-                w->t, w->work + w->push_work - ed - (u - w->u0), scale, h);
+                w->t, w->work + w->push_work - ed - (u - w->u0), scale, h_si);
   }
   return UL_OK;
 }
@@ -736,13 +812,13 @@ void sample(const ulbWorld* w, ulSample* out) {
     cx += c.x();
     cy += c.y();
   }
-  out->com[0] = cx / n;
-  out->com[1] = cy / n;
+  out->com[0] = cx / n * w->un.len;
+  out->com[1] = cy / n * w->un.len;
   const int L1 = w->mass_link(n - 1); /* native link 1 */
   const btVector3 c1 = mb->localPosToWorld(L1, btVector3(0, 0, 0));
   const btVector3 t1 = mb->localDirToWorld(L1, btVector3(1, 0, 0));
-  out->u[0] = c1.x() - 0.5 * w->s.l * t1.x();
-  out->u[1] = c1.y() - 0.5 * w->s.l * t1.y();
+  out->u[0] = c1.x() * w->un.len - 0.5 * w->s.l * t1.x();
+  out->u[1] = c1.y() * w->un.len - 0.5 * w->s.l * t1.y();
   out->work = w->work;
   out->diss_friction = w->diss_f;
   out->diss_damping = w->diss_d;
@@ -904,11 +980,19 @@ extern "C" {
 ulbOptions ulb_options_default(void) {
   ulbOptions o;
   std::memset(&o, 0, sizeof o);
-  o.dt = ULB_DT_DEFAULT;
+  o.dt = 0.0;
   o.friction = ULB_FRICTION_APPLIED;
   o.solver_iterations = 100;
   o.test_scale_mu_n = 1.0;
   return o;
+}
+
+double ulb_dt_default(const ulParams* p) {
+  try {
+    return p ? default_dt(*p) : ULB_DT_DEFAULT;
+  } catch (...) {
+    return ULB_DT_DEFAULT;
+  }
 }
 
 const char* ulb_friction_name(ulbFriction f) {
@@ -1012,7 +1096,7 @@ void ulb_testing_link_frames(const ulbWorld* w, double (*centre)[3], double (*ta
     const btVector3 c = w->mb->localPosToWorld(L, btVector3(0, 0, 0));
     const btVector3 t = w->mb->localDirToWorld(L, btVector3(1, 0, 0));
     for (int d = 0; d < 3; ++d) {
-      if (centre) centre[i][d] = c[d];
+      if (centre) centre[i][d] = c[d] * w->un.len;
       if (tangent) tangent[i][d] = t[d];
     }
   }
@@ -1022,16 +1106,17 @@ void ulb_testing_state(const ulbWorld* w, double* q, double* qd) {
   const int n = w->s.n;
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS];
   angles(w, th);
-  double a = w->mb->getJointVel(w->yaw_link(0));
+  const double tu = w->un.time;
+  double a = w->mb->getJointVel(w->yaw_link(0)) / tu;
   thd[n - 1] = a;
   for (int k = 1; k < n; ++k) {
-    a += w->mb->getJointVel(w->yaw_link(k));
+    a += w->mb->getJointVel(w->yaw_link(k)) / tu;
     thd[n - 1 - k] = a;
   }
   /* P_0 = P_{N-1} - l sum_{i<N-1} t_i, velocity likewise. */
   const double l = w->s.l;
-  double x = w->mb->getJointPos(0), y = w->mb->getJointPos(1);
-  double vx = w->mb->getJointVel(0), vy = w->mb->getJointVel(1);
+  double x = w->mb->getJointPos(0) * w->un.len, y = w->mb->getJointPos(1) * w->un.len;
+  double vx = w->mb->getJointVel(0) * w->un.vel, vy = w->mb->getJointVel(1) * w->un.vel;
   for (int i = 0; i < n - 1; ++i) {
     x -= l * std::cos(th[i]);
     y -= l * std::sin(th[i]);
@@ -1056,9 +1141,10 @@ ulStatus ulb_testing_probe(const ulParams* p, const ulbOptions* o_in, double yaw
   if (!p || !v0 || !push || !out) return fail(UL_ERR_ARG, err, err_sz, "NULL argument");
   try {
     std::memset(out, 0, sizeof *out);
-    const ulbOptions o = o_in ? *o_in : ulb_options_default();
+    ulbOptions o = o_in ? *o_in : ulb_options_default();
     ulStatus st = check_options(*p, o, err, err_sz);
     if (st != UL_OK) return st;
+    if (o.dt == 0.0) o.dt = default_dt(*p);
     Spec s;
     s.n = 1;
     s.driven = false;
@@ -1071,7 +1157,7 @@ ulStatus ulb_testing_probe(const ulParams* p, const ulbOptions* o_in, double yaw
     s.v_pivot[1] = v0[1];
     s.w_root = 0.0;
     std::unique_ptr<ulbWorld> w(make_world(*p, o, s, o.friction == ULB_FRICTION_CONTACT));
-    w->push = btVector3(push[0], push[1], 0);
+    w->push = btVector3(push[0], push[1], 0) / w->un.force;
     w->e_scale = s.m * p->gravity * std::fmax(p->mu_n, p->mu_t) * s.l + s.m * (v0[0] * v0[0] + v0[1] * v0[1]) +
                  std::sqrt(push[0] * push[0] + push[1] * push[1]) * s.l;
     const double ke0 = energy(w.get());
@@ -1079,8 +1165,8 @@ ulStatus ulb_testing_probe(const ulParams* p, const ulbOptions* o_in, double yaw
     btMultiBody* mb = w->mb.get();
     const int L = w->mass_link(0);
     mb->compTreeLinkVelocities(w->omega.data(), w->vel.data());
-    const btVector3 v1 = mb->localDirToWorld(L, w->vel[L + 1]);
-    const btVector3 c1 = mb->localPosToWorld(L, btVector3(0, 0, 0));
+    const btVector3 v1 = mb->localDirToWorld(L, w->vel[static_cast<size_t>(L) + 1]) * w->un.vel;
+    const btVector3 c1 = mb->localPosToWorld(L, btVector3(0, 0, 0)) * w->un.len;
     out->v0[0] = v0[0];
     out->v0[1] = v0[1];
     out->v1[0] = v1.x();
@@ -1092,7 +1178,7 @@ ulStatus ulb_testing_probe(const ulParams* p, const ulbOptions* o_in, double yaw
     double th[1];
     angles(w.get(), th);
     out->yaw1 = th[0];
-    out->load = w->load[0];
+    out->load = w->load[0] * w->un.force;
     out->diss = w->diss_f;
     out->dke = energy(w.get()) - ke0;
     out->push_work = w->push_work;

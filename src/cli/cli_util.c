@@ -139,7 +139,7 @@ typedef struct JsonDoc {
 } JsonDoc;
 
 static const JsonDoc kJsonDoc[] = {
-    {"engine", "", "engine that ran: native"},
+    {"engine", "", "engine that ran (--engine)"},
     {"scene", "", "scene file, null for the built-in default"},
     {"title", "", "[scene] title"},
     {"env", "", "environment: dry, viscous or hybrid"},

@@ -84,8 +84,9 @@ static void usage(FILE* f) {
           "                      frames instead (to --frames DIR, or FILE_frames/)\n"
           "  --strobe FILE.png   one picture of --poses postures at evenly spaced times over\n"
           "                      the window, coloured from pale blue (early) to orange (late),\n"
-          "                      with a fixed camera; without --from/--to the window is the\n"
-          "                      last two drive cycles of the run\n"
+          "                      with a fixed camera; the strobe's window ends at the end of\n"
+          "                      the window and starts at --from, or without --from two\n"
+          "                      drive cycles earlier\n"
           "\n"
           "options:\n"
           "  --set section.key=value  override one scene key (repeatable), as for 'run'\n"
@@ -96,12 +97,14 @@ static void usage(FILE* f) {
           "  --fps N             frames per second of simulated time, 1..240 (default 30);\n"
           "                      the run is sampled every 1/N s and every sample in the\n"
           "                      window is one frame, so the video plays in real time\n"
-          "  --from T0, --to T1  window to draw, s (default: the whole run, 0 to run.end).\n"
-          "                      With --to the run is made to end at T1 (window protocol)\n"
+          "  --from T0, --to T1  window to draw, s (default: the whole run, 0 to run.end);\n"
+          "                      T0 = T1 draws one frame. With --to the run is made to end\n"
+          "                      at T1 (window protocol)\n"
           "  --camera C          follow (default): centred on the centre of mass averaged over\n"
           "                      one drive cycle, fixed scale; fixed: fits the whole window\n"
           "  --poses N           postures in the strobe, 2..256 (default 12)\n"
-          "  --trail S           draw the last S seconds of the trails (default: the window)\n"
+          "  --trail S           trails over the last S seconds of the run, also from before\n"
+          "                      --from (default: from the start of the window)\n"
           "  --threads N         PNG encoder threads, 1..64 (default: %d, the cores online)\n"
           "  --quiet             no progress on stderr (shown on a terminal after 1 s, or\n"
           "                      a line every 10 s when stderr is not a terminal)\n"
@@ -279,8 +282,8 @@ static int parse_args(int argc, char** argv, Opts* o) {
     }
 #undef VALUE
   }
-  if (o->have_from && o->have_to && !(o->to > o->from)) {
-    ul_cli_error(CMD, "--to (%g s) must be later than --from (%g s)", o->to, o->from);
+  if (o->have_from && o->have_to && o->to < o->from) {
+    ul_cli_error(CMD, "--to (%g s) must not be earlier than --from (%g s)", o->to, o->from);
     return UL_EXIT_USAGE;
   }
   if (!o->bench && !o->frames_dir && !o->video && !o->strobe) {
@@ -482,6 +485,7 @@ typedef struct Render {
   int nbodies;
   ulrStyle style;
   double t0, t1;          /* window, s (sample times) */
+  double trail_from;      /* trails start here: t0, or the run's start with --trail */
   size_t i0, i1;          /* its samples in bodies[0] */
   int width, height, fps;
   int camera_fixed;
@@ -607,7 +611,8 @@ static int render_sequence(const Render* r, const char* frames_dir, const char* 
     double t = r->bodies[0].traj->samples[i].t;
     ulrView v;
     view_at(r, t, &v);
-    st = ulr_draw_frame(ctx, &v, &r->style, r->bodies, r->nbodies, r->t0, t, err, sizeof err);
+    st = ulr_draw_frame(ctx, &v, &r->style, r->bodies, r->nbodies, r->trail_from, t, err,
+                        sizeof err);
     if (st == UL_OK && !im.data) st = ulr_image_init(&im, r->width, r->height);
     if (st == UL_OK) st = ulr_context_read(ctx, &im, err, sizeof err);
     if (st == UL_OK && video) st = ulr_video_write(video, &im, err, sizeof err);
@@ -781,6 +786,7 @@ static int bench(const Opts* o) {
   r.i1 = run.traj.count - 1;
   r.t0 = run.traj.samples[0].t;
   r.t1 = run.traj.samples[r.i1].t;
+  r.trail_from = r.t0;
 
   char tmpl[] = "/tmp/undulab-render-bench-XXXXXX";
   const char* tmpdir = mkdtemp(tmpl);
@@ -964,6 +970,13 @@ int ul_cmd_render(int argc, char** argv) {
   int need_frames = frames_dir || video;
   int nruns = setup_runs(&o, &sc, runs, need_frames ? 1.0 / o.fps : 0.0);
   if (nruns < 0) return UL_EXIT_USAGE;
+  if (o.have_from && runs[0].params.protocol == UL_PROTOCOL_WINDOW &&
+      o.from > runs[0].params.t_end) { /* known before running */
+    ul_cli_error(CMD, "--from %g s is after the end of the run (%g s)", o.from,
+                 runs[0].params.t_end);
+    code = UL_EXIT_USAGE;
+    goto done;
+  }
   code = run_engines(runs, nruns, o.quiet);
   if (code != UL_EXIT_OK) goto done;
 
@@ -980,7 +993,7 @@ int ul_cmd_render(int argc, char** argv) {
   double t_end = tr->samples[tr->count - 1].t;
   double from = o.have_from ? o.from : 0.0;
   double to = o.have_to ? fmin(o.to, t_end) : t_end;
-  if (from > t_end) {
+  if (from > t_end + 1e-9 * fmax(1.0, t_end)) { /* sample times are k / fps, rounded */
     ul_cli_error(CMD, "--from %g s is after the end of the run (%g s)", from, t_end);
     code = UL_EXIT_USAGE;
     goto done;
@@ -992,15 +1005,16 @@ int ul_cmd_render(int argc, char** argv) {
   if (tr->samples[r.i1].t > to + 1e-9 && r.i1 > r.i0) r.i1--;
   r.t0 = tr->samples[r.i0].t;
   r.t1 = tr->samples[r.i1].t;
+  r.trail_from = (o.trail > 0.0) ? tr->samples[0].t : r.t0;
   r.width = o.width;
   r.height = o.height;
   r.fps = o.fps;
   r.camera_fixed = o.camera_fixed;
   ulr_view_fit(r.width, r.height, r.bodies, r.nbodies, r.t0, r.t1, 0.06, &r.fixed_view);
 
-  /* strobe window: --from/--to, else the last two drive cycles */
+  /* strobe window: from --from (default: two drive cycles before the end) to the end */
   double s0 = r.t0, s1 = r.t1;
-  if (!o.have_from && !o.have_to) {
+  if (!o.have_from) {
     double period = 2.0 * UL_PI / sc.params.omega;
     s0 = fmax(r.t0, r.t1 - 2.0 * period);
   }
@@ -1040,8 +1054,8 @@ int ul_cmd_render(int argc, char** argv) {
   if (code != UL_EXIT_OK) goto done;
 
   if (frames_dir) {
-    printf("wrote %ld frames (%dx%d, t = %.4g..%.4g s at %d fps) to %s/\n", nframes, r.width,
-           r.height, r.t0, r.t1, r.fps, frames_dir);
+    printf("wrote %ld frame%s (%dx%d, t = %.4g..%.4g s at %d fps) to %s/\n", nframes,
+           nframes == 1 ? "" : "s", r.width, r.height, r.t0, r.t1, r.fps, frames_dir);
   }
   if (video) {
     printf("wrote %s (%ld frames, %.2f s at %d fps, %dx%d H.264)\n", video, nframes,

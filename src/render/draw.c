@@ -425,24 +425,27 @@ static void draw_body(ulrContext* c, const ulrView* v, const ulrStyle* st, const
   }
 }
 
-/* A second body overlaid translucently (each pixel blended once through the
- * stencil buffer), with its centre line and joints drawn crisply on top. */
+/* A second body overlaid: translucent (each pixel blended once through the
+ * stencil buffer) if fill, with its centre line and joints drawn crisply on top
+ * (thicker when there is no fill). */
 static void draw_ghost(ulrContext* c, const ulrView* v, const ulrStyle* st, const ulParams* p,
-                       const ulSample* s, Rgba k) {
+                       const ulSample* s, Rgba k, int fill) {
   double px[UL_MAX_LINKS + 1][2];
   body_px(v, p, s, px);
   double r = body_radius_px(v, st, p);
   int n = p->nlink;
-  flush(c);
-  glClear(GL_STENCIL_BUFFER_BIT);
-  glEnable(GL_STENCIL_TEST);
-  glStencilFunc(GL_EQUAL, 0, 0xff);
-  glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-  silhouette(c, px, n, r, k, 0);
-  flush(c);
-  glDisable(GL_STENCIL_TEST);
+  if (fill) {
+    flush(c);
+    glClear(GL_STENCIL_BUFFER_BIT);
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_EQUAL, 0, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+    silhouette(c, px, n, r, k, 0);
+    flush(c);
+    glDisable(GL_STENCIL_TEST);
+  }
   Rgba line = with_alpha(scaled(k, 0.7f), 1.0f);
-  polyline(c, (const double(*)[2])px, (size_t)n + 1, fmax(1.0, 0.18 * r), line);
+  polyline(c, (const double(*)[2])px, (size_t)n + 1, fmax(1.0, (fill ? 0.18 : 0.4) * r), line);
   if (st->joints) {
     for (int i = 1; i < n; ++i) {
       disc(c, px[i][0], px[i][1], fmax(1.0, 0.3 * r), line, 1);
@@ -521,29 +524,45 @@ static void draw_scale_bar(ulrContext* c, const ulrView* v, double grid) {
   text(c, x + pad, bar_row + 3.0 * sc + 3.0 * sc, sc, glabel, kInk);
 }
 
-/* Lines of text in a panel at the top left. */
-static void draw_text_block(ulrContext* c, const char* const* lines, int nlines) {
+/* Lines of text in a panel at the top left; lines too long for the image (or for
+ * `reserve` pixels kept free on the right, for the legend) end in "...". */
+static void draw_text_block(ulrContext* c, const char* const* lines, int nlines, double reserve) {
   int sc = font_scale(c->height);
   double m = 8.0 * sc, pad = 4.0 * sc, lh = (ULR_GLYPH_H + 3) * sc;
+  int max_chars = (int)((c->width - reserve - 2.0 * m - 2.0 * pad) / (ULR_GLYPH_ADVANCE * sc));
+  char fit[4][256];
   double w = 0.0;
   int shown = 0;
-  for (int i = 0; i < nlines; ++i) {
-    if (lines[i] && lines[i][0]) {
-      w = fmax(w, ulr_font_text_cells(lines[i]) * (double)sc);
-      shown++;
+  for (int i = 0; i < nlines && shown < 4; ++i) {
+    if (!lines[i] || !lines[i][0] || max_chars < 4) {
+      continue;
     }
+    snprintf(fit[shown], sizeof fit[shown], "%s", lines[i]);
+    if ((int)strlen(fit[shown]) > max_chars) {
+      int cut = max_chars - 3 < (int)sizeof fit[shown] - 4 ? max_chars - 3 : (int)sizeof fit[shown] - 4;
+      memcpy(fit[shown] + cut, "...", 4);
+    }
+    w = fmax(w, ulr_font_text_cells(fit[shown]) * (double)sc);
+    shown++;
   }
   if (!shown) {
     return;
   }
   panel(c, m, m, w + 2.0 * pad, shown * lh - 3.0 * sc + 2.0 * pad);
-  double row = m + pad;
-  for (int i = 0; i < nlines; ++i) {
-    if (lines[i] && lines[i][0]) {
-      text(c, m + pad, row, sc, lines[i], kInk);
-      row += lh;
-    }
+  for (int i = 0; i < shown; ++i) {
+    text(c, m + pad, m + pad + i * lh, sc, fit[i], kInk);
   }
+}
+
+/* Width of the legend panel (draw_legend), pixels. */
+static double legend_width(const ulrContext* c, const ulrBody* bodies, int n) {
+  int sc = font_scale(c->height);
+  double w = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const char* l = bodies[i].label ? bodies[i].label : "";
+    w = fmax(w, (ulr_font_text_cells(l) + ULR_GLYPH_H + 3) * (double)sc);
+  }
+  return w + 8.0 * sc + 16.0 * sc; /* panel padding and margins */
 }
 
 /* Legend at the top right: a colour swatch and the label of each body. */
@@ -683,7 +702,7 @@ ulStatus ulr_draw_frame(ulrContext* c, const ulrView* v, const ulrStyle* st,
   draw_body(c, v, st, bodies[0].params, s0, cols[0], 1.0);
   if (nbodies == 2) {
     const ulSample* s1 = &bodies[1].traj->samples[ulr_sample_index(bodies[1].traj, t)];
-    draw_ghost(c, v, st, bodies[1].params, s1, cols[1]);
+    draw_ghost(c, v, st, bodies[1].params, s1, cols[1], 1);
   }
   for (int b = 0; b < nbodies && st->com_trail; ++b) {
     const ulTrajectory* tr = bodies[b].traj;
@@ -701,8 +720,9 @@ ulStatus ulr_draw_frame(ulrContext* c, const ulrView* v, const ulrStyle* st,
     snprintf(tl, sizeof tl, "t = %.2f s", s0->t);
   }
   const char* lines[2] = {st->caption, tl};
-  draw_text_block(c, lines, 2);
-  if (st->legend && nbodies == 2) {
+  int legend = st->legend && nbodies == 2;
+  draw_text_block(c, lines, 2, legend ? legend_width(c, bodies, nbodies) : 0.0);
+  if (legend) {
     draw_legend(c, bodies, cols, nbodies);
   }
   return finish(c, err, err_sz);
@@ -748,7 +768,7 @@ ulStatus ulr_draw_strobe(ulrContext* c, const ulrView* v, const ulrStyle* st,
     for (int i = 0; i < nposes; ++i) {
       double ti = ulr_strobe_time(tr0, t0, t1, i, nposes);
       draw_ghost(c, v, st, bodies[1].params, &tr1->samples[ulr_sample_index(tr1, ti)],
-                 rgba(st->ghost, 0.6f * st->ghost_alpha));
+                 rgba(st->ghost, 1.0f), 0);
     }
   }
 
@@ -763,7 +783,8 @@ ulStatus ulr_draw_strobe(ulrContext* c, const ulrView* v, const ulrStyle* st,
     draw_strobe_key(c, nposes, ta, tb);
   }
   const char* lines[2] = {st->caption, tl};
-  draw_text_block(c, lines, 2);
+  draw_text_block(c, lines, 2,
+                  (st->legend && nbodies == 2) ? legend_width(c, bodies, nbodies) : 0.0);
   if (st->legend && nbodies == 2) {
     /* the first body's swatch shows its latest posture colour */
     float late[3];

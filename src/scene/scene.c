@@ -600,10 +600,7 @@ static ulStatus apply_list(Parser* ps, int key, const char* value, int append) {
     if (*s == ',') {
       ++s;
       while (*s == ' ' || *s == '\t') ++s;
-      if (*s == '\0') {
-        return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: empty list item after the last ','", sec,
-                       kd->name, value);
-      }
+      if (*s == '\0') break; /* a trailing comma ends a line that an indented line may continue */
     } else if (*s == '\0') {
       break;
     }
@@ -843,7 +840,7 @@ static char* read_line(char* str, int num, void* stream) {
   }
   if (too_long) {
     fail_at(ps, UL_ERR_PARSE, "line longer than %d characters (continue lists on indented lines)",
-            num - 3);
+            num - 1);
     return NULL;
   }
   classify_line(ps, str);
@@ -853,7 +850,20 @@ static char* read_line(char* str, int num, void* stream) {
 static int on_key(void* user, const char* section, const char* name, const char* value) {
   Parser* ps = (Parser*)user;
   if (ps->status != UL_OK) return 0;
-  return apply(ps, section, name, value ? value : "", ps->kind == L_CONTINUATION) == UL_OK;
+  if (!value) value = "";
+  if (ps->kind != L_CONTINUATION) return apply(ps, section, name, value, 0) == UL_OK;
+  /* libinih 55 keeps inline " ;" comments on continuation lines: strip them here */
+  char buf[512];
+  snprintf(buf, sizeof buf, "%s", value);
+  for (char* c = buf; *c; ++c) {
+    if (*c == ';' && c > buf && isspace((unsigned char)c[-1])) {
+      *c = '\0';
+      break;
+    }
+  }
+  size_t n = strlen(buf);
+  while (n > 0 && isspace((unsigned char)buf[n - 1])) buf[--n] = '\0';
+  return apply(ps, section, name, buf, 1) == UL_OK;
 }
 
 static ulStatus parse(Parser* ps) {
@@ -1143,13 +1153,23 @@ const char* uls_bullet_friction_name(ulsBulletFriction f) {
 
 /* ---- public: writing ------------------------------------------------------------------- */
 
+/* Shortest %.{15,16,17}g text that strtod reads back to exactly v. */
+static const char* num(char buf[32], double v) {
+  for (int prec = 15; prec <= 17; ++prec) {
+    snprintf(buf, 32, "%.*g", prec, v);
+    if (strtod(buf, NULL) == v) break;
+  }
+  return buf;
+}
+
 /* "key = v1, v2, ..." with at most 4 values per line; further lines are indented
  * continuations (libinih's multi-line values), so no line exceeds libinih's limit. */
 static void write_list(FILE* f, const char* key, const double* v, int n) {
+  char b[32];
   fprintf(f, "%s = ", key);
   for (int i = 0; i < n; ++i) {
     if (i > 0) fputs(i % 4 == 0 ? "\n    " : ", ", f);
-    fprintf(f, "%.17g", v[i]);
+    fputs(num(b, v[i]), f);
   }
   fputc('\n', f);
 }
@@ -1168,53 +1188,53 @@ ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
   const ulParams* p = &sc->params;
   int nj = p->nlink - 1;
   if (nj < 1 || nj > UL_MAX_JOINTS) return UL_ERR_ARG;
+  char a[32], b[32], c[32], d[32];
 
   fputs("; undulab scene, all keys explicit (uls_scene_write); loads back to the same scene\n", f);
   if (sc->path[0]) {
     fputs("; source: ", f);
-    for (const char* c = sc->path; *c; ++c) fputc((unsigned char)*c < 0x20 ? '?' : *c, f);
+    for (const char* ch = sc->path; *ch; ++ch) fputc((unsigned char)*ch < 0x20 ? '?' : *ch, f);
     fputc('\n', f);
   }
   if (sc->title[0]) fprintf(f, "\n[scene]\ntitle = %s\n", sc->title);
 
-  fprintf(f, "\n[body]\nlinks = %d\nlength = %.17g\nmass = %.17g\n", p->nlink, p->length, p->mass);
+  fprintf(f, "\n[body]\nlinks = %d\nlength = %s\nmass = %s\n", p->nlink, num(a, p->length),
+          num(b, p->mass));
   write_joint_list(f, "stiffness", p->stiffness, nj);
   write_joint_list(f, "damping", p->damping, nj);
 
-  fprintf(f,
-          "\n[environment]\nkind = %s\nmu_t = %.17g\nmu_n = %.17g\nc_t = %.17g\nc_n = %.17g\n"
-          "gravity = %.17g\nfriction_eps = %.17g\n",
-          ul_env_name(p->env), p->mu_t, p->mu_n, p->c_t, p->c_n, p->gravity, p->friction_eps);
+  fprintf(f, "\n[environment]\nkind = %s\nmu_t = %s\nmu_n = %s\nc_t = %s\nc_n = %s\n",
+          ul_env_name(p->env), num(a, p->mu_t), num(b, p->mu_n), num(c, p->c_t), num(d, p->c_n));
+  fprintf(f, "gravity = %s\nfriction_eps = %s\n", num(a, p->gravity), num(b, p->friction_eps));
 
-  fprintf(f, "\n[gait]\namplitude = %.17g\nomega = %.17g\nphase = %.17g\n", p->amplitude, p->omega,
-          p->phase);
+  fprintf(f, "\n[gait]\namplitude = %s\nomega = %s\nphase = %s\n", num(a, p->amplitude),
+          num(b, p->omega), num(c, p->phase));
 
   fputs("\n[initial]\n", f);
   write_list(f, "theta", p->init_theta, nj);
 
-  fprintf(f,
-          "\n[run]\nstart = %.17g\nend = %.17g\nprotocol = %s\nintegrator = %s\nrtol = %.17g\n"
-          "atol = %.17g\nsample_dt = %.17g\nmax_steps = %ld\nperiodic_tol = %.17g\n"
-          "periodic_cycles = %d\nmax_cycles = %d\n",
-          p->t_start, p->t_end, ul_protocol_name(p->protocol), ul_integrator_name(p->integrator),
-          p->rtol, p->atol, p->sample_dt, p->max_steps, p->periodic_tol, p->periodic_cycles,
-          p->max_cycles);
+  fprintf(f, "\n[run]\nstart = %s\nend = %s\nprotocol = %s\nintegrator = %s\n", num(a, p->t_start),
+          num(b, p->t_end), ul_protocol_name(p->protocol), ul_integrator_name(p->integrator));
+  fprintf(f, "rtol = %s\natol = %s\nsample_dt = %s\nmax_steps = %ld\n", num(a, p->rtol),
+          num(b, p->atol), num(c, p->sample_dt), p->max_steps);
+  fprintf(f, "periodic_tol = %s\nperiodic_cycles = %d\nmax_cycles = %d\n", num(a, p->periodic_tol),
+          p->periodic_cycles, p->max_cycles);
 
   if (sc->n_expect > 0) {
     fputs("\n[expect]\n", f);
     for (int i = 0; i < sc->n_expect; ++i) {
-      fprintf(f, "%s = %.17g\n", sc->expect[i].name, sc->expect[i].value);
+      fprintf(f, "%s = %s\n", sc->expect[i].name, num(a, sc->expect[i].value));
     }
   }
   if (sc->n_tolerance > 0) {
     fputs("\n[tolerance]\n", f);
     for (int i = 0; i < sc->n_tolerance; ++i) {
-      fprintf(f, "%s = %.17g\n", sc->tolerance[i].name, sc->tolerance[i].value);
+      fprintf(f, "%s = %s\n", sc->tolerance[i].name, num(a, sc->tolerance[i].value));
     }
   }
 
   fputs("\n[bullet]\n", f);
-  if (sc->bullet_dt > 0) fprintf(f, "dt = %.17g\n", sc->bullet_dt);
+  if (sc->bullet_dt > 0) fprintf(f, "dt = %s\n", num(a, sc->bullet_dt));
   fprintf(f, "friction = %s\n", uls_bullet_friction_name(sc->bullet_friction));
 
   if (fflush(f) != 0 || ferror(f)) return UL_ERR_IO;

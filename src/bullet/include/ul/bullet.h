@@ -43,9 +43,11 @@
 extern "C" {
 #endif
 
-/* Default time step of the twin, s. Chosen by the convergence study
- * `test_bullet dt_study` (tests/bullet/test_bullet.c). */
-#define ULB_DT_DEFAULT 2.5e-5
+/* Default time step of the twin, s: the convergence study `test_bullet dt_study`
+ * (tests/bullet/test_bullet.c) gives discrepancies to native below 0.1% on speed,
+ * COT and power on the base case (dry, viscous) and the corn snake at this step,
+ * first order in dt. ulb_dt_default() caps it for bodies with fast explicit modes. */
+#define ULB_DT_DEFAULT 5e-5
 
 typedef enum ulbFriction {
   ULB_FRICTION_APPLIED = 0, /* the paper's law as forces from each link's velocity */
@@ -54,15 +56,22 @@ typedef enum ulbFriction {
 } ulbFriction;
 
 typedef struct ulbOptions {
-  double dt;               /* time step, s (> 0); the run lands on sample and window times by
-                              shortening steps, never lengthening them */
+  double dt;               /* time step, s; 0 = ulb_dt_default(p). The run lands on sample
+                              and window times by shortening steps, never lengthening them */
   ulbFriction friction;
   int solver_iterations;   /* constraint solver iterations per step (>= 1) */
   double test_scale_mu_n;  /* test-only perturbation: the twin uses mu_n * this (1 = none) */
 } ulbOptions;
 
-/* dt = ULB_DT_DEFAULT, applied friction, 100 solver iterations, no perturbation. */
+/* dt = 0 (the default step), applied friction, 100 solver iterations (stopping early
+ * once converged), no perturbation. */
 ulbOptions ulb_options_default(void);
+
+/* The step used when ulbOptions.dt = 0: ULB_DT_DEFAULT, capped at 0.5 / w_fast where
+ * w_fast = max_j (sqrt(k_j / J) + b_j / J) + c_n l / m (J = m l^2 / 12; the viscous term
+ * only in viscous and hybrid media): the joint springs, dampers and viscous drag are
+ * explicit forces, stable for dt w < 2. Also capped at period / 16. s. */
+double ulb_dt_default(const ulParams* p);
 
 /* "applied" / "contact" ("?" if out of range). */
 const char* ulb_friction_name(ulbFriction f);

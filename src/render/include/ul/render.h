@@ -166,7 +166,8 @@ ulStatus ulr_draw_frame(ulrContext* c, const ulrView* v, const ulrStyle* style,
  * nearest to the evenly spaced times t0 + i (t1 - t0) / (nposes - 1), coloured
  * with ulr_strobe_color (early first, so later ones lie on top), with the centre
  * of mass trail over [t0, t1]. If nbodies == 2 the second body's postures at
- * the same times are overlaid as ghost outlines. Errors as ulr_draw_frame. */
+ * the same times are overlaid as centre lines in the ghost colour. Errors as
+ * ulr_draw_frame. */
 ulStatus ulr_draw_strobe(ulrContext* c, const ulrView* v, const ulrStyle* style,
                          const ulrBody* bodies, int nbodies, double t0, double t1, int nposes,
                          char* err, size_t err_sz);
