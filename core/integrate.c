@@ -133,6 +133,7 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
   memset(jac, 0, sizeof jac);
   memcpy(yt, y, sizeof(double) * n);
   for (int j = 0; j < ns; ++j) {
+    if (w->fd_skip[j]) continue;
     /* The increment follows the scale on which f varies (fd_scale: for velocities in
        dry friction the regularisation width), not the size of y, or the Jacobian of
        the sharply varying friction law would carry a truncation error ~ increment / width. */

@@ -32,6 +32,7 @@ typedef struct ulIntegratorWork {
   double rtol;
   double atol[UL_MAX_Y];  /* absolute tolerance per component */
   double fd_scale[UL_MAX_Y]; /* magnitude used for finite-difference increments */
+  int fd_skip[UL_MAX_Y];  /* 1: f does not depend on this component (its Jacobian column is 0) */
   double fd_time_scale;   /* time scale of the explicit time dependence, s (finite differences) */
   double h;               /* next step size to try, s */
   double h_max;           /* largest step allowed, s */

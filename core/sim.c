@@ -117,6 +117,8 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
     const double eps_v = (i < 2) ? p->friction_eps : p->friction_eps / l;
     w->fd_scale[nq + i] = (p->env == UL_ENV_VISCOUS) ? vel : fmin(vel, eps_v);
   }
+  /* The model is translation invariant: nothing depends on (u1, u2) themselves. */
+  w->fd_skip[0] = w->fd_skip[1] = 1;
   for (int i = 0; i < UL_LEDGER_N; ++i) {
     w->atol[2 * nq + i] = p->atol * s->e_scale;
     w->fd_scale[2 * nq + i] = s->e_scale;
