@@ -116,6 +116,15 @@ static int all_finite(int n, const double* v) {
   return 1;
 }
 
+/* Forward-difference increment for a variable of size |x| on which f varies over
+ * the scale s (for velocities in dry friction: the regularisation width). The
+ * truncation error is ~d/s and the round-off error ~eps |x| / d (f sees x rounded
+ * to its ulp); d = sqrt(eps max(|x|, s) s) balances the two. For |x| <= s this is
+ * the textbook sqrt(eps) s. */
+static double fd_increment(double x, double s) {
+  return sqrt(DBL_EPSILON * fmax(fabs(x), s) * s);
+}
+
 /* One RODAS4 step of size h from (t, y); writes y1 and the error norm. Returns
  * UL_OK, or UL_ERR_NUMERIC when an evaluation failed (the caller shrinks h). */
 static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t, const double* y,
@@ -134,10 +143,7 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
   memcpy(yt, y, sizeof(double) * n);
   for (int j = 0; j < ns; ++j) {
     if (w->fd_skip[j]) continue;
-    /* The increment follows the scale on which f varies (fd_scale: for velocities in
-       dry friction the regularisation width), not the size of y, or the Jacobian of
-       the sharply varying friction law would carry a truncation error ~ increment / width. */
-    const double d = fmax(sqrt(DBL_EPSILON) * w->fd_scale[j], 64.0 * DBL_EPSILON * fabs(y[j]));
+    const double d = fd_increment(y[j], w->fd_scale[j]);
     yt[j] = y[j] + d;
     const double dj = yt[j] - y[j];
     if ((st = f(t, yt, ft, ctx)) != UL_OK) return st;
@@ -148,7 +154,7 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
   /* Explicit time dependence (the drive). */
   double dfdt[UL_MAX_Y];
   {
-    const double dt = fmax(sqrt(DBL_EPSILON) * w->fd_time_scale, 64.0 * DBL_EPSILON * fabs(t));
+    const double dt = fd_increment(t, w->fd_time_scale);
     const double t1 = t + dt;
     if ((st = f(t1, y, ft, ctx)) != UL_OK) return st;
     w->stats.fevals++;
