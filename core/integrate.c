@@ -12,7 +12,9 @@
  * contacts) and of short bodies (fast internal modes).
  * DOPRI5: explicit Dormand-Prince 5(4) with FSAL, for cross-checks on non-stiff
  * cases.
- * Both use the mixed error norm sqrt(mean((e_i / (atol_i + rtol max|y_i|))^2)),
+ * Both use the mixed error norm sqrt(mean((e_i / (atol_i + rtol max|y_i|))^2)), with
+ * |y1_i - y0_i| in place of max|y_i| for accumulated integrals (the energy ledger), so
+ * that their error stays a fraction rtol of what each step adds;
  * a safety factor 0.9 and growth limits [0.2, 6], and land exactly on t_end.
  */
 #include <float.h>
@@ -101,7 +103,7 @@ static void lu_solve(int n, double (*a)[UL_MAX_Y], const int* piv, double* b) {
 static double err_norm(const ulIntegratorWork* w, const double* y0, const double* y1, const double* e) {
   double sum = 0.0;
   for (int i = 0; i < w->n; ++i) {
-    const double mag = fmax(fabs(y0[i]), fabs(y1[i]));
+    const double mag = (i < w->first_increment) ? fmax(fabs(y0[i]), fabs(y1[i])) : fabs(y1[i] - y0[i]);
     const double sc = w->atol[i] + w->rtol * mag;
     const double r = e[i] / sc;
     sum += r * r;
@@ -151,14 +153,19 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
     for (int i = 0; i < n; ++i) jac[i][j] = (ft[i] - f0[i]) / dj;
     yt[j] = y[j];
   }
-  /* Explicit time dependence (the drive). */
+  /* Explicit time dependence (the drive), by a central difference: a one-sided one
+     leaves an error in phase with the drive that the embedded estimate cannot see
+     (both solutions share df/dt), and it shows up in the energy balance. */
   double dfdt[UL_MAX_Y];
   {
-    const double dt = fd_increment(t, w->fd_time_scale);
-    const double t1 = t + dt;
-    if ((st = f(t1, y, ft, ctx)) != UL_OK) return st;
-    w->stats.fevals++;
-    for (int i = 0; i < n; ++i) dfdt[i] = (ft[i] - f0[i]) / (t1 - t);
+    const double s = w->fd_time_scale;
+    const double dt = cbrt(DBL_EPSILON * fmax(fabs(t), s)) * cbrt(s * s);
+    const double tp = t + dt, tm = t - dt;
+    double fm[UL_MAX_Y];
+    if ((st = f(tp, y, ft, ctx)) != UL_OK) return st;
+    if ((st = f(tm, y, fm, ctx)) != UL_OK) return st;
+    w->stats.fevals += 2;
+    for (int i = 0; i < n; ++i) dfdt[i] = (ft[i] - fm[i]) / (tp - tm);
   }
   w->stats.jacobians++;
 

@@ -29,6 +29,8 @@ typedef struct ulIntegratorWork {
   ulIntegrator method;
   int n;                  /* length of y */
   int n_stiff;            /* leading entries of y whose Jacobian columns are computed */
+  int first_increment;    /* entries from here on (the ledger) are accumulated integrals: their
+                             error is measured against the step's increment, not their size */
   double rtol;
   double atol[UL_MAX_Y];  /* absolute tolerance per component */
   double fd_scale[UL_MAX_Y]; /* magnitude used for finite-difference increments */

@@ -106,6 +106,7 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   w->method = p->integrator;
   w->n = 2 * nq + UL_LEDGER_N;
   w->n_stiff = 2 * nq;
+  w->first_increment = 2 * nq;
   w->rtol = p->rtol;
   for (int i = 0; i < nq; ++i) {
     const double pos = (i < 2) ? l : 1.0, vel = (i < 2) ? l * p->omega : p->omega;
