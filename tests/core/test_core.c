@@ -8,6 +8,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "internal.h" /* the integrator, for the blow-up test (private on purpose) */
 #include "ul/core.h"
 #include "ul_test.h"
 
@@ -376,6 +377,54 @@ static void test_numeric_failure(void) {
   UL_CHECK(ul_params_validate(&raw, err, sizeof err) == UL_ERR_RANGE); /* no cookie */
 }
 
+/* A right-hand side that blows up in finite time (y' = y^2, y(0) = 1: y = 1/(1 - t)),
+ * and one that turns non-finite: the integrator must fail with UL_ERR_NUMERIC and a
+ * message, never return a number. */
+static ulStatus rhs_blowup(double t, const double* y, double* ydot, void* ctx) {
+  (void)t;
+  (void)ctx;
+  ydot[0] = y[0] * y[0];
+  return UL_OK;
+}
+
+static ulStatus check_finite(double t, const double* y, void* ctx, char* err, size_t err_sz) {
+  (void)ctx;
+  if (!isfinite(y[0]) || fabs(y[0]) > 1e12) {
+    return ul_fail(UL_ERR_NUMERIC, err, err_sz, "non-finite state at t = %g", t);
+  }
+  return UL_OK;
+}
+
+static void test_integrator_blowup(void) {
+  for (int m = 0; m < UL_INTEGRATOR_COUNT; ++m) {
+    ulIntegratorWork w;
+    memset(&w, 0, sizeof w);
+    w.method = (ulIntegrator)m;
+    w.n = w.n_stiff = w.first_increment = 1;
+    w.rtol = 1e-8;
+    w.atol[0] = 1e-10;
+    w.fd_scale[0] = 1.0;
+    w.fd_time_scale = 1.0;
+    w.h = 1e-3;
+    w.h_max = 0.1;
+    w.h_min = 1e-14;
+    w.max_steps = 1000000;
+    double t = 0.0, y[1] = {1.0};
+    char err[256] = "";
+    const ulStatus st = ul_integrate(&w, rhs_blowup, check_finite, NULL, &t, y, 2.0, err, sizeof err);
+    UL_CHECK(st == UL_ERR_NUMERIC);
+    UL_CHECK(t > 0.99 && t <= 1.0 + 1e-9 && err[0] != '\0'); /* stops at the singularity t = 1 */
+    /* Before the singularity the solution is right. */
+    memset(&w.stats, 0, sizeof w.stats);
+    w.h = 1e-3;
+    w.have_fsal = 0;
+    t = 0.0;
+    y[0] = 1.0;
+    UL_CHECK(ul_integrate(&w, rhs_blowup, check_finite, NULL, &t, y, 0.5, err, sizeof err) == UL_OK);
+    UL_CHECK_NEAR(y[0], 2.0, 0, 1e-6);
+  }
+}
+
 /* ---- determinism --------------------------------------------------------------- */
 static void test_determinism(void) {
   ulParams p = base(UL_ENV_HYBRID, 2.0);
@@ -402,6 +451,7 @@ int main(int argc, char** argv) {
   UL_RUN(test_periodic_protocol);
   UL_RUN(test_trajectory_samples);
   UL_RUN(test_numeric_failure);
+  UL_RUN(test_integrator_blowup);
   UL_RUN(test_determinism);
   return ul_test_finish();
 }
