@@ -56,6 +56,9 @@ endif()
 if(EXISTS ${CMAKE_SOURCE_DIR}/src/render/CMakeLists.txt)
   add_subdirectory(src/render)
 endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/src/sweep/CMakeLists.txt)
+  add_subdirectory(src/sweep)
+endif()
 
 add_subdirectory(src/cli)
 

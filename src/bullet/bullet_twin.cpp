@@ -6,7 +6,19 @@
  * runs the same protocols as core's ul_run. See ul/bullet.h for the model; the
  * traps of Debian's Bullet 3.24 it avoids are listed in dependency-notes.md
  * (float64 build, forces piling up across substeps, link damping 0.04, Bullet's
- * own anisotropic friction on multibody links, one link carrying all the weight).
+ * own anisotropic friction on multibody links, one link carrying all the weight),
+ * plus four found here:
+ *  - setSplitIslands(false) passes the multibody solver the number of typed
+ *    constraints as the number of multibody constraints: motors and custom rows
+ *    are silently dropped. Islands stay split; every link has a collider.
+ *  - btMultiBodyJointMotor takes the island of its own link's collider; a motor on a
+ *    link without one is never solved (and its impulse storage never allocated).
+ *    DriveMotor below reports the island of the body's colliders.
+ *  - a multibody constraint's rows are created only when its island reaches the
+ *    solver, so with no collider at all nothing is solved.
+ *  - the articulated-body algorithm sets 1/D = 0 for D < SIMD_EPSILON (2.2e-16): in SI
+ *    the joints of a C. elegans-sized body (m l^2 ~ 2e-16 kg m^2) freeze. Bullet runs
+ *    in body units (ulbWorld::Units).
  *
  * Index conventions. The native model numbers links 1..N from the free end to the
  * driven end. The multibody is rooted at the driven end: chain index k = 0..N-1 is
@@ -973,6 +985,55 @@ ulStatus run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgr
 
 }  // namespace
 
+namespace {
+
+/* Test hooks' bodies. */
+void link_frames(const ulbWorld* w, double (*centre)[3], double (*tangent)[3]) {
+  const int n = w->s.n;
+  for (int k = 0; k < n; ++k) {
+    const int L = w->mass_link(k), i = n - 1 - k;
+    const btVector3 c = w->mb->localPosToWorld(L, btVector3(0, 0, 0));
+    const btVector3 t = w->mb->localDirToWorld(L, btVector3(1, 0, 0));
+    for (int d = 0; d < 3; ++d) {
+      if (centre) centre[i][d] = c[d] * w->un.len;
+      if (tangent) tangent[i][d] = t[d];
+    }
+  }
+}
+
+void state_of(const ulbWorld* w, double* q, double* qd) {
+  const int n = w->s.n;
+  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS];
+  angles(w, th);
+  const double tu = w->un.time;
+  double a = w->mb->getJointVel(w->yaw_link(0)) / tu;
+  thd[n - 1] = a;
+  for (int k = 1; k < n; ++k) {
+    a += w->mb->getJointVel(w->yaw_link(k)) / tu;
+    thd[n - 1 - k] = a;
+  }
+  /* P_0 = P_{N-1} - l sum_{i<N-1} t_i, velocity likewise. */
+  const double l = w->s.l;
+  double x = w->mb->getJointPos(0) * w->un.len, y = w->mb->getJointPos(1) * w->un.len;
+  double vx = w->mb->getJointVel(0) * w->un.vel, vy = w->mb->getJointVel(1) * w->un.vel;
+  for (int i = 0; i < n - 1; ++i) {
+    x -= l * std::cos(th[i]);
+    y -= l * std::sin(th[i]);
+    vx += l * std::sin(th[i]) * thd[i];
+    vy -= l * std::cos(th[i]) * thd[i];
+  }
+  q[0] = x;
+  q[1] = y;
+  qd[0] = vx;
+  qd[1] = vy;
+  for (int i = 0; i < n - 1; ++i) {
+    q[2 + i] = th[i];
+    qd[2 + i] = thd[i];
+  }
+}
+
+}  // namespace
+
 /* ---- C API ------------------------------------------------------------------------------ */
 
 extern "C" {
@@ -1090,46 +1151,16 @@ ulStatus ulb_run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulP
 /* ---- test hooks ----------------------------------------------------------------------- */
 
 void ulb_testing_link_frames(const ulbWorld* w, double (*centre)[3], double (*tangent)[3]) {
-  const int n = w->s.n;
-  for (int k = 0; k < n; ++k) {
-    const int L = w->mass_link(k), i = n - 1 - k;
-    const btVector3 c = w->mb->localPosToWorld(L, btVector3(0, 0, 0));
-    const btVector3 t = w->mb->localDirToWorld(L, btVector3(1, 0, 0));
-    for (int d = 0; d < 3; ++d) {
-      if (centre) centre[i][d] = c[d] * w->un.len;
-      if (tangent) tangent[i][d] = t[d];
-    }
+  try {
+    link_frames(w, centre, tangent);
+  } catch (...) {
   }
 }
 
 void ulb_testing_state(const ulbWorld* w, double* q, double* qd) {
-  const int n = w->s.n;
-  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS];
-  angles(w, th);
-  const double tu = w->un.time;
-  double a = w->mb->getJointVel(w->yaw_link(0)) / tu;
-  thd[n - 1] = a;
-  for (int k = 1; k < n; ++k) {
-    a += w->mb->getJointVel(w->yaw_link(k)) / tu;
-    thd[n - 1 - k] = a;
-  }
-  /* P_0 = P_{N-1} - l sum_{i<N-1} t_i, velocity likewise. */
-  const double l = w->s.l;
-  double x = w->mb->getJointPos(0) * w->un.len, y = w->mb->getJointPos(1) * w->un.len;
-  double vx = w->mb->getJointVel(0) * w->un.vel, vy = w->mb->getJointVel(1) * w->un.vel;
-  for (int i = 0; i < n - 1; ++i) {
-    x -= l * std::cos(th[i]);
-    y -= l * std::sin(th[i]);
-    vx += l * std::sin(th[i]) * thd[i];
-    vy -= l * std::cos(th[i]) * thd[i];
-  }
-  q[0] = x;
-  q[1] = y;
-  qd[0] = vx;
-  qd[1] = vy;
-  for (int i = 0; i < n - 1; ++i) {
-    q[2 + i] = th[i];
-    qd[2 + i] = thd[i];
+  try {
+    state_of(w, q, qd);
+  } catch (...) {
   }
 }
 

@@ -19,5 +19,8 @@ int ul_cli_exit_code(ulStatus s);
 int ul_cmd_run(int argc, char** argv);
 int ul_cmd_bench(int argc, char** argv);
 int ul_cmd_render(int argc, char** argv);
+int ul_cmd_compare(int argc, char** argv);
+int ul_cmd_sweep(int argc, char** argv);
+int ul_cmd_figure(int argc, char** argv);
 
 #endif

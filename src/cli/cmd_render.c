@@ -103,8 +103,8 @@ static void usage(FILE* f) {
           "  --camera C          follow (default): centred on the centre of mass averaged over\n"
           "                      one drive cycle, fixed scale; fixed: fits the whole window\n"
           "  --poses N           postures in the strobe, 2..256 (default 12)\n"
-          "  --trail S           trails over the last S seconds of the run, also from before\n"
-          "                      --from (default: from the start of the window)\n"
+          "  --trail S           trails cover the S seconds before each frame, reaching back\n"
+          "                      before --from if need be (default: from the window start)\n"
           "  --threads N         PNG encoder threads, 1..64 (default: %d, the cores online)\n"
           "  --quiet             no progress on stderr (shown on a terminal after 1 s, or\n"
           "                      a line every 10 s when stderr is not a terminal)\n"
@@ -669,8 +669,10 @@ done:
 
 static int render_strobe(const Render* r, const char* path, int poses, double t0, double t1) {
   char err[1024] = "";
-  /* a still: 4x multisampling on top of the edge smoothing, thinner bodies */
-  ulrContext* ctx = ulr_context_make(r->width, r->height, 4, err, sizeof err);
+  /* a still: 4x multisampling on top of the edge smoothing (up to 4 Mpixel, where
+     its 4x memory stays modest), thinner bodies */
+  int samples = ((double)r->width * r->height <= 4e6) ? 4 : 1;
+  ulrContext* ctx = ulr_context_make(r->width, r->height, samples, err, sizeof err);
   if (!ctx) {
     ul_cli_error(CMD, "cannot render: %s", err);
     return UL_EXIT_NUMERIC;

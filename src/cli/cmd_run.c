@@ -6,10 +6,12 @@
  */
 #include <errno.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
 #include "cli_util.h"
+#include "ul/bullet.h"
 #include "ul/core.h"
 #include "ul/scene.h"
 
@@ -26,6 +28,46 @@ static ulStatus run_native(const ulsScene* sc, ulTrajectory* traj, ulProgressFn 
   return ul_run(&sc->params, traj, progress, user, out, err, err_sz);
 }
 
+/* The Bullet twin with the scene's [bullet] options (dt 0 = the twin's default step,
+ * friction applied/contact); what it reports beyond ulResult lands in s_bullet_info. */
+static ulbInfo s_bullet_info;
+
+static ulStatus run_bullet(const ulsScene* sc, ulTrajectory* traj, ulProgressFn progress,
+                           void* user, ulResult* out, char* err, size_t err_sz) {
+  ulbOptions o = ulb_options_default();
+  o.dt = sc->bullet_dt;
+  o.friction = (sc->bullet_friction == ULS_BULLET_CONTACT) ? ULB_FRICTION_CONTACT : ULB_FRICTION_APPLIED;
+  return ulb_run(&sc->params, &o, traj, progress, user, out, &s_bullet_info, err, err_sz);
+}
+
+/* The twin's extra keys: the native JSON object, reopened before its closing brace. */
+static void bullet_json(FILE* f, const char* engine, const ulsScene* sc, const ulResult* r) {
+  char* buf = NULL;
+  size_t len = 0;
+  FILE* mem = open_memstream(&buf, &len);
+  if (mem) {
+    ul_cli_result_json(mem, engine, sc, r);
+    fclose(mem);
+  }
+  if (!mem || !buf || len < 3 || strcmp(buf + len - 3, "\n}\n") != 0) {
+    free(buf);
+    ul_cli_result_json(f, engine, sc, r); /* cannot happen; print the plain object */
+    return;
+  }
+  buf[len - 3] = '\0';
+  const ulbInfo* in = &s_bullet_info;
+  fprintf(f, "%s,\n  \"dt\": %.17g,\n  \"tracking_error\": %.17g,\n  \"precision\": \"%s\",\n"
+             "  \"friction\": \"%s\"\n}\n",
+          buf, in->dt, in->tracking_error, in->precision, in->friction);
+  free(buf);
+}
+
+static void bullet_table(FILE* f) {
+  const ulbInfo* in = &s_bullet_info;
+  fprintf(f, "bullet       Bullet %s, %s precision, friction %s, dt %g s, %ld steps, tracking error %.3g rad\n",
+          in->version, in->precision, in->friction, in->dt, in->steps, in->tracking_error);
+}
+
 /* The engines --engine accepts, the default first. To add one, write an adapter like
  * run_native above and add a row here (help text and dispatch follow from this table). */
 typedef struct Engine {
@@ -36,6 +78,7 @@ typedef struct Engine {
 
 static const Engine kEngines[] = {
     {"native", run_native, "the reduced model of core/ (default)"},
+    {"bullet", run_bullet, "the Bullet btMultiBody twin of src/bullet/ ([bullet] dt, friction)"},
 };
 #define N_ENGINES (sizeof kEngines / sizeof kEngines[0])
 
@@ -78,13 +121,20 @@ static void usage(FILE* f) {
           "JSON keys (SI units; numbers printed with %%.17g, same input -> same bytes):\n");
   ul_cli_result_json_help(f);
   fprintf(f,
+          "  with --engine bullet, also (steps, h_min, h_max: the twin's fixed steps):\n"
+          "  dt                [s]        time step of the twin ([bullet] dt; 0 = its default)\n"
+          "  tracking_error    [rad]      largest |theta_N - drive| at the end of a step\n"
+          "  precision                    Bullet's scalar type (double)\n"
+          "  friction                     applied or contact ([bullet] friction)\n");
+  fprintf(f,
           "\n"
           "exit codes:\n"
           "  0  ok\n"
           "  2  bad usage or bad input (unknown option, unreadable scene, bad key or value);\n"
           "     nothing runs\n"
           "  3  numeric failure of the run (non-finite state, runaway energy, step-size\n"
-          "     underflow, step budget run.max_steps exceeded); nothing on stdout\n");
+          "     underflow, step budget run.max_steps exceeded), or the engine is not\n"
+          "     available (built without Bullet); nothing on stdout\n");
 }
 
 /* ---- the command ------------------------------------------------------------------------------ */
@@ -191,9 +241,14 @@ int ul_cmd_run(int argc, char** argv) {
     }
   }
   if (json) {
-    ul_cli_result_json(stdout, engine->name, &sc, &result);
+    if (engine->run == run_bullet) {
+      bullet_json(stdout, engine->name, &sc, &result);
+    } else {
+      ul_cli_result_json(stdout, engine->name, &sc, &result);
+    }
   } else {
     ul_cli_result_table(stdout, engine->name, &sc, &result);
+    if (engine->run == run_bullet) bullet_table(stdout);
   }
   if (fflush(stdout) != 0) code = UL_EXIT_NUMERIC;
 

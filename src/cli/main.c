@@ -15,6 +15,9 @@ static const Command kCommands[] = {
   {"run", ul_cmd_run, "run one scene with one engine and print speed, COT, power, energy balance"},
   {"bench", ul_cmd_bench, "time the native engine (and others when built) on the reference scenes"},
   {"render", ul_cmd_render, "draw a run off-screen: PNG frames, an MP4 video, a strobe figure"},
+  {"compare", ul_cmd_compare, "run engines on the same scene(s), report discrepancies, check tolerances"},
+  {"sweep", ul_cmd_sweep, "run a grid of scenes (any keys, threads, MPI) into one CSV"},
+  {"figure", ul_cmd_figure, "plot the paper's figures 4-9 (COT, efficiency vs length and mass)"},
 };
 
 int ul_cli_exit_code(ulStatus s) {

@@ -457,6 +457,18 @@ static void draw_ghost(ulrContext* c, const ulrView* v, const ulrStyle* st, cons
   }
 }
 
+/* Trail decimation: pts[m] was just written; keeps it (returns m + 1) if it is at
+ * least 0.7 pixel from the last kept point, or is the last point. Long trails of
+ * finely sampled runs then cost what their length in pixels costs, not their
+ * sample count. */
+static size_t keep_point(double (*pts)[2], size_t m, int last) {
+  if (m == 0 || last) {
+    return m + 1;
+  }
+  double dx = pts[m][0] - pts[m - 1][0], dy = pts[m][1] - pts[m - 1][1];
+  return (dx * dx + dy * dy >= 0.49) ? m + 1 : m;
+}
+
 /* Trails over samples [i0, i1]: centre of mass (solid) and driven end (thin). */
 static void draw_trails(ulrContext* c, const ulrView* v, const ulrStyle* st, const ulParams* p,
                         const ulTrajectory* tr, size_t i0, size_t i1, Rgba com_k, Rgba head_k,
@@ -472,18 +484,22 @@ static void draw_trails(ulrContext* c, const ulrView* v, const ulrStyle* st, con
   }
   double lw = fmax(1.5, v->height / 400.0);
   if (head && st->head_trail) {
+    size_t m = 0;
     for (size_t i = i0; i <= i1; ++i) {
       double bp[UL_MAX_LINKS + 1][2];
       ul_body_points(p, tr->samples[i].u, tr->samples[i].theta, bp);
-      to_px(v, bp[p->nlink][0], bp[p->nlink][1], &pts[i - i0][0], &pts[i - i0][1]);
+      to_px(v, bp[p->nlink][0], bp[p->nlink][1], &pts[m][0], &pts[m][1]);
+      m = keep_point(pts, m, i == i1);
     }
-    polyline(c, (const double(*)[2])pts, n, fmax(1.0, 0.6 * lw), head_k);
+    polyline(c, (const double(*)[2])pts, m, fmax(1.0, 0.6 * lw), head_k);
   }
   if (st->com_trail) {
+    size_t m = 0;
     for (size_t i = i0; i <= i1; ++i) {
-      to_px(v, tr->samples[i].com[0], tr->samples[i].com[1], &pts[i - i0][0], &pts[i - i0][1]);
+      to_px(v, tr->samples[i].com[0], tr->samples[i].com[1], &pts[m][0], &pts[m][1]);
+      m = keep_point(pts, m, i == i1);
     }
-    polyline(c, (const double(*)[2])pts, n, lw, com_k);
+    polyline(c, (const double(*)[2])pts, m, lw, com_k);
   }
   free(pts);
 }

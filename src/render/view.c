@@ -62,7 +62,6 @@ void ulr_set_err(char* err, size_t err_sz, const char* fmt, ...) {
 ulrStyle ulr_style_default(void) {
   ulrStyle s;
   memset(&s, 0, sizeof s);
-  s.samples = 4;
   s.shading = 1;
   s.grid = 1;
   s.scale_bar = 1;

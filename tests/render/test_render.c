@@ -309,6 +309,42 @@ static void test_frame_coverage(void) {
   ulr_image_destroy(&im);
 }
 
+/* A multisampled context (used for stills) draws the same picture: body pixels
+ * well inside the links, ground well outside. */
+static void test_multisample_context(void) {
+  char err[256] = "";
+  ulrContext* c4 = ulr_context_make(W, H, 4, err, sizeof err);
+  UL_CHECK(c4 != NULL);
+  if (!c4) return;
+  ulrStyle st = bare_style();
+  const ulSample* s = &g_traj.samples[20];
+  ulrBody b = {&g_params, &g_traj, NULL};
+  ulrView v;
+  ulr_view_follow(W, H, &b, s->t, &v);
+  ulrImage im;
+  UL_CHECK(ulr_image_init(&im, W, H) == UL_OK);
+  UL_CHECK(ulr_draw_frame(c4, &v, &st, &b, 1, 0.0, s->t, err, sizeof err) == UL_OK);
+  UL_CHECK(ulr_context_read(c4, &im, err, sizeof err) == UL_OK);
+  double r_px = st.body_radius * g_params.length * v.scale;
+  long bad = 0, checked = 0;
+  for (int row = 0; row < H; row += 3) {
+    for (int col = 0; col < W; col += 3) {
+      double x, y;
+      pixel_world(&v, col, row, &x, &y);
+      double d = body_dist(&g_params, s, x, y) * v.scale;
+      if (d < r_px - 2.0) {
+        bad += !px_is_rgb(&im, col, row, st.body, 1), checked++;
+      } else if (d > r_px + 2.0) {
+        bad += !px_is_rgb(&im, col, row, st.background, 1), checked++;
+      }
+    }
+  }
+  UL_CHECK(checked > 1000);
+  UL_CHECK(bad == 0);
+  ulr_image_destroy(&im);
+  ulr_context_free(c4);
+}
+
 /* The full default style: links shaded in the body's hue, the driven end (P_N) red,
  * and the picture deterministic within a process. */
 static void test_frame_default_style(void) {
@@ -704,6 +740,7 @@ int main(int argc, char** argv) {
   UL_RUN(test_view_maths);
   UL_RUN(test_labels_and_font);
   UL_RUN(test_frame_coverage);
+  UL_RUN(test_multisample_context);
   UL_RUN(test_frame_default_style);
   UL_RUN(test_consecutive_frames_differ);
   UL_RUN(test_ghost_overlay);

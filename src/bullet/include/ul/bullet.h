@@ -26,7 +26,16 @@
  * Ledger. Every impulse Bullet applies in a step (motor, friction forces or rows,
  * joint damping, contact normals, gravity) is multiplied by the midpoint of the
  * generalised velocities before and after the step; U is the kinetic energy of
- * Bullet's link velocities plus the joint springs' elastic energy.
+ * Bullet's link velocities plus the joint springs' elastic energy. The residual
+ * |W - Ed - dU| / W is first order in dt (~3e-6 on the base case at the default step).
+ *
+ * Units. Inside Bullet everything is in body units (length L, mass M, time 1/omega),
+ * because Bullet zeroes the inverse articulated inertia of a joint below 2.2e-16
+ * (a C. elegans link would freeze in SI); this API is SI throughout.
+ *
+ * Steps are fixed: semi-implicit Euler (Bullet's), with the drive, springs, dampers
+ * and applied friction explicit. Contact mode uses Bullet's iterative constraint
+ * solver (solver_iterations).
  *
  * The library never prints or exits. Every function catches C++ exceptions and
  * returns UL_ERR_BACKEND with the message in err. Built without Bullet, every
@@ -43,10 +52,12 @@
 extern "C" {
 #endif
 
-/* Default time step of the twin, s: the convergence study `test_bullet dt_study`
- * (tests/bullet/test_bullet.c) gives discrepancies to native below 0.1% on speed,
- * COT and power on the base case (dry, viscous) and the corn snake at this step,
- * first order in dt. ulb_dt_default() caps it for bodies with fast explicit modes. */
+/* Default time step of the twin, s. The convergence study `test_bullet dt_study`
+ * (tests/bullet/test_bullet.c): at this step the applied-mode discrepancies to native
+ * on speed, COT and power are at most 0.1% on the base case (dry; 0.03% viscous) and
+ * 0.04% on the corn snake, a tenth of the 1% gate; they fall first order in dt (about
+ * 2x per halving), and the energy residual is ~3e-6. Halving it doubles the wall time.
+ * ulb_dt_default() caps it for bodies with fast explicit modes. */
 #define ULB_DT_DEFAULT 5e-5
 
 typedef enum ulbFriction {

@@ -108,7 +108,6 @@ size_t ulr_sample_index(const ulTrajectory* tr, double t);
 /* ---- style ---------------------------------------------------------------------------- */
 
 typedef struct ulrStyle {
-  int samples;          /* multisample anti-aliasing: 1 = off, 4 = default (context only) */
   int shading;          /* 1: links shaded as tubes; 0: flat colour */
   int grid;             /* ground grid */
   int scale_bar;        /* scale bar labelled in m / cm / mm */
@@ -116,9 +115,10 @@ typedef struct ulrStyle {
   int head_trail;       /* trail of the driven end P_N */
   int joints;           /* joint discs */
   int mark_driven;      /* red marker on the driven end P_N */
-  int time_label;       /* "t = 1.25 s" (frames) */
+  int time_label;       /* frames: "t = 1.25 s"; strobes: posture count, times, colour key */
   int legend;           /* body labels, when drawing more than one body */
-  double trail_time;    /* s of trail behind the current time; 0 = from the window start */
+  double trail_time;    /* s of trail behind the current time (never before t_from);
+                           0 = all of it from t_from */
   double body_radius;   /* half-width of the body as a fraction of its length (default 0.035) */
   float background[3];  /* ground colour, RGB 0..1 */
   float body[3];        /* colour of bodies[0] */
@@ -127,7 +127,8 @@ typedef struct ulrStyle {
   const char* caption;  /* text at the top left (scene title); Nullable, not kept */
 } ulrStyle;
 
-/* The default style (everything on, 4x anti-aliasing, tube shading). */
+/* The default style: everything on, tube shading, an amber body, a blue ghost at
+ * 45 % opacity, an off-white ground, body half-width 0.035 L, whole trails. */
 ulrStyle ulr_style_default(void);
 
 /* Colour of posture i of n in a strobe (i = 0 earliest): a ramp from pale blue
@@ -138,8 +139,10 @@ void ulr_strobe_color(int i, int n, float rgb[3]);
 
 typedef struct ulrContext ulrContext;  /* opaque: OSMesa context, colour buffer, MSAA target */
 
-/* Makes an off-screen context of width x height pixels with `samples`-fold
- * anti-aliasing (1 = none; clamped to what the driver offers). The context is
+/* Makes an off-screen context of width x height pixels. Edges are always
+ * smoothed by a one-pixel alpha fringe; `samples` > 1 adds multisampling
+ * (clamped to what the driver offers; about 6x slower in llvmpipe, so meant for
+ * stills; 1 = none, recommended for frames and video). The context is
  * made current on the calling thread; draw with it from that thread only.
  * NULL on failure with a message. Free with ulr_context_free. Nullable: err. */
 ulrContext* ulr_context_make(int width, int height, int samples, char* err, size_t err_sz);

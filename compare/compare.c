@@ -1,0 +1,638 @@
+/* undulab compare: runs the engines on one scene and computes the discrepancies
+ * (see ul/compare.h for the definitions of every row). The report writers are in
+ * report.c. No printing, no exit, no mutable globals.
+ */
+#include "ul/compare.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef UL_VERSION
+#define UL_VERSION "unknown"
+#endif
+
+static ulStatus fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+static ulStatus fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...) {
+  if (err && err_sz > 0) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, err_sz, fmt, ap);
+    va_end(ap);
+  }
+  return s;
+}
+
+/* ---- the native engine -------------------------------------------------------------------- */
+
+static ulStatus native_run(const ulcEngine* e, const ulsScene* sc, ulTrajectory* traj,
+                           ulResult* out, ulcEngineInfo* info, char* err, size_t err_sz) {
+  (void)e;
+  const ulParams* p = &sc->params;
+  ulStatus st = ul_run(p, traj, NULL, NULL, out, err, err_sz);
+  memset(info, 0, sizeof *info);
+  snprintf(info->version, sizeof info->version, "undulab core %s", UL_VERSION);
+  snprintf(info->precision, sizeof info->precision, "double");
+  snprintf(info->settings, sizeof info->settings, "%s, rtol %g, atol %g",
+           ul_integrator_name(p->integrator), p->rtol, p->atol);
+  info->dt = 0.0;
+  info->tracking_error = 0.0;
+  if (st == UL_OK) info->steps = out->stats.steps;
+  return st;
+}
+
+static const ulcEngine kNative = {"native", native_run, NULL, 0};
+
+const ulcEngine* ulc_engine_native(void) { return &kNative; }
+
+/* ---- options ------------------------------------------------------------------------------- */
+
+ulcOptions ulc_options_default(void) {
+  ulcOptions o;
+  memset(&o, 0, sizeof o);
+  return o;
+}
+
+ulStatus ulc_tolerance_parse(const char* text, ulcTolerance* out, char* err, size_t err_sz) {
+  if (!text || !out) return fail(UL_ERR_ARG, err, err_sz, "NULL argument");
+  const char* eq = strchr(text, '=');
+  if (!eq || eq == text) {
+    return fail(UL_ERR_PARSE, err, err_sz, "'%s': expected metric=relative_tolerance", text);
+  }
+  size_t n = (size_t)(eq - text);
+  if (n >= sizeof out->metric) {
+    return fail(UL_ERR_RANGE, err, err_sz, "'%s': metric name too long", text);
+  }
+  memcpy(out->metric, text, n);
+  out->metric[n] = '\0';
+  if (!uls_metric_known(out->metric, 1)) {
+    return fail(UL_ERR_RANGE, err, err_sz,
+                "'%s': unknown metric '%s' (speed, distance, cot, power, energy_per_cycle, "
+                "efficiency, work, dissipated, head_rms, path_rms, amplitude, phase_lag, ...)",
+                text, out->metric);
+  }
+  const char* v = eq + 1;
+  char* end = NULL;
+  double x = strtod(v, &end);
+  if (*v == '\0' || !end || *end != '\0') {
+    return fail(UL_ERR_PARSE, err, err_sz, "'%s': '%s' is not a number", text, v);
+  }
+  if (!isfinite(x) || !(x > 0.0)) {
+    return fail(UL_ERR_RANGE, err, err_sz, "'%s': the tolerance must be a finite number > 0",
+                text);
+  }
+  out->rel = x;
+  return UL_OK;
+}
+
+const char* ulc_verdict_name(ulcVerdict v) {
+  static const char* const kNames[ULC_VERDICT_COUNT] = {"agree", "numerical", "model", "mixed",
+                                                        "irregular"};
+  return (v >= 0 && v < ULC_VERDICT_COUNT) ? kNames[v] : "?";
+}
+
+/* ---- pure helpers --------------------------------------------------------------------------- */
+
+/* Solves the 3x3 system a x = b by Gaussian elimination with partial pivoting.
+ * Returns 0 if singular. */
+static int solve3(double a[3][3], double b[3], double x[3]) {
+  for (int c = 0; c < 3; ++c) {
+    int piv = c;
+    for (int r = c + 1; r < 3; ++r) {
+      if (fabs(a[r][c]) > fabs(a[piv][c])) piv = r;
+    }
+    if (piv != c) {
+      for (int k = 0; k < 3; ++k) {
+        double t = a[c][k];
+        a[c][k] = a[piv][k];
+        a[piv][k] = t;
+      }
+      double t = b[c];
+      b[c] = b[piv];
+      b[piv] = t;
+    }
+    if (!(fabs(a[c][c]) > 1e-300)) return 0;
+    for (int r = c + 1; r < 3; ++r) {
+      double f = a[r][c] / a[c][c];
+      for (int k = c; k < 3; ++k) a[r][k] -= f * a[c][k];
+      b[r] -= f * b[c];
+    }
+  }
+  for (int r = 2; r >= 0; --r) {
+    double s = b[r];
+    for (int k = r + 1; k < 3; ++k) s -= a[r][k] * x[k];
+    x[r] = s / a[r][r];
+  }
+  return 1;
+}
+
+ulStatus ulc_fit_harmonic(const double* t, const double* y, size_t n, double omega, double* amp,
+                          double* lag) {
+  if (!t || !y || !amp || !lag || n < 3) return UL_ERR_RANGE;
+  /* y ~ c + s sin(wt) + k cos(wt) = c + A sin(wt - lag): s = A cos(lag), k = -A sin(lag).
+     Normal equations of the least-squares problem; times shifted to the first sample
+     (a pure phase shift of the basis, undone below) for conditioning. */
+  double a[3][3] = {{0}}, b[3] = {0}, x[3] = {0};
+  const double t0 = t[0];
+  for (size_t i = 0; i < n; ++i) {
+    double ph = omega * (t[i] - t0);
+    double f[3] = {1.0, sin(ph), cos(ph)};
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) a[r][c] += f[r] * f[c];
+      b[r] += f[r] * y[i];
+    }
+  }
+  /* scale check: singular if the basis is degenerate relative to n */
+  if (!solve3(a, b, x)) return UL_ERR_RANGE;
+  double s = x[1], k = x[2];
+  *amp = sqrt(s * s + k * k);
+  /* with the shifted origin the fitted phase is lag' = lag - omega t0 */
+  double l = atan2(-k, s) + omega * t0;
+  l = fmod(l, 2.0 * UL_PI);
+  if (l > UL_PI) l -= 2.0 * UL_PI;
+  if (l <= -UL_PI) l += 2.0 * UL_PI;
+  *lag = l;
+  if (!isfinite(*amp) || !isfinite(*lag)) return UL_ERR_RANGE;
+  return UL_OK;
+}
+
+int ulc_richardson(const double v[3], double* order, double* extrapolated) {
+  *order = NAN;
+  *extrapolated = NAN;
+  double d1 = v[0] - v[1], d2 = v[1] - v[2];
+  if (d2 == 0.0 || d1 == 0.0) return 0;
+  double r = d1 / d2;
+  if (!(r > 0.0) || fabs(r - 1.0) < 1e-12 || !isfinite(r)) return 0;
+  *order = log2(r);
+  *extrapolated = v[2] - d2 / (r - 1.0);
+  return 1;
+}
+
+static double wrap_pi(double x) {
+  x = fmod(x, 2.0 * UL_PI);
+  if (x > UL_PI) x -= 2.0 * UL_PI;
+  if (x <= -UL_PI) x += 2.0 * UL_PI;
+  return x;
+}
+
+/* ---- metric lookup ------------------------------------------------------------------------- */
+
+typedef struct MetricDef {
+  const char* name;
+  const char* unit;
+} MetricDef;
+
+static const MetricDef kScalar[] = {
+    {"speed", "m/s"},       {"distance", "m"},  {"cot", "J/(kg m)"},
+    {"power", "W"},         {"energy_per_cycle", "J"}, {"efficiency", "1"},
+    {"work", "J"},          {"dissipated", "J"},
+};
+#define N_SCALAR ((int)(sizeof kScalar / sizeof kScalar[0]))
+
+static double metric_value(const ulMetrics* m, const char* name) {
+  if (strcmp(name, "speed") == 0) return m->speed;
+  if (strcmp(name, "distance") == 0) return m->distance;
+  if (strcmp(name, "cot") == 0) return m->cot;
+  if (strcmp(name, "power") == 0) return m->power;
+  if (strcmp(name, "energy_per_cycle") == 0) return m->energy_per_cycle;
+  if (strcmp(name, "efficiency") == 0) return m->efficiency;
+  if (strcmp(name, "work") == 0) return m->work;
+  if (strcmp(name, "dissipated") == 0) return m->dissipated;
+  return NAN;
+}
+
+static double rel_of(double v, double ref) {
+  double d = fabs(v - ref);
+  if (ref != 0.0) return d / fabs(ref);
+  return d == 0.0 ? 0.0 : INFINITY;
+}
+
+/* ---- trajectories ------------------------------------------------------------------------------ */
+
+/* Pose of trajectory tr at time t, linear between the bracketing samples (*hint: search
+ * start, advanced monotonically). Returns 0 if t is outside the trajectory. */
+static int pose_at(const ulTrajectory* tr, double t, size_t* hint, ulSample* out) {
+  const double eps = 1e-9 * (1.0 + fabs(t));
+  if (tr->count == 0) return 0;
+  if (t < tr->samples[0].t - eps || t > tr->samples[tr->count - 1].t + eps) return 0;
+  size_t i = *hint;
+  if (i >= tr->count) i = 0;
+  if (tr->samples[i].t > t + eps) i = 0;
+  while (i + 1 < tr->count && tr->samples[i + 1].t <= t + eps) ++i;
+  *hint = i;
+  const ulSample* a = &tr->samples[i];
+  if (fabs(a->t - t) <= eps || i + 1 >= tr->count) {
+    *out = *a;
+    return 1;
+  }
+  const ulSample* b = &tr->samples[i + 1];
+  double w = (t - a->t) / (b->t - a->t);
+  *out = *a;
+  out->t = t;
+  for (int k = 0; k < 2; ++k) {
+    out->u[k] = a->u[k] + w * (b->u[k] - a->u[k]);
+    out->com[k] = a->com[k] + w * (b->com[k] - a->com[k]);
+  }
+  for (int k = 0; k < tr->nlink; ++k) out->theta[k] = a->theta[k] + w * (b->theta[k] - a->theta[k]);
+  return 1;
+}
+
+static int in_window(double t, const double win[2]) {
+  const double eps = 1e-9 * (1.0 + fabs(t));
+  return t >= win[0] - eps && t <= win[1] + eps;
+}
+
+/* RMS distances (m) between the head points P_N and between the centres of mass of two
+ * trajectories over the window, at the reference's sample times. */
+static ulStatus path_rms(const ulParams* p, const ulTrajectory* ref, const ulTrajectory* tr,
+                         const double win[2], double* head, double* com, char* err,
+                         size_t err_sz) {
+  double sh = 0.0, sc = 0.0;
+  size_t n = 0, hint = 0;
+  double pa[UL_MAX_LINKS + 1][2], pb[UL_MAX_LINKS + 1][2];
+  for (size_t i = 0; i < ref->count; ++i) {
+    const ulSample* a = &ref->samples[i];
+    if (!in_window(a->t, win)) continue;
+    ulSample b;
+    if (!pose_at(tr, a->t, &hint, &b)) {
+      return fail(UL_ERR_BACKEND, err, err_sz, "trajectory does not cover t = %.17g s", a->t);
+    }
+    ul_body_points(p, a->u, a->theta, pa);
+    ul_body_points(p, b.u, b.theta, pb);
+    const int N = p->nlink;
+    double dx = pa[N][0] - pb[N][0], dy = pa[N][1] - pb[N][1];
+    sh += dx * dx + dy * dy;
+    dx = a->com[0] - b.com[0];
+    dy = a->com[1] - b.com[1];
+    sc += dx * dx + dy * dy;
+    ++n;
+  }
+  if (n == 0) return fail(UL_ERR_BACKEND, err, err_sz, "no trajectory samples in the window");
+  *head = sqrt(sh / (double)n);
+  *com = sqrt(sc / (double)n);
+  return UL_OK;
+}
+
+/* First-harmonic amplitude and lag of every joint angle over the window. */
+static ulStatus joint_fits(const ulParams* p, const ulTrajectory* tr, const double win[2],
+                           double* amp, double* lag, char* err, size_t err_sz) {
+  size_t n = 0;
+  for (size_t i = 0; i < tr->count; ++i) n += in_window(tr->samples[i].t, win) ? 1u : 0u;
+  if (n < 3) return fail(UL_ERR_BACKEND, err, err_sz, "fewer than 3 trajectory samples in the window");
+  double* t = malloc(n * sizeof *t);
+  double* y = malloc(n * sizeof *y);
+  ulStatus st = UL_OK;
+  if (!t || !y) {
+    st = fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
+    goto done;
+  }
+  for (int j = 0; j + 1 < p->nlink; ++j) {
+    size_t k = 0;
+    for (size_t i = 0; i < tr->count; ++i) {
+      const ulSample* s = &tr->samples[i];
+      if (!in_window(s->t, win)) continue;
+      t[k] = s->t;
+      y[k] = s->theta[j] - s->theta[j + 1];
+      ++k;
+    }
+    if (ulc_fit_harmonic(t, y, n, p->omega, &amp[j], &lag[j]) != UL_OK) {
+      st = fail(UL_ERR_NUMERIC, err, err_sz, "joint %d: harmonic fit failed", j + 1);
+      goto done;
+    }
+  }
+done:
+  free(t);
+  free(y);
+  return st;
+}
+
+/* ---- one set of runs ---------------------------------------------------------------------------- */
+
+static ulStatus run_engine(const ulcEngine* e, const ulsScene* sc, ulTrajectory* tr,
+                           ulResult* res, ulcEngineInfo* info, char* err, size_t err_sz) {
+  char msg[768] = "";
+  memset(res, 0, sizeof *res);
+  memset(info, 0, sizeof *info);
+  ul_trajectory_init(tr, sc->params.nlink);
+  ulStatus st = e->run(e, sc, tr, res, info, msg, sizeof msg);
+  if (st != UL_OK) {
+    return fail(st, err, err_sz, "%s: %s: %s", e->name, ul_status_str(st),
+                msg[0] ? msg : "(no message)");
+  }
+  if (tr->count == 0) return fail(UL_ERR_BACKEND, err, err_sz, "%s: no trajectory samples", e->name);
+  return UL_OK;
+}
+
+static void set_tolerance(ulcRow* row, const ulsScene* sc, const ulcOptions* o) {
+  row->tol_source = ULC_TOL_NONE;
+  row->tol = 0.0;
+  row->tol_line = 0;
+  const ulsEntry* te = uls_scene_tolerance(sc, row->tol_key);
+  if (te) {
+    row->tol_source = ULC_TOL_SCENE;
+    row->tol = te->value;
+    row->tol_line = te->line;
+  }
+  for (int i = 0; i < o->n_tolerances; ++i) {
+    if (strcmp(o->tolerances[i].metric, row->tol_key) == 0) {
+      row->tol_source = ULC_TOL_OPTION;
+      row->tol = o->tolerances[i].rel;
+      row->tol_line = 0;
+    }
+  }
+}
+
+static void init_row(ulcRow* row, const char* name, const char* tol_key, const char* unit,
+                     ulcRowKind kind) {
+  memset(row, 0, sizeof *row);
+  snprintf(row->name, sizeof row->name, "%s", name);
+  snprintf(row->tol_key, sizeof row->tol_key, "%s", tol_key);
+  row->unit = unit;
+  row->kind = kind;
+  for (int e = 0; e < ULC_MAX_ENGINES; ++e) row->check[e] = ULC_CHECK_NONE;
+}
+
+/* ---- dt study ----------------------------------------------------------------------------------- */
+
+static void dt_verdict(ulcDtRow* row, int levels, double ref) {
+  double dmax = 0.0;
+  for (int k = 0; k < levels; ++k) dmax = fmax(dmax, fabs(row->rel_diff[k]));
+  const double dl = fabs(row->rel_diff[levels - 1]), dp = fabs(row->rel_diff[levels - 2]);
+  const double scale = ref != 0.0 ? fabs(ref) : 1.0;
+  int ok = ulc_richardson(&row->value[levels - 3], &row->order, &row->extrapolated);
+  row->rel_extrapolated = ok ? (row->extrapolated - ref) / scale : NAN;
+  if (dmax < 1e-5) {
+    row->verdict = ULC_VERDICT_AGREE;
+    return;
+  }
+  /* 1. a clean asymptotic sequence that extrapolates to (nearly) no discrepancy */
+  if (ok && row->order > 0.3 && row->order < 8.0 && fabs(row->rel_extrapolated) <= 0.2 * dl) {
+    row->verdict = ULC_VERDICT_NUMERICAL;
+    return;
+  }
+  /* 2. otherwise judge by the last halving of dt: q = |d(2 dt)| / |d(dt)| */
+  const double q = dl > 0.0 ? dp / dl : INFINITY;
+  if (q >= 1.5) {
+    row->verdict = ULC_VERDICT_NUMERICAL; /* still shrinking at order >= 0.58: no plateau seen */
+  } else if (q >= 1.0 / 1.15 && q <= 1.15) {
+    row->verdict = ULC_VERDICT_MODEL; /* levels off */
+  } else if (q > 1.15) {
+    row->verdict = ULC_VERDICT_MIXED; /* shrinks slowly: a step error on top of a remainder */
+  } else {
+    /* grows as dt shrinks: a model difference only if the engine's own values stand still */
+    double spread = 0.0;
+    for (int k = 0; k + 1 < levels; ++k) {
+      spread = fmax(spread, fabs(row->value[k] - row->value[levels - 1]) / scale);
+    }
+    row->verdict = spread < 0.1 * dl ? ULC_VERDICT_MODEL : ULC_VERDICT_IRREGULAR;
+  }
+}
+
+/* ---- the comparison ----------------------------------------------------------------------------- */
+
+ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, int n,
+                       const ulcOptions* opt, ulStatus* status, char* err, size_t err_sz) {
+  ulcOptions o = opt ? *opt : ulc_options_default();
+  ulStatus st = UL_OK;
+  ulcReport* r = NULL;
+  ulTrajectory tr[ULC_MAX_ENGINES];
+  int n_tr = 0;
+  double* amp = NULL; /* [engine][joint] */
+  double* lag = NULL;
+
+  if (!sc_in || !engines) {
+    st = fail(UL_ERR_ARG, err, err_sz, "NULL scene or engine list");
+    goto done;
+  }
+  if (n < 1 || n > ULC_MAX_ENGINES) {
+    st = fail(UL_ERR_RANGE, err, err_sz, "%d engines given (1..%d)", n, ULC_MAX_ENGINES);
+    goto done;
+  }
+  if (o.reference < 0 || o.reference >= n) {
+    st = fail(UL_ERR_RANGE, err, err_sz, "reference engine %d out of range", o.reference);
+    goto done;
+  }
+  if (o.dt_levels != 0 && (o.dt_levels < 3 || o.dt_levels > ULC_MAX_DT)) {
+    st = fail(UL_ERR_RANGE, err, err_sz, "dt study levels %d (3..%d)", o.dt_levels, ULC_MAX_DT);
+    goto done;
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!engines[i] || !engines[i]->run || !engines[i]->name) {
+      st = fail(UL_ERR_ARG, err, err_sz, "engine %d is incomplete", i);
+      goto done;
+    }
+  }
+  r = calloc(1, sizeof *r);
+  if (!r) {
+    st = fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
+    goto done;
+  }
+  r->scene = *sc_in;
+  ulParams* p = &r->scene.params;
+  /* one sampling grid for every engine */
+  if (p->sample_dt == 0.0) p->sample_dt = 2.0 * UL_PI / p->omega / 64.0;
+  r->n_engines = n;
+  r->reference = o.reference;
+
+  /* run every engine */
+  for (int i = 0; i < n; ++i) {
+    snprintf(r->engine[i].name, sizeof r->engine[i].name, "%s", engines[i]->name);
+    st = run_engine(engines[i], &r->scene, &tr[i], &r->engine[i].result, &r->engine[i].info, err,
+                    err_sz);
+    n_tr = i + 1;
+    if (st != UL_OK) goto done;
+  }
+
+  /* the common window */
+  r->window[0] = r->engine[0].result.start.t;
+  r->window[1] = r->engine[0].result.end.t;
+  for (int i = 1; i < n; ++i) {
+    r->window[0] = fmax(r->window[0], r->engine[i].result.start.t);
+    r->window[1] = fmin(r->window[1], r->engine[i].result.end.t);
+  }
+  if (!(r->window[1] > r->window[0])) {
+    st = fail(UL_ERR_BACKEND, err, err_sz, "the engines' measuring windows do not overlap");
+    goto done;
+  }
+
+  const int ref = o.reference;
+  const int nj = p->nlink - 1;
+  /* scalar metrics */
+  for (int m = 0; m < N_SCALAR; ++m) {
+    ulcRow* row = &r->rows[r->n_rows++];
+    init_row(row, kScalar[m].name, kScalar[m].name, kScalar[m].unit, ULC_ROW_METRIC);
+    const ulsEntry* ex = uls_scene_expect(&r->scene, kScalar[m].name);
+    if (ex) {
+      row->has_expect = 1;
+      row->expect = ex->value;
+    }
+    for (int i = 0; i < n; ++i) row->value[i] = metric_value(&r->engine[i].result.metrics, row->name);
+    for (int i = 0; i < n; ++i) {
+      row->abs_diff[i] = row->value[i] - row->value[ref];
+      row->rel_diff[i] = rel_of(row->value[i], row->value[ref]);
+    }
+  }
+  /* paths */
+  {
+    ulcRow* head = &r->rows[r->n_rows++];
+    ulcRow* com = &r->rows[r->n_rows++];
+    init_row(head, "head_rms", "head_rms", "1", ULC_ROW_PATH);
+    init_row(com, "path_rms", "path_rms", "1", ULC_ROW_PATH);
+    for (int i = 0; i < n; ++i) {
+      double h = 0.0, c = 0.0;
+      if (i != ref) {
+        char msg[256] = "";
+        st = path_rms(p, &tr[ref], &tr[i], r->window, &h, &c, msg, sizeof msg);
+        if (st != UL_OK) {
+          fail(st, err, err_sz, "%s: %s", r->engine[i].name, msg);
+          goto done;
+        }
+      }
+      head->abs_diff[i] = h;
+      com->abs_diff[i] = c;
+      head->value[i] = head->rel_diff[i] = h / p->length;
+      com->value[i] = com->rel_diff[i] = c / p->length;
+    }
+  }
+  /* joints */
+  amp = calloc((size_t)n * UL_MAX_JOINTS, sizeof *amp);
+  lag = calloc((size_t)n * UL_MAX_JOINTS, sizeof *lag);
+  if (!amp || !lag) {
+    st = fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
+    goto done;
+  }
+  for (int i = 0; i < n; ++i) {
+    char msg[256] = "";
+    st = joint_fits(p, &tr[i], r->window, &amp[i * UL_MAX_JOINTS], &lag[i * UL_MAX_JOINTS], msg,
+                    sizeof msg);
+    if (st != UL_OK) {
+      fail(st, err, err_sz, "%s: %s", r->engine[i].name, msg);
+      goto done;
+    }
+  }
+  for (int j = 0; j < nj; ++j) {
+    char name[ULS_NAME_MAX];
+    ulcRow* ra = &r->rows[r->n_rows++];
+    snprintf(name, sizeof name, "amplitude_%d", j + 1);
+    init_row(ra, name, "amplitude", "rad", ULC_ROW_AMPLITUDE);
+    ulcRow* rl = &r->rows[r->n_rows++];
+    snprintf(name, sizeof name, "phase_lag_%d", j + 1);
+    init_row(rl, name, "phase_lag", "rad", ULC_ROW_PHASE);
+    for (int i = 0; i < n; ++i) {
+      ra->value[i] = amp[i * UL_MAX_JOINTS + j];
+      rl->value[i] = lag[i * UL_MAX_JOINTS + j];
+    }
+    for (int i = 0; i < n; ++i) {
+      ra->abs_diff[i] = ra->value[i] - ra->value[ref];
+      ra->rel_diff[i] = rel_of(ra->value[i], ra->value[ref]);
+      rl->abs_diff[i] = wrap_pi(rl->value[i] - rl->value[ref]);
+      rl->rel_diff[i] = fabs(rl->abs_diff[i]) / (2.0 * UL_PI);
+    }
+  }
+  /* tolerances and checks */
+  for (int k = 0; k < r->n_rows; ++k) {
+    ulcRow* row = &r->rows[k];
+    set_tolerance(row, &r->scene, &o);
+    if (row->tol_source == ULC_TOL_NONE) continue;
+    for (int i = 0; i < n; ++i) {
+      if (i == ref) continue;
+      int pass = row->rel_diff[i] <= row->tol; /* NaN fails */
+      row->check[i] = pass ? ULC_CHECK_PASS : ULC_CHECK_FAIL;
+      if (pass) {
+        r->n_passed++;
+      } else {
+        r->n_failed++;
+      }
+    }
+  }
+
+  /* dt study: every fixed-step engine again at dt/2, dt/4, ... */
+  if (o.dt_levels > 0) {
+    for (int i = 0; i < n; ++i) {
+      if (i == ref || !engines[i]->fixed_step) continue;
+      ulcDtStudy* d = &r->dt[r->n_dt++];
+      d->engine = i;
+      d->levels = o.dt_levels;
+      const double dt0 = r->engine[i].info.dt;
+      if (!(dt0 > 0.0)) {
+        st = fail(UL_ERR_BACKEND, err, err_sz, "%s: reports no fixed step for the dt study",
+                  engines[i]->name);
+        goto done;
+      }
+      /* the rows studied: scalar metrics and joint amplitudes */
+      d->n_rows = 0;
+      for (int k = 0; k < r->n_rows; ++k) {
+        const ulcRow* row = &r->rows[k];
+        if (row->kind != ULC_ROW_METRIC && row->kind != ULC_ROW_AMPLITUDE) continue;
+        ulcDtRow* dr = &d->rows[d->n_rows++];
+        snprintf(dr->name, sizeof dr->name, "%s", row->name);
+        dr->value[0] = row->value[i];
+      }
+      d->dt[0] = dt0;
+      d->steps[0] = r->engine[i].info.steps;
+      for (int lv = 1; lv < d->levels; ++lv) {
+        ulsScene s2 = r->scene;
+        s2.bullet_dt = dt0 / (double)(1 << lv);
+        ulTrajectory t2;
+        ulResult res2;
+        ulcEngineInfo info2;
+        st = run_engine(engines[i], &s2, &t2, &res2, &info2, err, err_sz);
+        double a2[UL_MAX_JOINTS], l2[UL_MAX_JOINTS];
+        if (st == UL_OK) {
+          char msg[256] = "";
+          st = joint_fits(&s2.params, &t2, r->window, a2, l2, msg, sizeof msg);
+          if (st != UL_OK) fail(st, err, err_sz, "%s: %s", engines[i]->name, msg);
+        }
+        ul_trajectory_destroy(&t2);
+        if (st != UL_OK) goto done;
+        d->dt[lv] = info2.dt;
+        d->steps[lv] = info2.steps;
+        for (int k = 0; k < d->n_rows; ++k) {
+          ulcDtRow* dr = &d->rows[k];
+          int jn = 0;
+          if (sscanf(dr->name, "amplitude_%d", &jn) == 1 && jn >= 1 && jn <= nj) {
+            dr->value[lv] = a2[jn - 1];
+          } else {
+            dr->value[lv] = metric_value(&res2.metrics, dr->name);
+          }
+        }
+      }
+      for (int k = 0; k < d->n_rows; ++k) {
+        ulcDtRow* dr = &d->rows[k];
+        const ulcRow* row = ulc_report_row(r, dr->name);
+        const double vref = row->value[ref];
+        const double scale = vref != 0.0 ? fabs(vref) : 1.0;
+        for (int lv = 0; lv < d->levels; ++lv) dr->rel_diff[lv] = (dr->value[lv] - vref) / scale;
+        dt_verdict(dr, d->levels, vref);
+      }
+    }
+  }
+
+done:
+  for (int i = 0; i < n_tr; ++i) ul_trajectory_destroy(&tr[i]);
+  free(amp);
+  free(lag);
+  if (status) *status = st;
+  if (st != UL_OK) {
+    free(r);
+    return NULL;
+  }
+  return r;
+}
+
+void ulc_report_free(ulcReport* r) { free(r); }
+
+const ulcRow* ulc_report_row(const ulcReport* r, const char* name) {
+  if (!r || !name) return NULL;
+  for (int k = 0; k < r->n_rows; ++k) {
+    if (strcmp(r->rows[k].name, name) == 0) return &r->rows[k];
+  }
+  return NULL;
+}

@@ -1,0 +1,335 @@
+/* undulab compare: runs several engines on the same scene(s) and reports, per metric,
+ * every engine's value, the discrepancy against the reference engine (the first one),
+ * the tolerance and pass/fail (compare/, ul/compare.h); optionally a dt study of the
+ * fixed-step engines.
+ *
+ * Exit codes: 0 all tolerances hold, 1 at least one is exceeded, 2 bad usage or input
+ * (nothing runs), 3 an engine failed (or is unavailable). The last line on stdout is
+ * "N passed, N failed" (on stderr instead when stdout carries JSON or CSV).
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "cli_util.h"
+#include "compare_engines.h"
+#include "ul/bullet.h"
+#include "ul/compare.h"
+#include "ul/core.h"
+#include "ul/scene.h"
+
+#define CMD "compare"
+#define MAX_SCENES 64
+#define MAX_TOLS 64
+
+static void usage(FILE* f) {
+  fprintf(f,
+          "usage: undulab compare [SCENE...] [--engines LIST] [--set section.key=value]...\n"
+          "                       [--tolerance metric=rel]... [--format table|json|csv|markdown]\n"
+          "                       [--report FILE] [--dt-study] [--dt-levels N] [--quiet]\n"
+          "\n"
+          "Runs every engine of LIST on the same parsed scene (each SCENE in turn; without\n"
+          "one, the built-in default), sampled at the same times, and prints per metric each\n"
+          "engine's value, the absolute and relative discrepancy against the first engine\n"
+          "(the reference), the tolerance (from the scene's [tolerance] section or\n"
+          "--tolerance), pass/fail, and the scene's [expect] value.\n"
+          "\n"
+          "metrics:\n"
+          "  speed, distance, cot, power, energy_per_cycle, efficiency, work, dissipated\n"
+          "      relative discrepancy |v - v_ref| / |v_ref|\n"
+          "  head_rms   RMS distance over the window between the engines' head points P_N\n"
+          "             (the end of the driven link N, which leads the motion), / body length\n"
+          "  path_rms   the same for the centres of mass\n"
+          "  amplitude_J, phase_lag_J   joint J's angle theta_J - theta_{J+1}, first harmonic\n"
+          "             fitted over the window: amplitude (rad; relative discrepancy) and lag\n"
+          "             behind the drive a sin(omega t) (rad; discrepancy as a fraction of a\n"
+          "             cycle, |d lag| / 2 pi). [tolerance] amplitude / phase_lag cover all joints.\n"
+          "\n"
+          "options:\n"
+          "  --engines LIST          comma-separated, reference first (default native,bullet):\n"
+          "                          %s\n"
+          "                          bullet uses the scene's bullet.friction (applied unless\n"
+          "                          the scene says contact)\n"
+          "  --set section.key=value override one scene key in every scene (repeatable)\n"
+          "  --tolerance metric=rel  set or override a relative tolerance (repeatable); it\n"
+          "                          applies to every non-reference engine\n"
+          "  --format FMT            table (default), markdown, csv, json (json: everything,\n"
+          "                          including the scene as run and the software versions)\n"
+          "  --report FILE           write the report in FMT to FILE; stdout gets the table\n"
+          "  --dt-study              also run each Bullet engine at dt/2, dt/4 (dt = bullet.dt\n"
+          "                          or the twin's default) and classify each metric's\n"
+          "                          discrepancy: numerical (shrinks with dt; observed order,\n"
+          "                          Richardson-extrapolated value) or model (levels off)\n"
+          "  --dt-levels N           number of steps in the dt study, 3..%d (default 3)\n"
+          "  --quiet                 no progress lines on stderr (shown only on a terminal)\n"
+          "  --test-scale-mu-n X     TESTS ONLY: the Bullet engines use mu_n * X (shows that a\n"
+          "                          tolerance gate can fail)\n"
+          "  -h, --help              this text\n"
+          "\n"
+          "json: {\"undulab\": version, \"reports\": [one object per scene: scene, title,\n"
+          "  scene_as_run (the INI text of the scene as run), env, links, protocol, sample_dt,\n"
+          "  window, reference, engines (name, version, precision, settings, dt,\n"
+          "  tracking_error, steps, rejected, metrics), rows (name, kind, unit,\n"
+          "  tolerance_key, tolerance, tolerance_source, tolerance_line, expect, value,\n"
+          "  abs_diff, rel_diff, check), dt_study (engine, dt, steps, rows: value, rel_diff,\n"
+          "  order, extrapolated, rel_extrapolated, verdict), passed, failed],\n"
+          "  \"passed\": N, \"failed\": N}\n"
+          "csv: one row per metric and engine (section compare) and per dt (section dt_study).\n"
+          "The summary line \"N passed, N failed\" comes last on stdout (on stderr when stdout\n"
+          "carries json or csv).\n"
+          "\n"
+          "exit codes:\n"
+          "  0  every tolerance holds\n"
+          "  1  at least one tolerance is exceeded (flagged FAIL)\n"
+          "  2  bad usage or bad input; nothing runs\n"
+          "  3  an engine failed or is not available\n",
+          ul_cli_engine_names(), ULC_MAX_DT);
+}
+
+/* Splits LIST at commas into slots. Returns the number of engines, or -1 (message printed). */
+static int parse_engines(const char* list, double scale, ulCliEngineSlot* slots) {
+  int n = 0;
+  const char* s = list;
+  while (1) {
+    const char* c = strchr(s, ',');
+    size_t len = c ? (size_t)(c - s) : strlen(s);
+    char name[ULC_NAME_MAX];
+    if (len == 0 || len >= sizeof name) {
+      ul_cli_error(CMD, "--engines '%s': empty or too long engine name", list);
+      return -1;
+    }
+    memcpy(name, s, len);
+    name[len] = '\0';
+    if (n >= ULC_MAX_ENGINES) {
+      ul_cli_error(CMD, "--engines '%s': at most %d engines", list, ULC_MAX_ENGINES);
+      return -1;
+    }
+    if (!ul_cli_engine_make(name, scale, &slots[n])) {
+      ul_cli_error(CMD, "unknown engine '%s' (available: %s)", name, ul_cli_engine_names());
+      return -1;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (strcmp(slots[i].name, name) == 0) {
+        ul_cli_error(CMD, "--engines '%s': engine '%s' given twice", list, name);
+        return -1;
+      }
+    }
+    ++n;
+    if (!c) break;
+    s = c + 1;
+  }
+  return n;
+}
+
+int ul_cmd_compare(int argc, char** argv) {
+  const char* paths[MAX_SCENES];
+  int n_paths = 0;
+  ulCliSceneArgs sa;
+  memset(&sa, 0, sizeof sa);
+  ulcTolerance tols[MAX_TOLS];
+  int n_tols = 0;
+  const char* engines_arg = "native,bullet";
+  const char* format_arg = "table";
+  const char* report_path = NULL;
+  int dt_study = 0, dt_levels = 3, quiet = 0, options_done = 0;
+  double scale = 1.0;
+
+  for (int i = 1; i < argc; ++i) {
+    const char* arg = argv[i];
+    const char* v = NULL;
+    int rc = 0;
+    if (!options_done && arg[0] == '-' && arg[1] != '\0') {
+      if (strcmp(arg, "--") == 0) {
+        options_done = 1;
+        continue;
+      }
+      if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+        usage(stdout);
+        return UL_EXIT_OK;
+      }
+      if (strcmp(arg, "--dt-study") == 0) {
+        dt_study = 1;
+        continue;
+      }
+      if (strcmp(arg, "--quiet") == 0) {
+        quiet = 1;
+        continue;
+      }
+      if ((rc = ul_cli_scene_option(CMD, &sa, argc, argv, &i)) != 0) {
+        if (rc < 0) return UL_EXIT_USAGE;
+        continue;
+      }
+      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--engines", &v)) != 0) {
+        if (rc < 0) return UL_EXIT_USAGE;
+        engines_arg = v;
+        continue;
+      }
+      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--format", &v)) != 0) {
+        if (rc < 0) return UL_EXIT_USAGE;
+        format_arg = v;
+        continue;
+      }
+      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--report", &v)) != 0) {
+        if (rc < 0) return UL_EXIT_USAGE;
+        report_path = v;
+        continue;
+      }
+      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--tolerance", &v)) != 0) {
+        if (rc < 0) return UL_EXIT_USAGE;
+        if (n_tols >= MAX_TOLS) {
+          ul_cli_error(CMD, "more than %d --tolerance options", MAX_TOLS);
+          return UL_EXIT_USAGE;
+        }
+        char err[512] = "";
+        if (ulc_tolerance_parse(v, &tols[n_tols], err, sizeof err) != UL_OK) {
+          ul_cli_error(CMD, "--tolerance %s", err);
+          return UL_EXIT_USAGE;
+        }
+        ++n_tols;
+        continue;
+      }
+      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--dt-levels", &v)) != 0) {
+        if (rc < 0) return UL_EXIT_USAGE;
+        char* end = NULL;
+        long lv = strtol(v, &end, 10);
+        if (*end != '\0' || lv < 3 || lv > ULC_MAX_DT) {
+          ul_cli_error(CMD, "--dt-levels '%s': must be an integer 3..%d", v, ULC_MAX_DT);
+          return UL_EXIT_USAGE;
+        }
+        dt_levels = (int)lv;
+        continue;
+      }
+      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--test-scale-mu-n", &v)) != 0) {
+        if (rc < 0) return UL_EXIT_USAGE;
+        char* end = NULL;
+        scale = strtod(v, &end);
+        if (*end != '\0' || !isfinite(scale) || !(scale > 0.0)) {
+          ul_cli_error(CMD, "--test-scale-mu-n '%s': must be a number > 0", v);
+          return UL_EXIT_USAGE;
+        }
+        continue;
+      }
+      ul_cli_error(CMD, "unknown option '%s' (try 'undulab compare --help')", arg);
+      return UL_EXIT_USAGE;
+    }
+    if (n_paths >= MAX_SCENES) {
+      ul_cli_error(CMD, "more than %d scenes", MAX_SCENES);
+      return UL_EXIT_USAGE;
+    }
+    paths[n_paths++] = arg;
+  }
+
+  /* engines and format */
+  ulCliEngineSlot slots[ULC_MAX_ENGINES];
+  const int n_eng = parse_engines(engines_arg, scale, slots);
+  if (n_eng < 0) return UL_EXIT_USAGE;
+  ulcFormat fmt;
+  if (ulc_format_parse(format_arg, &fmt) != UL_OK) {
+    ul_cli_error(CMD, "unknown format '%s' (table, markdown, csv, json)", format_arg);
+    return UL_EXIT_USAGE;
+  }
+
+  /* every scene is loaded and checked before anything runs */
+  const int n_scenes = n_paths > 0 ? n_paths : 1;
+  ulsScene* scenes = calloc((size_t)n_scenes, sizeof *scenes);
+  ulcReport** reports = calloc((size_t)n_scenes, sizeof *reports);
+  FILE* rf = NULL;
+  int code = UL_EXIT_OK;
+  if (!scenes || !reports) {
+    ul_cli_error(CMD, "out of memory");
+    code = UL_EXIT_NUMERIC;
+    goto done;
+  }
+  for (int s = 0; s < n_scenes; ++s) {
+    sa.path = n_paths > 0 ? paths[s] : NULL;
+    code = ul_cli_scene_prepare(CMD, &sa, &scenes[s]);
+    if (code != UL_EXIT_OK) goto done;
+  }
+  if (report_path) {
+    rf = fopen(report_path, "w");
+    if (!rf) {
+      ul_cli_error(CMD, "cannot write report '%s': %s", report_path, strerror(errno));
+      code = UL_EXIT_USAGE;
+      goto done;
+    }
+  }
+  for (int i = 0; i < n_eng; ++i) {
+    char why[256] = "";
+    if (ul_cli_engine_needs_bullet(slots[i].name) && !ulb_available(why, sizeof why)) {
+      ul_cli_error(CMD, "engine '%s' is not available: %s", slots[i].name, why);
+      code = UL_EXIT_NUMERIC;
+      goto done;
+    }
+  }
+
+  /* run */
+  const ulcEngine* engines[ULC_MAX_ENGINES];
+  for (int i = 0; i < n_eng; ++i) engines[i] = &slots[i].engine;
+  ulcOptions opt = ulc_options_default();
+  opt.tolerances = tols;
+  opt.n_tolerances = n_tols;
+  opt.dt_levels = dt_study ? dt_levels : 0;
+  const int progress = !quiet && isatty(fileno(stderr));
+  int passed = 0, failed = 0, engine_failed = 0, bad_input = 0;
+  for (int s = 0; s < n_scenes; ++s) {
+    const char* name = scenes[s].path[0] ? scenes[s].path : "default scene";
+    if (progress) fprintf(stderr, "undulab compare: [%d/%d] %s ...\n", s + 1, n_scenes, name);
+    char err[1024] = "";
+    ulStatus st = UL_OK;
+    reports[s] = ulc_compare(&scenes[s], engines, n_eng, &opt, &st, err, sizeof err);
+    if (!reports[s]) {
+      ul_cli_error(CMD, "%s: %s", name, err[0] ? err : ul_status_str(st));
+      if (ul_cli_exit_code(st) == UL_EXIT_USAGE) {
+        bad_input = 1;
+      } else {
+        engine_failed = 1;
+      }
+      continue;
+    }
+    passed += reports[s]->n_passed;
+    failed += reports[s]->n_failed;
+  }
+
+  /* write: the chosen format to the report file or stdout; the table to stdout with a file */
+  FILE* main_out = rf ? rf : stdout;
+  int io_error = ulc_write_begin(main_out, fmt) != UL_OK;
+  for (int s = 0, k = 0; s < n_scenes; ++s) {
+    if (!reports[s]) continue;
+    io_error |= ulc_write_report(main_out, fmt, reports[s], k++) != UL_OK;
+  }
+  io_error |= ulc_write_end(main_out, fmt, passed, failed) != UL_OK;
+  if (rf) {
+    for (int s = 0; s < n_scenes; ++s) {
+      if (reports[s]) io_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], s) != UL_OK;
+    }
+    if (fclose(rf) != 0) io_error = 1;
+    rf = NULL;
+  }
+  const int machine = !report_path && (fmt == ULC_FORMAT_JSON || fmt == ULC_FORMAT_CSV);
+  fprintf(machine ? stderr : stdout, "%d passed, %d failed\n", passed, failed);
+  if (fflush(stdout) != 0) io_error = 1;
+  if (io_error) {
+    ul_cli_error(CMD, "cannot write the report%s%s", report_path ? " to " : "",
+                 report_path ? report_path : "");
+    code = UL_EXIT_USAGE;
+  } else if (bad_input) {
+    code = UL_EXIT_USAGE;
+  } else if (engine_failed) {
+    code = UL_EXIT_NUMERIC;
+  } else {
+    code = failed > 0 ? UL_EXIT_TOLERANCE : UL_EXIT_OK;
+  }
+
+done:
+  if (rf) fclose(rf);
+  if (reports) {
+    for (int s = 0; s < n_scenes; ++s) ulc_report_free(reports[s]);
+  }
+  free(reports);
+  free(scenes);
+  return code;
+}

@@ -1,0 +1,886 @@
+/* undulab sweeps: plans (base scene + axes), grid points, running a point on the
+ * engines, CSV rows and the threaded runner. See ul/sweep.h for the contract.
+ */
+#include "ul/sweep.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "ul/bullet.h"
+
+/* ---- small helpers ------------------------------------------------------------------ */
+
+static void set_err(char* err, size_t err_sz, const char* fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+static void set_err(char* err, size_t err_sz, const char* fmt, ...) {
+  if (!err || err_sz == 0) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(err, err_sz, fmt, ap);
+  va_end(ap);
+}
+
+/* Shortest %.15g..%.17g text that reads back to exactly v. */
+static void format_double(double v, char* out, size_t sz) {
+  for (int prec = 15; prec <= 17; ++prec) {
+    snprintf(out, sz, "%.*g", prec, v);
+    if (strtod(out, NULL) == v) return;
+  }
+}
+
+static char* trim(char* s) {
+  while (*s == ' ' || *s == '\t') ++s;
+  size_t n = strlen(s);
+  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) s[--n] = '\0';
+  return s;
+}
+
+/* Parses a whole-string finite double. */
+static int parse_double(const char* s, double* out) {
+  char* end = NULL;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s || errno != 0 || !isfinite(v)) return 0;
+  while (*end == ' ' || *end == '\t') ++end;
+  if (*end != '\0') return 0;
+  *out = v;
+  return 1;
+}
+
+static int parse_count(const char* s, int* out) {
+  char* end = NULL;
+  errno = 0;
+  long v = strtol(s, &end, 10);
+  if (end == s || errno != 0 || v < 1 || v > 1000000) return 0;
+  while (*end == ' ' || *end == '\t') ++end;
+  if (*end != '\0') return 0;
+  *out = (int)v;
+  return 1;
+}
+
+const char* ulw_engine_name(ulwEngine e) {
+  switch (e) {
+    case ULW_ENGINE_NATIVE: return "native";
+    case ULW_ENGINE_BULLET: return "bullet";
+    default: return "?";
+  }
+}
+
+/* ---- plans and axes ------------------------------------------------------------------ */
+
+void ulw_plan_init(ulwPlan* plan, const ulsScene* base) {
+  memset(plan, 0, sizeof *plan);
+  plan->base = *base;
+  plan->engines = 1u << ULW_ENGINE_NATIVE;
+}
+
+static void axis_free(ulwAxis* a) {
+  free(a->values);
+  free(a->numbers);
+  a->values = NULL;
+  a->numbers = NULL;
+  a->count = 0;
+}
+
+void ulw_plan_destroy(ulwPlan* plan) {
+  if (!plan) return;
+  for (int i = 0; i < plan->naxes; ++i) axis_free(&plan->axes[i]);
+  plan->naxes = 0;
+}
+
+static int axis_alloc(ulwAxis* a, int count) {
+  a->values = calloc((size_t)count, sizeof *a->values);
+  a->numbers = calloc((size_t)count, sizeof *a->numbers);
+  if (!a->values || !a->numbers) {
+    axis_free(a);
+    return 0;
+  }
+  a->count = count;
+  return 1;
+}
+
+/* Splits "k1+k2" into keys; each must look like section.key. */
+static ulStatus parse_keys(ulwAxis* a, const char* keys, const char* spec, char* err,
+                           size_t err_sz) {
+  char buf[ULW_MAX_LINKED * ULW_KEY_MAX];
+  if (strlen(keys) >= sizeof buf) {
+    set_err(err, err_sz, "--vary %s: key list too long", spec);
+    return UL_ERR_RANGE;
+  }
+  strcpy(buf, keys);
+  a->nkeys = 0;
+  a->name[0] = '\0';
+  char* save = NULL;
+  for (char* k = strtok_r(buf, "+", &save); k; k = strtok_r(NULL, "+", &save)) {
+    k = trim(k);
+    const char* dot = strchr(k, '.');
+    if (!dot || dot == k || dot[1] == '\0' || strlen(k) >= ULW_KEY_MAX || strpbrk(k, " =,;")) {
+      set_err(err, err_sz, "--vary %s: '%s' is not a scene key (section.key)", spec, k);
+      return UL_ERR_PARSE;
+    }
+    if (a->nkeys == ULW_MAX_LINKED) {
+      set_err(err, err_sz, "--vary %s: at most %d linked keys", spec, ULW_MAX_LINKED);
+      return UL_ERR_RANGE;
+    }
+    strcpy(a->keys[a->nkeys], k);
+    if (a->nkeys) strcat(a->name, "+");
+    strcat(a->name, k);
+    a->nkeys++;
+  }
+  if (a->nkeys == 0) {
+    set_err(err, err_sz, "--vary %s: no key before '='", spec);
+    return UL_ERR_PARSE;
+  }
+  return UL_OK;
+}
+
+/* start:stop:count[:log|:lin] */
+static ulStatus parse_range(ulwAxis* a, char* text, int log_default, const char* spec,
+                            char* err, size_t err_sz) {
+  char* parts[5] = {0};
+  int np = 0;
+  char* save = NULL;
+  for (char* t = strtok_r(text, ":", &save); t; t = strtok_r(NULL, ":", &save)) {
+    if (np == 5) break;
+    parts[np++] = trim(t);
+  }
+  if (np < 3 || np > 4) {
+    set_err(err, err_sz, "--vary %s: a range is start:stop:count[:log|:lin]", spec);
+    return UL_ERR_PARSE;
+  }
+  double lo = 0, hi = 0;
+  int count = 0;
+  if (!parse_double(parts[0], &lo) || !parse_double(parts[1], &hi)) {
+    set_err(err, err_sz, "--vary %s: start and stop must be finite numbers", spec);
+    return UL_ERR_PARSE;
+  }
+  if (!parse_count(parts[2], &count)) {
+    set_err(err, err_sz, "--vary %s: count must be an integer in 1..1000000 (got '%s')", spec,
+            parts[2]);
+    return UL_ERR_PARSE;
+  }
+  int lg = log_default != 0;
+  if (np == 4) {
+    if (strcmp(parts[3], "log") == 0) {
+      lg = 1;
+    } else if (strcmp(parts[3], "lin") == 0) {
+      lg = 0;
+    } else {
+      set_err(err, err_sz, "--vary %s: spacing must be 'log' or 'lin' (got '%s')", spec,
+              parts[3]);
+      return UL_ERR_PARSE;
+    }
+  }
+  if (lg && (lo <= 0 || hi <= 0)) {
+    set_err(err, err_sz, "--vary %s: a log range needs start and stop > 0", spec);
+    return UL_ERR_RANGE;
+  }
+  if (!axis_alloc(a, count)) {
+    set_err(err, err_sz, "--vary %s: out of memory", spec);
+    return UL_ERR_NOMEM;
+  }
+  a->log = lg;
+  for (int i = 0; i < count; ++i) {
+    double v;
+    if (count == 1 || i == 0) {
+      v = lo;
+    } else if (i == count - 1) {
+      v = hi; /* endpoints exactly as given */
+    } else {
+      double f = (double)i / (double)(count - 1);
+      v = lg ? exp(log(lo) + (log(hi) - log(lo)) * f) : lo + (hi - lo) * f;
+    }
+    a->numbers[i] = v;
+    format_double(v, a->values[i], ULW_VALUE_MAX);
+  }
+  return UL_OK;
+}
+
+static ulStatus parse_list(ulwAxis* a, char* text, const char* spec, char* err, size_t err_sz) {
+  int count = 1;
+  for (const char* c = text; *c; ++c) count += (*c == ',');
+  if (!axis_alloc(a, count)) {
+    set_err(err, err_sz, "--vary %s: out of memory", spec);
+    return UL_ERR_NOMEM;
+  }
+  char* p = text;
+  for (int i = 0; i < count; ++i) {
+    char* comma = strchr(p, ',');
+    if (comma) *comma = '\0';
+    char* v = trim(p);
+    if (*v == '\0') {
+      set_err(err, err_sz, "--vary %s: empty value in the list (value %d)", spec, i + 1);
+      return UL_ERR_PARSE;
+    }
+    if (strlen(v) >= ULW_VALUE_MAX || strpbrk(v, "\"\n\r")) {
+      set_err(err, err_sz, "--vary %s: value '%s' too long or has quotes/newlines", spec, v);
+      return UL_ERR_PARSE;
+    }
+    strcpy(a->values[i], v);
+    double d;
+    a->numbers[i] = parse_double(v, &d) ? d : NAN;
+    p = comma ? comma + 1 : p + strlen(p);
+  }
+  return UL_OK;
+}
+
+ulStatus ulw_plan_add_axis(ulwPlan* plan, const char* spec, int log_default, char* err,
+                           size_t err_sz) {
+  if (!plan || !spec) return UL_ERR_ARG;
+  if (plan->naxes == ULW_MAX_AXES) {
+    set_err(err, err_sz, "--vary %s: at most %d axes", spec, ULW_MAX_AXES);
+    return UL_ERR_RANGE;
+  }
+  const char* eq = strchr(spec, '=');
+  if (!eq) {
+    set_err(err, err_sz, "--vary %s: expected KEY=start:stop:count or KEY=v1,v2,...", spec);
+    return UL_ERR_PARSE;
+  }
+  ulwAxis a;
+  memset(&a, 0, sizeof a);
+  char keys[ULW_MAX_LINKED * ULW_KEY_MAX + 1];
+  size_t nk = (size_t)(eq - spec);
+  if (nk >= sizeof keys) {
+    set_err(err, err_sz, "--vary %s: key list too long", spec);
+    return UL_ERR_RANGE;
+  }
+  memcpy(keys, spec, nk);
+  keys[nk] = '\0';
+  ulStatus st = parse_keys(&a, keys, spec, err, err_sz);
+  if (st != UL_OK) return st;
+  for (int i = 0; i < plan->naxes; ++i) {
+    for (int k = 0; k < plan->axes[i].nkeys; ++k) {
+      for (int j = 0; j < a.nkeys; ++j) {
+        if (strcmp(plan->axes[i].keys[k], a.keys[j]) == 0) {
+          set_err(err, err_sz, "--vary %s: %s is varied twice", spec, a.keys[j]);
+          return UL_ERR_RANGE;
+        }
+      }
+    }
+  }
+  char* text = strdup(eq + 1);
+  if (!text) return UL_ERR_NOMEM;
+  char* t = trim(text);
+  if (*t == '\0') {
+    set_err(err, err_sz, "--vary %s: no values after '='", spec);
+    st = UL_ERR_PARSE;
+  } else if (strchr(t, ':')) {
+    st = parse_range(&a, t, log_default, spec, err, err_sz);
+  } else {
+    st = parse_list(&a, t, spec, err, err_sz);
+  }
+  free(text);
+  if (st != UL_OK) {
+    axis_free(&a);
+    return st;
+  }
+  plan->axes[plan->naxes++] = a;
+  return UL_OK;
+}
+
+ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err_sz) {
+  char buf[128];
+  if (!list || strlen(list) >= sizeof buf) {
+    set_err(err, err_sz, "--engines: expected native, bullet or native,bullet");
+    return UL_ERR_RANGE;
+  }
+  strcpy(buf, list);
+  unsigned mask = 0;
+  char* save = NULL;
+  for (char* e = strtok_r(buf, ",", &save); e; e = strtok_r(NULL, ",", &save)) {
+    e = trim(e);
+    int found = 0;
+    for (int i = 0; i < ULW_ENGINE_COUNT; ++i) {
+      if (strcmp(e, ulw_engine_name((ulwEngine)i)) == 0) {
+        mask |= 1u << i;
+        found = 1;
+      }
+    }
+    if (!found) {
+      set_err(err, err_sz, "--engines: unknown engine '%s' (available: native, bullet)", e);
+      return UL_ERR_RANGE;
+    }
+  }
+  if (mask == 0) {
+    set_err(err, err_sz, "--engines: no engine given");
+    return UL_ERR_RANGE;
+  }
+  if (mask & (1u << ULW_ENGINE_BULLET)) {
+    char why[256] = "";
+    if (!ulb_available(why, sizeof why)) {
+      set_err(err, err_sz, "--engines bullet: the Bullet twin is not available: %s", why);
+      return UL_ERR_BACKEND;
+    }
+  }
+  plan->engines = mask;
+  return UL_OK;
+}
+
+size_t ulw_plan_total(const ulwPlan* plan) {
+  size_t n = 1;
+  for (int i = 0; i < plan->naxes; ++i) n *= (size_t)plan->axes[i].count;
+  return n;
+}
+
+void ulw_plan_point_index(const ulwPlan* plan, size_t idx, int* value_idx) {
+  for (int i = plan->naxes - 1; i >= 0; --i) {
+    size_t c = (size_t)plan->axes[i].count;
+    value_idx[i] = (int)(idx % c);
+    idx /= c;
+  }
+}
+
+/* Applies the given per-axis value indices to a copy of the base and finishes it. */
+static ulStatus make_scene(const ulwPlan* plan, const int* vi, ulsScene* out, char* err,
+                           size_t err_sz) {
+  *out = plan->base;
+  char msg[512] = "";
+  char assign[ULW_KEY_MAX + ULW_VALUE_MAX + 2];
+  for (int i = 0; i < plan->naxes; ++i) {
+    const ulwAxis* a = &plan->axes[i];
+    for (int k = 0; k < a->nkeys; ++k) {
+      snprintf(assign, sizeof assign, "%s=%s", a->keys[k], a->values[vi[i]]);
+      ulStatus st = uls_scene_set(out, assign, msg, sizeof msg);
+      if (st != UL_OK) {
+        set_err(err, err_sz, "%s", msg);
+        return st;
+      }
+    }
+  }
+  ulStatus st = uls_scene_finish(out, msg, sizeof msg);
+  if (st != UL_OK) set_err(err, err_sz, "%s", msg);
+  return st;
+}
+
+ulStatus ulw_plan_point_scene(const ulwPlan* plan, size_t idx, ulsScene* out, char* err,
+                              size_t err_sz) {
+  int vi[ULW_MAX_AXES] = {0};
+  ulw_plan_point_index(plan, idx, vi);
+  return make_scene(plan, vi, out, err, err_sz);
+}
+
+ulStatus ulw_plan_check(const ulwPlan* plan, char* err, size_t err_sz) {
+  /* An axis none of whose values the scene accepts (a misspelt key, a value of the
+   * wrong kind everywhere) is a usage error. Single bad values are not: those points
+   * are recorded as failed and the sweep goes on. */
+  ulsScene* sc = malloc(sizeof *sc);
+  if (!sc) return UL_ERR_NOMEM;
+  ulStatus st = UL_OK;
+  char msg[512] = "";
+  char first[512] = "";
+  for (int i = 0; i < plan->naxes && st == UL_OK; ++i) {
+    const ulwAxis* a = &plan->axes[i];
+    for (int k = 0; k < a->nkeys && st == UL_OK; ++k) {
+      int accepted = 0;
+      for (int v = 0; v < a->count && !accepted; ++v) {
+        char assign[ULW_KEY_MAX + ULW_VALUE_MAX + 2];
+        snprintf(assign, sizeof assign, "%s=%s", a->keys[k], a->values[v]);
+        *sc = plan->base;
+        if (uls_scene_set(sc, assign, msg, sizeof msg) == UL_OK) {
+          accepted = 1;
+        } else if (v == 0) {
+          snprintf(first, sizeof first, "%s", msg);
+        }
+      }
+      if (!accepted) {
+        set_err(err, err_sz, "--vary %s: no value accepted: %s", a->name, first);
+        st = UL_ERR_RANGE;
+      }
+    }
+  }
+  free(sc);
+  return st;
+}
+
+/* ---- one point ------------------------------------------------------------------------ */
+
+static void append_msg(ulwPoint* out, const char* who, const char* msg) {
+  size_t n = strlen(out->message);
+  snprintf(out->message + n, sizeof out->message - n, "%s%s: %s", n ? "; " : "", who, msg);
+  /* a message never breaks a CSV line */
+  for (char* c = out->message; *c; ++c) {
+    if (*c == '\n' || *c == '\r') *c = ' ';
+  }
+}
+
+ulStatus ulw_point_run(const ulwPlan* plan, size_t idx, ulwPoint* out) {
+  memset(out, 0, sizeof *out);
+  out->index = idx;
+  ulsScene* sc = malloc(sizeof *sc);
+  if (!sc) {
+    out->status = UL_ERR_NOMEM;
+    append_msg(out, "point", "out of memory");
+    return out->status;
+  }
+  char msg[512] = "";
+  ulStatus st = ulw_plan_point_scene(plan, idx, sc, msg, sizeof msg);
+  if (st != UL_OK) {
+    out->status = st;
+    append_msg(out, "scene", msg);
+    free(sc);
+    return st;
+  }
+  out->status = UL_OK;
+  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+    if (!(plan->engines & (1u << e))) continue;
+    ulwEngineResult* r = &out->eng[e];
+    r->ran = 1;
+    msg[0] = '\0';
+    if (e == ULW_ENGINE_NATIVE) {
+      r->status = ul_run(&sc->params, NULL, NULL, NULL, &r->result, msg, sizeof msg);
+    } else {
+      ulbOptions o = ulb_options_default();
+      o.dt = sc->bullet_dt;
+      o.friction = sc->bullet_friction == ULS_BULLET_CONTACT ? ULB_FRICTION_CONTACT
+                                                             : ULB_FRICTION_APPLIED;
+      r->status = ulb_run(&sc->params, &o, NULL, NULL, NULL, &r->result, NULL, msg, sizeof msg);
+    }
+    if (r->status != UL_OK) {
+      if (out->status == UL_OK) out->status = r->status;
+      append_msg(out, ulw_engine_name((ulwEngine)e), msg[0] ? msg : ul_status_str(r->status));
+    }
+  }
+  free(sc);
+  return out->status;
+}
+
+/* ---- CSV ---------------------------------------------------------------------------- */
+
+typedef struct MetricCol {
+  const char* name;
+  size_t offset; /* into ulMetrics */
+} MetricCol;
+
+#define MC(f) {#f, offsetof(ulMetrics, f)}
+static const MetricCol kMetricCols[] = {
+    MC(speed),  MC(distance),         MC(lateral), MC(duration),      MC(cycles),
+    MC(cot),    MC(cot_min),          MC(efficiency), MC(power),      MC(energy_per_cycle),
+    MC(work),   MC(dissipated),       MC(diss_friction), MC(diss_damping), MC(delta_u),
+    MC(residual),
+};
+#undef MC
+#define N_METRIC_COLS ((int)(sizeof kMetricCols / sizeof kMetricCols[0]))
+/* per engine: status, the metrics, mode, steps */
+#define ENGINE_COLS (N_METRIC_COLS + 3)
+
+typedef struct Buf {
+  char* p;
+  size_t sz, n;
+  int overflow;
+} Buf;
+
+static void bprintf(Buf* b, const char* fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static void bprintf(Buf* b, const char* fmt, ...) {
+  if (b->overflow) return;
+  va_list ap;
+  va_start(ap, fmt);
+  int w = vsnprintf(b->p + b->n, b->sz - b->n, fmt, ap);
+  va_end(ap);
+  if (w < 0 || (size_t)w >= b->sz - b->n) {
+    b->overflow = 1;
+    return;
+  }
+  b->n += (size_t)w;
+}
+
+ulStatus ulw_csv_header(const ulwPlan* plan, char* buf, size_t sz) {
+  Buf b = {buf, sz, 0, 0};
+  bprintf(&b, "index");
+  for (int i = 0; i < plan->naxes; ++i) bprintf(&b, ",%s", plan->axes[i].name);
+  bprintf(&b, ",status");
+  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+    if (!(plan->engines & (1u << e))) continue;
+    const char* en = ulw_engine_name((ulwEngine)e);
+    bprintf(&b, ",%s.status", en);
+    for (int m = 0; m < N_METRIC_COLS; ++m) bprintf(&b, ",%s.%s", en, kMetricCols[m].name);
+    bprintf(&b, ",%s.mode,%s.steps", en, en);
+  }
+  bprintf(&b, ",message\n");
+  return b.overflow ? UL_ERR_RANGE : UL_OK;
+}
+
+static void print_num(Buf* b, double v) {
+  if (isfinite(v)) {
+    bprintf(b, ",%.17g", v);
+  } else {
+    bprintf(b, ",%s", isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
+  }
+}
+
+ulStatus ulw_csv_row(const ulwPlan* plan, const ulwPoint* pt, char* buf, size_t sz) {
+  Buf b = {buf, sz, 0, 0};
+  int vi[ULW_MAX_AXES] = {0};
+  ulw_plan_point_index(plan, pt->index, vi);
+  bprintf(&b, "%zu", pt->index);
+  for (int i = 0; i < plan->naxes; ++i) bprintf(&b, ",%s", plan->axes[i].values[vi[i]]);
+  bprintf(&b, ",%s", pt->status == UL_OK ? "ok" : "failed");
+  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+    if (!(plan->engines & (1u << e))) continue;
+    const ulwEngineResult* r = &pt->eng[e];
+    int ok = r->ran && r->status == UL_OK;
+    bprintf(&b, ",%s", ok ? "ok" : (r->ran ? "failed" : "skipped"));
+    for (int m = 0; m < N_METRIC_COLS; ++m) {
+      if (ok) {
+        const double* v = (const double*)((const char*)&r->result.metrics + kMetricCols[m].offset);
+        print_num(&b, *v);
+      } else {
+        bprintf(&b, ",");
+      }
+    }
+    if (ok) {
+      bprintf(&b, ",%s,%ld", ul_mode_name(r->result.metrics.mode), r->result.stats.steps);
+    } else {
+      bprintf(&b, ",,");
+    }
+  }
+  /* message, quoted with "" doubled */
+  bprintf(&b, ",\"");
+  for (const char* c = pt->message; *c; ++c) {
+    if (*c == '"') {
+      bprintf(&b, "\"\"");
+    } else {
+      bprintf(&b, "%c", *c);
+    }
+  }
+  bprintf(&b, "\"\n");
+  return b.overflow ? UL_ERR_RANGE : UL_OK;
+}
+
+int ulw_csv_column(const ulwPlan* plan, ulwEngine e, const char* metric) {
+  if (!(plan->engines & (1u << e))) return -1;
+  int col = 1 + plan->naxes + 1; /* index, axes, status */
+  for (int k = 0; k < (int)e; ++k) {
+    if (plan->engines & (1u << k)) col += ENGINE_COLS;
+  }
+  if (strcmp(metric, "status") == 0) return col;
+  for (int m = 0; m < N_METRIC_COLS; ++m) {
+    if (strcmp(metric, kMetricCols[m].name) == 0) return col + 1 + m;
+  }
+  if (strcmp(metric, "mode") == 0) return col + 1 + N_METRIC_COLS;
+  if (strcmp(metric, "steps") == 0) return col + 2 + N_METRIC_COLS;
+  return -1;
+}
+
+int ulw_csv_field(const char* line, int col, char* out, size_t out_sz) {
+  const char* p = line;
+  for (int c = 0;; ++c) {
+    size_t n = 0;
+    int quoted = (*p == '"');
+    if (quoted) ++p;
+    while (*p) {
+      if (quoted) {
+        if (*p == '"') {
+          if (p[1] == '"') {
+            if (c == col && n + 1 < out_sz) out[n++] = '"';
+            p += 2;
+            continue;
+          }
+          ++p;
+          quoted = 0;
+          continue;
+        }
+      } else if (*p == ',' || *p == '\n' || *p == '\r') {
+        break;
+      }
+      if (c == col && n + 1 < out_sz) out[n++] = *p;
+      ++p;
+    }
+    if (c == col) {
+      if (out_sz) out[n < out_sz ? n : out_sz - 1] = '\0';
+      return 1;
+    }
+    if (*p != ',') return 0;
+    ++p;
+  }
+}
+
+int ulw_csv_row_match(const ulwPlan* plan, const char* line, size_t* idx) {
+  char f[ULW_VALUE_MAX + 32];
+  size_t len = strlen(line);
+  if (len == 0 || line[len - 1] != '\n') return 0;
+  if (!ulw_csv_field(line, 0, f, sizeof f)) return 0;
+  char* end = NULL;
+  errno = 0;
+  unsigned long long v = strtoull(f, &end, 10);
+  if (end == f || *end != '\0' || errno != 0 || f[0] == '-') return 0;
+  if (v >= (unsigned long long)ulw_plan_total(plan)) return 0;
+  int vi[ULW_MAX_AXES] = {0};
+  ulw_plan_point_index(plan, (size_t)v, vi);
+  for (int i = 0; i < plan->naxes; ++i) {
+    if (!ulw_csv_field(line, 1 + i, f, sizeof f)) return 0;
+    if (strcmp(f, plan->axes[i].values[vi[i]]) != 0) return 0;
+  }
+  /* a complete row has the message as its last field */
+  int ncols = 1 + plan->naxes + 1 + 1;
+  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+    if (plan->engines & (1u << e)) ncols += ENGINE_COLS;
+  }
+  if (!ulw_csv_field(line, ncols - 1, f, sizeof f)) return 0;
+  if (ulw_csv_field(line, ncols, f, sizeof f)) return 0;
+  *idx = (size_t)v;
+  return 1;
+}
+
+/* ---- the threaded runner ---------------------------------------------------------------
+ * Workers take the next list position under a mutex, run the point outside it and
+ * store the formatted row in its slot. Whoever completes the slot at the emit cursor
+ * hands every consecutive finished slot to the callback (under a second mutex that
+ * serialises the callback), so rows come out in list order and memory holds only the
+ * rows finished ahead of the cursor. */
+
+typedef struct Slot {
+  ulwPoint* pt;
+  char* row;
+  int done;
+} Slot;
+
+typedef struct Runner {
+  const ulwPlan* plan;
+  const size_t* idx;
+  size_t n;
+  ulwRowFn fn;
+  void* user;
+  Slot* slots;
+  size_t next;      /* next list position to run */
+  size_t emit;      /* next list position to hand to fn */
+  int stop;         /* fn asked to stop, or a failure */
+  ulStatus fail;    /* internal failure (no memory) */
+  pthread_mutex_t lock;
+} Runner;
+
+static void runner_emit(Runner* r) {
+  /* called with r->lock held */
+  while (r->emit < r->n && r->slots[r->emit].done) {
+    Slot* s = &r->slots[r->emit];
+    if (!r->stop && r->fn && r->fn(s->pt, s->row, r->user) != 0) r->stop = 1;
+    free(s->pt);
+    free(s->row);
+    s->pt = NULL;
+    s->row = NULL;
+    r->emit++;
+  }
+}
+
+static void* runner_worker(void* arg) {
+  Runner* r = arg;
+  for (;;) {
+    pthread_mutex_lock(&r->lock);
+    if (r->stop || r->next >= r->n) {
+      pthread_mutex_unlock(&r->lock);
+      break;
+    }
+    size_t k = r->next++;
+    pthread_mutex_unlock(&r->lock);
+
+    ulwPoint* pt = malloc(sizeof *pt);
+    char* row = malloc(ULW_ROW_MAX);
+    ulStatus st = UL_OK;
+    if (!pt || !row) {
+      st = UL_ERR_NOMEM;
+    } else {
+      ulw_point_run(r->plan, r->idx[k], pt);
+      if (ulw_csv_row(r->plan, pt, row, ULW_ROW_MAX) != UL_OK) st = UL_ERR_RANGE;
+    }
+    pthread_mutex_lock(&r->lock);
+    if (st != UL_OK) {
+      free(pt);
+      free(row);
+      r->fail = st;
+      r->stop = 1;
+      pthread_mutex_unlock(&r->lock);
+      break;
+    }
+    r->slots[k].pt = pt;
+    r->slots[k].row = row;
+    r->slots[k].done = 1;
+    runner_emit(r);
+    pthread_mutex_unlock(&r->lock);
+  }
+  return NULL;
+}
+
+ulStatus ulw_run_list(const ulwPlan* plan, const size_t* idx, size_t n, int threads,
+                      ulwRowFn fn, void* user, char* err, size_t err_sz) {
+  if (!plan || (n > 0 && !idx)) return UL_ERR_ARG;
+  if (threads <= 0) {
+    long np = sysconf(_SC_NPROCESSORS_ONLN);
+    threads = np > 0 ? (int)np : 1;
+  }
+  if ((size_t)threads > n) threads = n > 0 ? (int)n : 1;
+  Runner r;
+  memset(&r, 0, sizeof r);
+  r.plan = plan;
+  r.idx = idx;
+  r.n = n;
+  r.fn = fn;
+  r.user = user;
+  r.fail = UL_OK;
+  r.slots = calloc(n > 0 ? n : 1, sizeof *r.slots);
+  if (!r.slots) {
+    set_err(err, err_sz, "sweep: out of memory (%zu points)", n);
+    return UL_ERR_NOMEM;
+  }
+  pthread_mutex_init(&r.lock, NULL);
+  ulStatus st = UL_OK;
+  if (threads == 1) {
+    runner_worker(&r);
+  } else {
+    pthread_t* tid = calloc((size_t)threads, sizeof *tid);
+    int started = 0;
+    if (tid) {
+      for (; started < threads; ++started) {
+        if (pthread_create(&tid[started], NULL, runner_worker, &r) != 0) break;
+      }
+    }
+    if (started == 0) {
+      st = UL_ERR_BACKEND;
+      set_err(err, err_sz, "sweep: could not start threads");
+    }
+    for (int t = 0; t < started; ++t) pthread_join(tid[t], NULL);
+    free(tid);
+  }
+  if (st == UL_OK && r.fail != UL_OK) {
+    st = r.fail;
+    set_err(err, err_sz, "sweep: %s while running points",
+            r.fail == UL_ERR_NOMEM ? "out of memory" : "a CSV row too long");
+  } else if (st == UL_OK && r.stop) {
+    st = UL_ERR_ARG;
+    set_err(err, err_sz, "sweep: stopped");
+  }
+  for (size_t k = 0; k < n; ++k) {
+    free(r.slots[k].pt);
+    free(r.slots[k].row);
+  }
+  free(r.slots);
+  pthread_mutex_destroy(&r.lock);
+  return st;
+}
+
+/* ---- files ----------------------------------------------------------------------------- */
+
+void ulw_rows_free(char** rows, size_t n) {
+  if (!rows) return;
+  for (size_t i = 0; i < n; ++i) {
+    free(rows[i]);
+    rows[i] = NULL;
+  }
+}
+
+ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char* err,
+                       size_t err_sz) {
+  size_t total = ulw_plan_total(plan);
+  for (size_t i = 0; i < total; ++i) rows[i] = NULL;
+  FILE* f = fopen(path, "r");
+  if (!f) {
+    if (errno == ENOENT) return UL_OK;
+    set_err(err, err_sz, "%s: %s", path, strerror(errno));
+    return UL_ERR_IO;
+  }
+  char* line = malloc(ULW_ROW_MAX);
+  char* header = malloc(ULW_ROW_MAX);
+  ulStatus st = UL_OK;
+  if (!line || !header) {
+    st = UL_ERR_NOMEM;
+    goto done;
+  }
+  if ((st = ulw_csv_header(plan, header, ULW_ROW_MAX)) != UL_OK) goto done;
+  if (!fgets(line, ULW_ROW_MAX, f)) goto done; /* empty file: nothing to resume */
+  if (strcmp(line, header) != 0) {
+    set_err(err, err_sz,
+            "%s: its header is not this sweep's (other --vary keys or engines); use another "
+            "--out or delete it",
+            path);
+    st = UL_ERR_PARSE;
+    goto done;
+  }
+  long lineno = 1;
+  while (fgets(line, ULW_ROW_MAX, f)) {
+    ++lineno;
+    size_t idx = 0;
+    if (!ulw_csv_row_match(plan, line, &idx)) {
+      size_t len = strlen(line);
+      if (len > 0 && line[len - 1] != '\n' && feof(f)) break; /* killed mid-write */
+      set_err(err, err_sz,
+              "%s:%ld: not a row of this sweep (its values differ from the grid's); use "
+              "another --out or delete it",
+              path, lineno);
+      st = UL_ERR_PARSE;
+      goto done;
+    }
+    if (!rows[idx]) {
+      rows[idx] = strdup(line);
+      if (!rows[idx]) {
+        st = UL_ERR_NOMEM;
+        goto done;
+      }
+    }
+  }
+  if (ferror(f)) {
+    set_err(err, err_sz, "%s: read error", path);
+    st = UL_ERR_IO;
+  }
+done:
+  if (st == UL_ERR_NOMEM) set_err(err, err_sz, "%s: out of memory", path);
+  if (st != UL_OK) ulw_rows_free(rows, total);
+  free(line);
+  free(header);
+  fclose(f);
+  return st;
+}
+
+ulStatus ulw_rows_write(const ulwPlan* plan, const char* path, char* const* rows, char* err,
+                        size_t err_sz) {
+  size_t total = ulw_plan_total(plan);
+  size_t plen = strlen(path);
+  char* tmp = malloc(plen + 5);
+  char* header = malloc(ULW_ROW_MAX);
+  ulStatus st = UL_OK;
+  FILE* f = NULL;
+  if (!tmp || !header) {
+    st = UL_ERR_NOMEM;
+    set_err(err, err_sz, "%s: out of memory", path);
+    goto done;
+  }
+  memcpy(tmp, path, plen);
+  memcpy(tmp + plen, ".tmp", 5);
+  if ((st = ulw_csv_header(plan, header, ULW_ROW_MAX)) != UL_OK) goto done;
+  f = fopen(tmp, "w");
+  if (!f) {
+    set_err(err, err_sz, "%s: %s", tmp, strerror(errno));
+    st = UL_ERR_IO;
+    goto done;
+  }
+  fputs(header, f);
+  for (size_t i = 0; i < total; ++i) {
+    if (rows[i]) fputs(rows[i], f);
+  }
+  if (ferror(f) | (fclose(f) != 0)) {
+    f = NULL;
+    set_err(err, err_sz, "%s: write error", tmp);
+    st = UL_ERR_IO;
+    goto done;
+  }
+  f = NULL;
+  if (rename(tmp, path) != 0) {
+    set_err(err, err_sz, "rename %s -> %s: %s", tmp, path, strerror(errno));
+    st = UL_ERR_IO;
+  }
+done:
+  if (f) fclose(f);
+  free(tmp);
+  free(header);
+  return st;
+}

@@ -1,0 +1,761 @@
+/* Tests of the Bullet twin (src/bullet/): the same body as the native model in
+ * Bullet's Featherstone multibody, run on the same parsed scenes.
+ *
+ * Default suite (label bullet, a few tens of seconds):
+ *   frames          the mapping of the native pose into Bullet's 3-D frames and back
+ *   drive           link N lands on ul_drive() at the end of every step
+ *   agreement_*     applied mode vs native within 1% on speed, COT and power on
+ *                   scenes/base_dry.ini, base_viscous.ini, corn_snake.ini (default dt)
+ *   contact_*       contact mode (ground, per-link Coulomb rows) vs native and applied
+ *                   (first 4 s of the base case; full windows by name)
+ *   dt_shrinks      the discrepancy shrinks as bullet.dt shrinks (base dry)
+ *   energy_balance  the twin's ledger closes (residual stated below)
+ *   probe_*         a single link sliding at yaw 0..90 deg in 15 deg steps in many
+ *                   directions feels the per-component law in both modes; in contact
+ *                   mode a resting link holds under a push below mu N, slides above
+ *   mirror          a -> -a mirrors the whole run (both modes)
+ *   sensitivity     the 1% gate is not vacuous: mu_n + 10% moves the metrics past it
+ *   blowup, errors  numeric failure and bad options give the right status and message
+ *   determinism     two runs are bit-identical
+ * Explicit only (label slow / bench; run as `test_bullet NAME`):
+ *   contact_full_*  contact mode on the full windows of base_dry and corn_snake
+ *   periodic        the periodic protocol in both engines
+ *   dt_study        the convergence study that chose ULB_DT_DEFAULT (prints the sequence)
+ *   bench           wall time per simulated second, Bullet vs native, same scenes
+ *
+ * Built without Bullet, the program exits 77 (skip).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "bullet_testing.h"
+#include "ul/bullet.h"
+#include "ul/core.h"
+#include "ul/scene.h"
+#include "ul_test.h"
+
+/* Runs a test only when named explicitly on the command line (slow studies). */
+#define UL_RUN_EXPLICIT(test)                                                   \
+  do {                                                                          \
+    const char* f_ = ul_test_state_()->filter;                                  \
+    if (f_ && strstr(#test, f_)) ul_test_run_(#test, test);                     \
+  } while (0)
+
+/* ---- helpers ------------------------------------------------------------------- */
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double rel(double a, double b) { return (a - b) / fabs(b); }
+
+/* Loads scenes/NAME.ini (the same struct both engines run from). */
+static ulsScene load_scene(const char* name) {
+  ulsScene sc;
+  char path[512], err[512] = "";
+  snprintf(path, sizeof path, "%s/%s.ini", UL_SCENES_DIR, name);
+  ulStatus st = uls_scene_load(path, &sc, err, sizeof err);
+  if (st == UL_OK) st = uls_scene_finish(&sc, err, sizeof err);
+  if (st != UL_OK) fprintf(stderr, "    cannot load %s: %s\n", path, err);
+  UL_CHECK(st == UL_OK);
+  return sc;
+}
+
+static ulbOptions scene_options(const ulsScene* sc) {
+  ulbOptions o = ulb_options_default();
+  o.dt = sc->bullet_dt;
+  o.friction = (sc->bullet_friction == ULS_BULLET_CONTACT) ? ULB_FRICTION_CONTACT : ULB_FRICTION_APPLIED;
+  return o;
+}
+
+static ulResult native_run(const ulParams* p) {
+  ulResult r;
+  char err[512] = "";
+  const ulStatus st = ul_run(p, NULL, NULL, NULL, &r, err, sizeof err);
+  if (st != UL_OK) fprintf(stderr, "    native run failed: %s\n", err);
+  UL_CHECK(st == UL_OK);
+  return r;
+}
+
+static ulResult twin_run(const ulParams* p, const ulbOptions* o, ulbInfo* info) {
+  ulResult r;
+  ulbInfo inf;
+  char err[512] = "";
+  const ulStatus st = ulb_run(p, o, NULL, NULL, NULL, &r, &inf, err, sizeof err);
+  if (st != UL_OK) fprintf(stderr, "    twin run failed: %s\n", err);
+  UL_CHECK(st == UL_OK);
+  if (info) *info = inf;
+  return r;
+}
+
+/* Native results of the three reference scenes, computed once per process. */
+typedef struct Ref {
+  const char* name;
+  int done;
+  ulsScene sc;
+  ulResult native;
+  double native_wall;
+} Ref;
+static Ref g_refs[3];
+static const char* const kRefNames[3] = {"base_dry", "base_viscous", "corn_snake"};
+
+static Ref* ref(const char* name) {
+  for (size_t i = 0; i < 3; ++i) {
+    Ref* r = &g_refs[i];
+    if (strcmp(kRefNames[i], name) != 0) continue;
+    r->name = kRefNames[i];
+    if (!r->done) {
+      r->sc = load_scene(name);
+      const double t0 = now_s();
+      r->native = native_run(&r->sc.params);
+      r->native_wall = now_s() - t0;
+      r->done = 1;
+    }
+    return r;
+  }
+  return NULL;
+}
+
+static void print_row(const char* label, const ulMetrics* n, const ulMetrics* b, const ulbInfo* info) {
+  printf("    %-28s speed %+.3e  cot %+.3e  power %+.3e  (residual %.2e, dt %.3g s, track %.1e rad)\n",
+         label, rel(b->speed, n->speed), rel(b->cot, n->cot), rel(b->power, n->power), b->residual,
+         info->dt, info->tracking_error);
+}
+
+/* ---- the frame mapping ------------------------------------------------------------ */
+
+/* The native initial pose (with a heading and a bent body, N = 5) mapped into
+ * Bullet's frames: Bullet's own link centres and tangents (localPosToWorld /
+ * localDirToWorld) must match ul_body_points; COM at the origin; the twin's sample,
+ * generalised state and energy equal the native initial sample. Round-off only. */
+static void test_frames(void) {
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    ulParams p = ul_params_default();
+    p.nlink = 5;
+    p.phase = 0.7;
+    const double bend[4] = {0.3, -0.2, 0.5, 0.1};
+    for (int i = 0; i < 4; ++i) p.init_theta[i] = bend[i];
+    ulbOptions o = ulb_options_default();
+    o.friction = (ulbFriction)mode;
+    char err[512] = "";
+    ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
+    UL_CHECK(w != NULL);
+    if (!w) {
+      fprintf(stderr, "    %s\n", err);
+      return;
+    }
+    ulSim* sim = ul_sim_make(&p, err, sizeof err);
+    UL_CHECK(sim != NULL);
+    ulSample sn, sb;
+    ul_sim_sample(sim, &sn);
+    ulb_get_sample(w, &sb);
+    double pts[UL_MAX_LINKS + 1][2], c[UL_MAX_LINKS][3], t[UL_MAX_LINKS][3];
+    ul_body_points(&p, sn.u, sn.theta, pts);
+    ulb_testing_link_frames(w, c, t);
+    const double l = p.length / p.nlink;
+    for (int i = 0; i < p.nlink; ++i) {
+      UL_CHECK_NEAR(c[i][0], 0.5 * (pts[i][0] + pts[i + 1][0]), 1e-14, 0);
+      UL_CHECK_NEAR(c[i][1], 0.5 * (pts[i][1] + pts[i + 1][1]), 1e-14, 0);
+      UL_CHECK_NEAR(t[i][0], (pts[i + 1][0] - pts[i][0]) / l, 1e-14, 0);
+      UL_CHECK_NEAR(t[i][1], (pts[i + 1][1] - pts[i][1]) / l, 1e-14, 0);
+      UL_CHECK_NEAR(t[i][2], 0.0, 1e-15, 0);
+      UL_CHECK_NEAR(sb.theta[i], sn.theta[i], 1e-15, 0);
+    }
+    /* contact mode: the spheres rest on the ground (centre at the sphere radius) */
+    for (int i = 0; i < p.nlink; ++i) UL_CHECK(mode == ULB_FRICTION_CONTACT ? c[i][2] > 0.0 : c[i][2] == 0.0);
+    UL_CHECK_NEAR(sb.u[0], sn.u[0], 1e-14, 0);
+    UL_CHECK_NEAR(sb.u[1], sn.u[1], 1e-14, 0);
+    UL_CHECK_NEAR(sb.com[0], 0.0, 1e-14, 0);
+    UL_CHECK_NEAR(sb.com[1], 0.0, 1e-14, 0);
+    /* initial velocities: free coordinates at rest, link N at a omega */
+    double qn[UL_MAX_Q], qdn[UL_MAX_Q], qb[UL_MAX_Q], qdb[UL_MAX_Q];
+    ul_sim_state(sim, qn, qdn);
+    ulb_testing_state(w, qb, qdb);
+    for (int i = 0; i < p.nlink + 1; ++i) {
+      UL_CHECK_NEAR(qb[i], qn[i], 1e-14, 0);
+      UL_CHECK_NEAR(qdb[i], qdn[i], 1e-14, 0);
+    }
+    /* kinetic + elastic energy from Bullet's link velocities = the native U */
+    UL_CHECK_NEAR(sb.energy, sn.energy, 0, 1e-12);
+    UL_CHECK(sb.work == 0.0 && sb.diss_friction == 0.0 && sb.diss_damping == 0.0);
+    ul_sim_free(sim);
+    ulb_world_free(w);
+  }
+}
+
+/* ---- the drive -------------------------------------------------------------------- */
+
+/* The joint motor lands on theta_N(t) exactly at every step end (the servo's velocity
+ * target is (target - q)/dt and nothing competes with it in applied mode); in contact
+ * mode the constraint solver's iterations leave ~1e-11 rad. */
+static void test_drive(void) {
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    ulParams p = ul_params_default();
+    p.t_end = 1.0;
+    ulbOptions o = ulb_options_default();
+    o.friction = (ulbFriction)mode;
+    char err[512] = "";
+    ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
+    UL_CHECK(w != NULL);
+    if (!w) return;
+    for (int k = 1; k <= 8; ++k) {
+      const double tk = 0.1 * k;
+      UL_CHECK(ulb_world_advance(w, tk, err, sizeof err) == UL_OK);
+      ulSample s;
+      ulb_get_sample(w, &s);
+      double th;
+      ul_drive(&p, tk, &th, NULL, NULL);
+      UL_CHECK_NEAR(s.t, tk, 1e-15, 0);
+      UL_CHECK_NEAR(s.theta[p.nlink - 1], th, mode == ULB_FRICTION_APPLIED ? 1e-13 : 1e-9, 0);
+    }
+    ulbInfo info;
+    ulb_world_info(w, &info);
+    printf("    %s: tracking error %.2e rad over %ld steps\n", info.friction, info.tracking_error, info.steps);
+    UL_CHECK(info.tracking_error < (mode == ULB_FRICTION_APPLIED ? 1e-13 : 1e-9));
+    UL_CHECK(strcmp(info.precision, "double") == 0);
+    ulb_world_free(w);
+  }
+}
+
+/* ---- agreement with native (issue 3: within 1%, applied mode) ---------------------- */
+
+/* Applied mode at the default step against native on one reference scene. The gate
+ * is the issue's 1% on speed, COT and power; the measured discrepancies (printed) are
+ * ~0.1% at dt = 5e-5 s and first order in dt (see dt_study). The twin's own energy
+ * balance: residual |W - Ed - dU| / W below 1e-4 (measured ~3e-6, first order in dt). */
+static void agreement(const char* name) {
+  Ref* r = ref(name);
+  ulbOptions o = scene_options(&r->sc);
+  o.friction = ULB_FRICTION_APPLIED;
+  ulbInfo info;
+  const ulResult b = twin_run(&r->sc.params, &o, &info);
+  const ulMetrics* n = &r->native.metrics;
+  print_row(name, n, &b.metrics, &info);
+  UL_CHECK_NEAR(b.metrics.speed, n->speed, 0, 0.01);
+  UL_CHECK_NEAR(b.metrics.cot, n->cot, 0, 0.01);
+  UL_CHECK_NEAR(b.metrics.power, n->power, 0, 0.01);
+  UL_CHECK(b.metrics.residual < 1e-4);
+  UL_CHECK(b.metrics.mode == n->mode);
+  UL_CHECK(info.tracking_error < 1e-13);
+  /* same measuring window */
+  UL_CHECK(b.start.t == r->native.start.t && b.end.t == r->native.end.t);
+}
+
+static void test_agreement_base_dry(void) { agreement("base_dry"); }
+static void test_agreement_base_viscous(void) { agreement("base_viscous"); }
+static void test_agreement_corn_snake(void) { agreement("corn_snake"); }
+
+/* Contact mode on a dry scene: true Coulomb stiction instead of the regularised sgn,
+ * normal loads from Bullet's contact solver. The two treatments agree far inside 1%
+ * (measured ~0.05% at the default step); the difference contact - applied is printed
+ * with the one against native. Each link carries its own weight (the loads stay at
+ * m g to 1e-6 once settled; the vertical dynamics is decoupled from the plane). */
+static void contact(const char* name, double t_end) {
+  Ref* r = ref(name);
+  ulParams p = r->sc.params;
+  ulResult nat = r->native;
+  if (t_end > 0.0) { /* a shorter window, native rerun on the same one */
+    p.t_end = t_end;
+    nat = native_run(&p);
+  }
+  ulbOptions o = scene_options(&r->sc);
+  o.friction = ULB_FRICTION_CONTACT;
+  ulbInfo info;
+  const ulResult c = twin_run(&p, &o, &info);
+  o.friction = ULB_FRICTION_APPLIED;
+  ulbInfo info_a;
+  const ulResult a = twin_run(&p, &o, &info_a);
+  const ulMetrics* n = &nat.metrics;
+  char label[64];
+  snprintf(label, sizeof label, "%s [%g, %g] s", name, p.t_start, p.t_end);
+  print_row(label, n, &c.metrics, &info);
+  printf("    %-28s speed %+.3e  cot %+.3e  power %+.3e  (contact vs applied)\n", "",
+         rel(c.metrics.speed, a.metrics.speed), rel(c.metrics.cot, a.metrics.cot),
+         rel(c.metrics.power, a.metrics.power));
+  printf("    %-28s normal load / weight in [%.9f, %.9f]\n", "", info.load_min, info.load_max);
+  UL_CHECK_NEAR(c.metrics.speed, n->speed, 0, 0.01);
+  UL_CHECK_NEAR(c.metrics.cot, n->cot, 0, 0.01);
+  UL_CHECK_NEAR(c.metrics.power, n->power, 0, 0.01);
+  UL_CHECK(c.metrics.residual < 1e-4);
+  UL_CHECK(info.tracking_error < 1e-9);
+  UL_CHECK_NEAR(info.load_min, 1.0, 1e-6, 0);
+  UL_CHECK_NEAR(info.load_max, 1.0, 1e-6, 0);
+}
+
+/* default suite: the first 4 s of the base case; full windows: by name (slow) */
+static void test_contact_base_dry(void) { contact("base_dry", 4.0); }
+static void test_contact_full_base_dry(void) { contact("base_dry", 0.0); }
+static void test_contact_full_corn_snake(void) { contact("corn_snake", 0.0); }
+
+/* The discrepancy shrinks as dt shrinks (base dry, applied): each halving must reduce
+ * the largest of the three relative discrepancies (the full sequence: dt_study). */
+static void test_dt_shrinks(void) {
+  Ref* r = ref("base_dry");
+  ulParams p = r->sc.params;
+  p.t_end = 4.0; /* a shorter window keeps the default suite fast; dt_study: full window */
+  const ulResult nat = native_run(&p);
+  const double dts[3] = {4e-4, 2e-4, 1e-4};
+  double prev = INFINITY;
+  for (int i = 0; i < 3; ++i) {
+    ulbOptions o = scene_options(&r->sc);
+    o.friction = ULB_FRICTION_APPLIED;
+    o.dt = dts[i];
+    ulbInfo info;
+    const ulResult b = twin_run(&p, &o, &info);
+    char label[64];
+    snprintf(label, sizeof label, "base_dry [0, 4] s dt=%g", dts[i]);
+    print_row(label, &nat.metrics, &b.metrics, &info);
+    const double d = fmax(fabs(rel(b.metrics.speed, nat.metrics.speed)),
+                          fmax(fabs(rel(b.metrics.cot, nat.metrics.cot)),
+                               fabs(rel(b.metrics.power, nat.metrics.power))));
+    UL_CHECK(d < prev);
+    prev = d;
+  }
+}
+
+/* ---- energy balance -------------------------------------------------------------- */
+
+/* The ledger closes: W - Ed - dU over the run, relative to W. Every impulse of a step
+ * is multiplied by the midpoint of the generalised velocities before and after it,
+ * which is exact for the kinetic energy of one step with a frozen mass matrix; what
+ * is left is the change of the mass matrix over the step and the explicit
+ * (start-of-step) forces: first order in dt. Measured (10 s windows): ~3.4e-6 dry,
+ * ~1.1e-6 viscous, ~2e-8 corn snake at dt = 5e-5 s, halving with dt. Bound 1e-4.
+ * Also: the environment power from Bullet's Jacobian (Q . qd, used by the ledger)
+ * equals sum F . v + tau w from Bullet's link velocities to round-off. */
+static void test_energy_balance(void) {
+  const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
+  for (int s = 0; s < 3; ++s) {
+    Ref* r = ref(names[s]);
+    ulParams p = r->sc.params;
+    p.t_end = 2.0;
+    for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+      if (mode == ULB_FRICTION_CONTACT && p.env == UL_ENV_VISCOUS) continue;
+      ulbOptions o = scene_options(&r->sc);
+      o.friction = (ulbFriction)mode;
+      char err[512] = "";
+      ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
+      UL_CHECK(w != NULL);
+      if (!w) continue;
+      ulSample a, b;
+      ulb_get_sample(w, &a);
+      UL_CHECK(ulb_world_advance(w, p.t_end, err, sizeof err) == UL_OK);
+      ulb_get_sample(w, &b);
+      ulMetrics m;
+      UL_CHECK(ul_metrics_compute(&p, &a, &b, &m, err, sizeof err) == UL_OK);
+      const double jc = ulb_testing_jacobian_check(w);
+      printf("    %-14s %-8s residual %.2e (W %.6g J, Ed %.6g J, dU %.3g J), jacobian check %.1e\n",
+             names[s], ulb_friction_name(o.friction), m.residual, m.work, m.dissipated, m.delta_u, jc);
+      UL_CHECK(m.residual < 1e-4);
+      UL_CHECK(m.work > 0.0 && m.diss_friction > 0.0 && m.diss_damping > 0.0);
+      if (mode == ULB_FRICTION_APPLIED) UL_CHECK(jc < 1e-12);
+      ulb_world_free(w);
+    }
+  }
+}
+
+/* ---- one link sliding: the friction law at any yaw -------------------------------- */
+
+/* Expected ground force on a link of mass m sliding with centre velocity v at yaw psi
+ * (eq 2.8 per component, |v| >> friction_eps so the regularised sgn is +-1): */
+static void expected_force(const ulParams* p, double m, double psi, const double v[2], double f[2]) {
+  const double tx = cos(psi), ty = sin(psi), nx = -ty, ny = tx;
+  const double vt = v[0] * tx + v[1] * ty, vn = v[0] * nx + v[1] * ny;
+  const double sg_t = (fabs(vt) < 1e-9) ? 0.0 : (vt > 0 ? 1.0 : -1.0);
+  const double sg_n = (fabs(vn) < 1e-9) ? 0.0 : (vn > 0 ? 1.0 : -1.0);
+  const double ft = -p->mu_t * m * p->gravity * sg_t, fn = -p->mu_n * m * p->gravity * sg_n;
+  f[0] = ft * tx + fn * nx;
+  f[1] = ft * ty + fn * ny;
+}
+
+/* A single free link of the base body (m = M/N, l = L/N) sliding at 0.5 m/s at yaw
+ * 0..90 deg in 15 deg steps, for 20 steps: the mean force from its momentum change must
+ * be the per-component law. Directions relative to the link: 10, 40, ..., 340 deg (both
+ * velocity components away from 0), tolerance 1e-9 mu_n m g: in 1 ms the components
+ * change by < 0.03 m/s and keep their signs, and tanh(v/eps) = +-1 to round-off for
+ * |v| >= 0.08 m/s >> eps = 1e-4 m/s. Then pure tangent and pure normal sliding (0, 90,
+ * 180, 270 deg): no force across. Contact mode: the row across sticks with zero impulse,
+ * exactly, at the default step. Applied mode: the regularised sgn is explicit, stable
+ * only for dt < 2 eps / (mu_n g) = 6.8e-6 s; there the cross force is 0 to 1e-9, at the
+ * default step the round-off cross velocity is amplified into a bounded chatter
+ * (|v_cross| <= mu_n g dt), whose size is printed. The link never turns (the force acts
+ * at its centre). */
+static void probe_case(const ulParams* p, const ulbOptions* o, double psi, double rel_dir, double dur,
+                       double tol, double* worst) {
+  const double m = p->mass / p->nlink, scale = p->mu_n * m * p->gravity;
+  const double phi = psi + rel_dir;
+  const double v0[2] = {0.5 * cos(phi), 0.5 * sin(phi)}, push[2] = {0.0, 0.0};
+  ulbProbe pr;
+  char err[512] = "";
+  const ulStatus st = ulb_testing_probe(p, o, psi, v0, push, dur, &pr, err, sizeof err);
+  UL_CHECK(st == UL_OK);
+  if (st != UL_OK) {
+    fprintf(stderr, "    %s\n", err);
+    return;
+  }
+  double f[2];
+  expected_force(p, m, psi, v0, f);
+  const double e = fmax(fabs(pr.force[0] - f[0]), fabs(pr.force[1] - f[1])) / scale;
+  *worst = fmax(*worst, e);
+  if (tol > 0.0) {
+    UL_CHECK_NEAR(pr.force[0], f[0], tol * scale, 0);
+    UL_CHECK_NEAR(pr.force[1], f[1], tol * scale, 0);
+    /* the ledger: friction dissipation = kinetic energy lost */
+    UL_CHECK_NEAR(pr.diss, -pr.dke, 1e-9 * fabs(pr.dke), 0);
+  }
+  UL_CHECK_NEAR(pr.yaw1, psi, 1e-12, 0);
+  if (o->friction == ULB_FRICTION_CONTACT) UL_CHECK_NEAR(pr.load, m * p->gravity, 1e-9 * m * p->gravity, 0);
+}
+
+static void probe_sliding(ulbFriction mode) {
+  ulParams p = ul_params_default();
+  ulbOptions o = ulb_options_default();
+  o.friction = mode;
+  const double deg = UL_PI / 180.0, dur = 20.0 * ulb_dt_default(&p);
+  double worst = 0.0, worst_pure = 0.0, chatter = 0.0;
+  for (int iy = 0; iy <= 6; ++iy) {
+    const double psi = iy * 15.0 * deg;
+    for (int id = 0; id < 12; ++id) probe_case(&p, &o, psi, (10.0 + 30.0 * id) * deg, dur, 1e-9, &worst);
+    for (int id = 0; id < 4; ++id) {
+      if (mode == ULB_FRICTION_CONTACT) {
+        probe_case(&p, &o, psi, 90.0 * id * deg, dur, 1e-9, &worst_pure);
+      } else {
+        ulbOptions os = o;
+        os.dt = p.friction_eps / (p.mu_n * p.gravity); /* half the stability limit */
+        probe_case(&p, &os, psi, 90.0 * id * deg, 20.0 * os.dt, 1e-9, &worst_pure);
+        probe_case(&p, &o, psi, 90.0 * id * deg, dur, 0.0, &chatter);
+      }
+    }
+  }
+  printf("    %s: 7 yaws x 12 directions, largest force error %.1e mu_n m g; pure tangent/normal "
+         "sliding %.1e",
+         ulb_friction_name(mode), worst, worst_pure);
+  if (mode == ULB_FRICTION_APPLIED) {
+    printf(" (at dt = eps/(mu_n g)); at the default dt the chatter across gives %.1e", chatter);
+  }
+  printf("\n");
+}
+
+static void test_probe_applied(void) { probe_sliding(ULB_FRICTION_APPLIED); }
+static void test_probe_contact(void) { probe_sliding(ULB_FRICTION_CONTACT); }
+
+/* Contact mode, stiction: a link at rest at yaw 0..90 deg, pushed at its centre along
+ * its tangent, along its normal, and obliquely (30 deg off the tangent), for 0.1 s.
+ * Below the bound (0.9 mu N per component) it holds: displacement < 1e-12 m. Above
+ * (1.1 mu N on a component) it slides along that component with acceleration
+ * (F - mu N) / m and holds across if that component is below its bound. The applied
+ * (regularised) law creeps instead: v = eps atanh(0.9), printed for comparison. */
+static void test_probe_stiction(void) {
+  ulParams p = ul_params_default();
+  const double m = p.mass / p.nlink, wgt = m * p.gravity, dur = 0.1;
+  ulbOptions o = ulb_options_default();
+  o.friction = ULB_FRICTION_CONTACT;
+  for (int iy = 0; iy <= 6; ++iy) {
+    const double psi = iy * 15.0 * UL_PI / 180.0;
+    const double t[2] = {cos(psi), sin(psi)}, n[2] = {-sin(psi), cos(psi)};
+    for (int dir = 0; dir < 3; ++dir) {
+      for (int over = 0; over < 2; ++over) {
+        const double k = over ? 1.1 : 0.9;
+        /* push components along tangent / normal */
+        double pt = 0.0, pn = 0.0;
+        if (dir == 0) pt = k * p.mu_t * wgt;
+        if (dir == 1) pn = k * p.mu_n * wgt;
+        if (dir == 2) {
+          pt = k * p.mu_t * wgt; /* the tangent component is the critical one */
+          pn = pt * tan(30.0 * UL_PI / 180.0);
+        }
+        const double push[2] = {pt * t[0] + pn * n[0], pt * t[1] + pn * n[1]}, v0[2] = {0.0, 0.0};
+        ulbProbe pr;
+        char err[512] = "";
+        UL_CHECK(ulb_testing_probe(&p, &o, psi, v0, push, dur, &pr, err, sizeof err) == UL_OK);
+        const double dt_ = pr.v1[0] * t[0] + pr.v1[1] * t[1], dn_ = pr.v1[0] * n[0] + pr.v1[1] * n[1];
+        const double disp = hypot(pr.disp[0], pr.disp[1]);
+        if (!over) {
+          UL_CHECK(disp < 1e-12);
+          UL_CHECK(hypot(pr.v1[0], pr.v1[1]) < 1e-12);
+        } else {
+          const double at = (dir == 1) ? 0.0 : (pt - p.mu_t * wgt) / m;
+          const double an = (dir == 1) ? (pn - p.mu_n * wgt) / m : 0.0;
+          UL_CHECK_NEAR(dt_, at * dur, 1e-9, 1e-6);
+          UL_CHECK_NEAR(dn_, an * dur, 1e-9, 1e-6);
+          UL_CHECK(disp > 1e-6);
+        }
+      }
+    }
+  }
+  /* the regularised law under 0.9 mu_t N along the tangent: steady creep */
+  ulbOptions oa = ulb_options_default();
+  const double push[2] = {0.9 * p.mu_t * wgt, 0.0}, v0[2] = {0.0, 0.0};
+  ulbProbe pr;
+  char err[512] = "";
+  UL_CHECK(ulb_testing_probe(&p, &oa, 0.0, v0, push, 0.1, &pr, err, sizeof err) == UL_OK);
+  printf("    applied (regularised) law under 0.9 mu_t N: creeps at %.3e m/s (eps atanh(0.9) = %.3e)\n",
+         pr.v1[0], p.friction_eps * atanh(0.9));
+  UL_CHECK_NEAR(pr.v1[0], p.friction_eps * atanh(0.9), 0, 1e-3);
+}
+
+/* ---- mirror symmetry ---------------------------------------------------------------- */
+
+/* a -> -a (with heading 0) reflects the run in the x axis: theta -> -theta, y -> -y,
+ * x and the whole ledger unchanged. Round-off differs between the two runs (Bullet's
+ * arithmetic is not symmetric), so the tolerance is 1e-9 relative over 2 s. */
+static void test_mirror(void) {
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    ulParams p = ul_params_default();
+    p.init_theta[0] = 0.2; /* an asymmetric start, mirrored too */
+    ulParams q = p;
+    q.amplitude = -p.amplitude;
+    q.init_theta[0] = -p.init_theta[0];
+    ulbOptions o = ulb_options_default();
+    o.friction = (ulbFriction)mode;
+    char err[512] = "";
+    ulbWorld* a = ulb_testing_world_make(&p, &o, 1, err, sizeof err);
+    ulbWorld* b = ulb_testing_world_make(&q, &o, 0, err, sizeof err);
+    UL_CHECK(a && b);
+    if (!a || !b) return;
+    UL_CHECK(ulb_world_advance(a, 2.0, err, sizeof err) == UL_OK);
+    UL_CHECK(ulb_world_advance(b, 2.0, err, sizeof err) == UL_OK);
+    ulSample sa, sb;
+    ulb_get_sample(a, &sa);
+    ulb_get_sample(b, &sb);
+    for (int i = 0; i < p.nlink; ++i) UL_CHECK_NEAR(sb.theta[i], -sa.theta[i], 1e-9, 0);
+    UL_CHECK_NEAR(sb.com[0], sa.com[0], 1e-9, 1e-9);
+    UL_CHECK_NEAR(sb.com[1], -sa.com[1], 1e-9, 1e-9);
+    UL_CHECK_NEAR(sb.u[1], -sa.u[1], 1e-9, 1e-9);
+    UL_CHECK_NEAR(sb.work, sa.work, 0, 1e-9);
+    UL_CHECK_NEAR(sb.diss_friction, sa.diss_friction, 0, 1e-9);
+    UL_CHECK_NEAR(sb.diss_damping, sa.diss_damping, 0, 1e-9);
+    UL_CHECK_NEAR(sb.energy, sa.energy, 0, 1e-9);
+    printf("    %s: com (%.9f, %+.9f) vs (%.9f, %+.9f)\n", ulb_friction_name(o.friction), sa.com[0],
+           sa.com[1], sb.com[0], sb.com[1]);
+    ulb_world_free(a);
+    ulb_world_free(b);
+  }
+}
+
+/* ---- the gate is not vacuous -------------------------------------------------------- */
+
+/* A 10% error in the twin's mu_n (test-only perturbation) must move at least one of
+ * speed, COT, power past the 1% gate on base dry: the agreement tests can fail. */
+static void test_sensitivity(void) {
+  Ref* r = ref("base_dry");
+  ulParams p = r->sc.params;
+  p.t_end = 4.0;
+  const ulResult nat = native_run(&p);
+  ulbOptions o = scene_options(&r->sc);
+  o.test_scale_mu_n = 1.1;
+  ulbInfo info;
+  const ulResult b = twin_run(&p, &o, &info);
+  print_row("base_dry [0, 4] s, mu_n x 1.1", &nat.metrics, &b.metrics, &info);
+  const double d = fmax(fabs(rel(b.metrics.speed, nat.metrics.speed)),
+                        fmax(fabs(rel(b.metrics.cot, nat.metrics.cot)),
+                             fabs(rel(b.metrics.power, nat.metrics.power))));
+  UL_CHECK(d > 0.01);
+}
+
+/* ---- failures ------------------------------------------------------------------------ */
+
+/* A blow-up is UL_ERR_NUMERIC with a message naming bullet.dt: a stiff joint with a
+ * coarse step (explicit joint spring, dt w ~ 120 > 2) diverges within a few steps;
+ * the default step is capped for such a body (dt w = 0.5) and the run completes. */
+static void test_blowup(void) {
+  ulParams p = ul_params_default();
+  for (int j = 0; j < UL_MAX_JOINTS; ++j) p.stiffness[j] = 1e6;
+  p.t_end = 1.0;
+  ulbOptions o = ulb_options_default();
+  o.dt = 2e-3;
+  ulResult r;
+  char err[512] = "";
+  const ulStatus st = ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err);
+  printf("    %s: %s\n", ul_status_str(st), err);
+  UL_CHECK(st == UL_ERR_NUMERIC);
+  UL_CHECK(strstr(err, "bullet.dt") != NULL);
+  /* the default step is capped for such a body and runs */
+  o.dt = 0.0;
+  printf("    default dt for k = 1e6 N m/rad: %.3g s\n", ulb_dt_default(&p));
+  UL_CHECK(ulb_dt_default(&p) < 1e-5);
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_OK);
+}
+
+static void test_errors(void) {
+  ulParams p = ul_params_default();
+  ulbOptions o = ulb_options_default();
+  ulResult r;
+  char err[512] = "";
+  /* contact friction needs a normal load */
+  p.env = UL_ENV_VISCOUS;
+  o.friction = ULB_FRICTION_CONTACT;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "contact") != NULL);
+  /* bad step */
+  p = ul_params_default();
+  o = ulb_options_default();
+  o.dt = -1.0;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "bullet.dt") != NULL);
+  o.dt = NAN;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  /* bad params are caught by ul_params_validate */
+  o = ulb_options_default();
+  p.mass = -1.0;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "mass") != NULL);
+  UL_CHECK(ulb_world_make(&p, &o, err, sizeof err) == NULL);
+  /* NULLs */
+  UL_CHECK(ulb_run(NULL, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_ARG);
+  UL_CHECK(ulb_step(NULL, err, sizeof err) == UL_ERR_ARG);
+  ulb_world_free(NULL);
+  /* a step budget too small is a numeric failure, not a hang */
+  p = ul_params_default();
+  p.max_steps = 1000;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_NUMERIC);
+  UL_CHECK(strstr(err, "max_steps") != NULL);
+}
+
+/* Two runs in one process are bit-identical (fixed steps, no wall clock, no pointer
+ * order), trajectories included; samples land on the same times as native's. */
+static void test_determinism(void) {
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    ulParams p = ul_params_default();
+    p.t_end = 1.0;
+    ulbOptions o = ulb_options_default();
+    o.friction = (ulbFriction)mode;
+    ulTrajectory ta, tb, tn;
+    ulResult ra, rb, rn;
+    char err[512] = "";
+    UL_CHECK(ulb_run(&p, &o, &ta, NULL, NULL, &ra, NULL, err, sizeof err) == UL_OK);
+    UL_CHECK(ulb_run(&p, &o, &tb, NULL, NULL, &rb, NULL, err, sizeof err) == UL_OK);
+    UL_CHECK(ul_run(&p, &tn, NULL, NULL, &rn, err, sizeof err) == UL_OK);
+    UL_CHECK(memcmp(&ra.metrics, &rb.metrics, sizeof ra.metrics) == 0);
+    UL_CHECK(ta.count == tb.count && ta.count == tn.count);
+    if (ta.count == tb.count) {
+      UL_CHECK(memcmp(ta.samples, tb.samples, ta.count * sizeof *ta.samples) == 0);
+    }
+    for (size_t i = 0; i < ta.count && i < tn.count; ++i) UL_CHECK(ta.samples[i].t == tn.samples[i].t);
+    ul_trajectory_destroy(&ta);
+    ul_trajectory_destroy(&tb);
+    ul_trajectory_destroy(&tn);
+  }
+}
+
+/* The periodic protocol runs with ul_run's semantics: it settles and the metrics of the
+ * measured cycles agree with native's like the window protocol's. */
+static void test_periodic(void) {
+  ulParams p = ul_params_default();
+  p.protocol = UL_PROTOCOL_PERIODIC;
+  p.periodic_tol = 1e-3;
+  const ulResult n = native_run(&p);
+  ulbOptions o = ulb_options_default();
+  ulbInfo info;
+  const ulResult b = twin_run(&p, &o, &info);
+  print_row("base_dry periodic", &n.metrics, &b.metrics, &info);
+  printf("    cycles run: native %d, twin %d\n", n.cycles_run, b.cycles_run);
+  UL_CHECK(b.settled == 1);
+  UL_CHECK_NEAR(b.metrics.speed, n.metrics.speed, 0, 0.01);
+  UL_CHECK_NEAR(b.metrics.cot, n.metrics.cot, 0, 0.01);
+  UL_CHECK_NEAR(b.metrics.power, n.metrics.power, 0, 0.01);
+}
+
+/* ---- explicit studies ---------------------------------------------------------------- */
+
+/* The convergence study behind ULB_DT_DEFAULT: relative discrepancy to native of speed,
+ * COT, power and the twin's residual for dt = 4e-4 ... 1.25e-5 s on the three
+ * reference scenes (applied mode) and the two dry ones (contact mode). Checks that
+ * the discrepancy at the finest step is below that at the coarsest. */
+static void test_dt_study(void) {
+  const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
+  const double dts[6] = {4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5};
+  printf("    %-13s %-8s %-9s %-11s %-11s %-11s %-9s %s\n", "scene", "friction", "dt [s]", "d speed",
+         "d cot", "d power", "residual", "wall [s]");
+  for (int s = 0; s < 3; ++s) {
+    Ref* r = ref(names[s]);
+    for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+      if (mode == ULB_FRICTION_CONTACT && r->sc.params.env == UL_ENV_VISCOUS) continue;
+      double first = 0.0, last = 0.0;
+      for (int i = 0; i < 6; ++i) {
+        ulbOptions o = scene_options(&r->sc);
+        o.friction = (ulbFriction)mode;
+        o.dt = dts[i];
+        ulbInfo info;
+        const ulResult b = twin_run(&r->sc.params, &o, &info);
+        const ulMetrics* n = &r->native.metrics;
+        const double ds = rel(b.metrics.speed, n->speed), dc = rel(b.metrics.cot, n->cot),
+                     dp = rel(b.metrics.power, n->power);
+        printf("    %-13s %-8s %-9.3g %+.3e %+.3e %+.3e %.2e %.2f\n", names[s], ulb_friction_name(o.friction),
+               dts[i], ds, dc, dp, b.metrics.residual, info.wall_time);
+        fflush(stdout);
+        const double d = fmax(fabs(ds), fmax(fabs(dc), fabs(dp)));
+        if (i == 0) first = d;
+        last = d;
+      }
+      UL_CHECK(last < first);
+    }
+  }
+}
+
+/* Wall time per simulated second, Bullet (applied, contact) vs native, on the same
+ * scenes and windows (default steps). Timings are of this machine and load. */
+static void test_bench(void) {
+  const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
+  printf("    %-13s %-24s %-24s %-24s\n", "scene", "native [s/s] (steps)", "bullet applied [s/s]",
+         "bullet contact [s/s]");
+  for (int s = 0; s < 3; ++s) {
+    Ref* r = ref(names[s]);
+    const double sim = r->sc.params.t_end;
+    double wall[2] = {NAN, NAN};
+    long steps[2] = {0, 0};
+    for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+      if (mode == ULB_FRICTION_CONTACT && r->sc.params.env == UL_ENV_VISCOUS) continue;
+      ulbOptions o = scene_options(&r->sc);
+      o.friction = (ulbFriction)mode;
+      ulbInfo info;
+      twin_run(&r->sc.params, &o, &info);
+      wall[mode] = info.wall_time / sim;
+      steps[mode] = info.steps;
+    }
+    /* native timed again (the cached run was the first, cold) */
+    const double t0 = now_s();
+    const ulResult n = native_run(&r->sc.params);
+    const double wn = (now_s() - t0) / sim;
+    printf("    %-13s %.4f (%8ld)        %.4f (%7ld)        %.4f (%7ld)\n", names[s], wn, n.stats.steps,
+           wall[0], steps[0], wall[1], steps[1]);
+  }
+}
+
+int main(int argc, char** argv) {
+  char why[256] = "";
+  if (!ulb_available(why, sizeof why)) {
+    printf("skip: %s\n", why);
+    return UL_TEST_SKIP;
+  }
+  printf("twin: %s\n", why);
+  ul_test_init(argc, argv);
+  UL_RUN(test_frames);
+  UL_RUN(test_drive);
+  UL_RUN(test_errors);
+  UL_RUN(test_blowup);
+  UL_RUN(test_probe_applied);
+  UL_RUN(test_probe_contact);
+  UL_RUN(test_probe_stiction);
+  UL_RUN(test_mirror);
+  UL_RUN(test_determinism);
+  UL_RUN(test_energy_balance);
+  UL_RUN(test_agreement_base_dry);
+  UL_RUN(test_agreement_base_viscous);
+  UL_RUN(test_agreement_corn_snake);
+  UL_RUN(test_contact_base_dry);
+  UL_RUN(test_dt_shrinks);
+  UL_RUN(test_sensitivity);
+  UL_RUN_EXPLICIT(test_contact_full_base_dry);
+  UL_RUN_EXPLICIT(test_contact_full_corn_snake);
+  UL_RUN_EXPLICIT(test_periodic);
+  UL_RUN_EXPLICIT(test_dt_study);
+  UL_RUN_EXPLICIT(test_bench);
+  return ul_test_finish();
+}
