@@ -6,8 +6,9 @@
  *   (I/(h gamma) - J) k_i = f(t + alpha_i h, y + sum_j a_ij k_j) + sum_j (c_ij/h) k_j
  *                           + h gamma_i df/dt,
  *   y1 = y + sum_i m_i k_i,   error = k_6.
- * J is a forward-difference Jacobian of the first n_stiff components (the ledger
- * does not feed back into the dynamics, so its columns are zero). L-stability lets
+ * J is a forward-difference Jacobian of the first n_stiff components; the others
+ * (the ledger) must not feed back into f (their Jacobian columns are zero), which makes
+ * the linear systems block triangular. L-stability lets
  * the step grow through the stiff phases of regularised dry friction (sticking
  * contacts) and of short bodies (fast internal modes).
  * DOPRI5: explicit Dormand-Prince 5(4) with FSAL, for cross-checks on non-stiff
@@ -141,7 +142,9 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
   w->stats.fevals++;
 
   /* Jacobian columns by forward differences (increment ~ sqrt(eps) of the magnitude). */
-  memset(jac, 0, sizeof jac);
+  for (int i = 0; i < n; ++i) { /* only the n x n block in use (UL_MAX_Y^2 is 38 kB) */
+    for (int j = 0; j < n; ++j) jac[i][j] = 0.0;
+  }
   memcpy(yt, y, sizeof(double) * n);
   for (int j = 0; j < ns; ++j) {
     if (w->fd_skip[j]) continue;
@@ -170,12 +173,15 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
   w->stats.jacobians++;
 
   /* E = I/(h gamma) - J, factored once for all stages. */
+  /* E = I/(h gamma) - J. J is block lower triangular: the trailing components (the
+     ledger) do not feed back, so only the leading ns x ns block is factored and the
+     trailing rows follow by substitution, k_z = h gamma (r_z + J_zy k_y). */
   const double hg = 1.0 / (h * kGamma);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) jac[i][j] = -jac[i][j];
+  for (int i = 0; i < ns; ++i) {
+    for (int j = 0; j < ns; ++j) jac[i][j] = -jac[i][j];
     jac[i][i] += hg;
   }
-  if (!lu_factor(n, jac, piv)) return UL_ERR_NUMERIC;
+  if (!lu_factor(ns, jac, piv)) return UL_ERR_NUMERIC;
 
   for (int s = 0; s < RS; ++s) {
     const double* fs = f0;
@@ -194,7 +200,12 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
       for (int j = 0; j < s; ++j) acc += (kC[s][j] / h) * k[j][i];
       k[s][i] = acc;
     }
-    lu_solve(n, jac, piv, k[s]);
+    lu_solve(ns, jac, piv, k[s]);
+    for (int i = ns; i < n; ++i) {
+      double acc = k[s][i];
+      for (int j = 0; j < ns; ++j) acc += jac[i][j] * k[s][j];
+      k[s][i] = acc / hg;
+    }
   }
   for (int i = 0; i < n; ++i) {
     double acc = y[i];

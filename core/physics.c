@@ -170,7 +170,9 @@ ulStatus ul_dynamics_eval(const ulParams* p, double t, const double* q, const do
   double a[UL_MAX_Q][UL_MAX_Q], rhs[UL_MAX_Q];
   double ak[UL_MAX_LINKS] = {0};
   for (int k = 0; k < n; ++k) ak[k] = m * l * (n - k - 0.5);
-  memset(a, 0, sizeof a);
+  for (int i = 0; i < nq; ++i) { /* only the nq x nq block in use (UL_MAX_Q^2 is 8.7 kB) */
+    for (int j = 0; j < nq; ++j) a[i][j] = 0.0;
+  }
   a[0][0] = a[1][1] = p->mass;
   rhs[0] = qux;
   rhs[1] = quy;

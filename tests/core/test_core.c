@@ -241,7 +241,7 @@ static void test_isotropic_no_progress(void) {
 
   /* Dry: eq 2.8 applies sgn to each component, so even mu_t = mu_n is not an isotropic
      law (the force is not opposite to the velocity when sliding obliquely). The
-     residual drift is small but not zero: measured -3.4 mm/s against 709 mm/s
+     residual drift is small but not zero: measured -3.4 mm/s against 787 mm/s
      anisotropic (README, "What the model does with mu_t = mu_n"). */
   ulParams d = base(UL_ENV_DRY, 6.0);
   ulResult daniso = run_ok(&d);
