@@ -133,34 +133,36 @@ static double fd_increment(double x, double s) {
 static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t, const double* y,
                             double h, double* y1, double* errn) {
   const int n = w->n, ns = w->n_stiff;
-  double f0[UL_MAX_Y], ft[UL_MAX_Y], yt[UL_MAX_Y], k[RS][UL_MAX_Y];
+  double ft[UL_MAX_Y], yt[UL_MAX_Y], k[RS][UL_MAX_Y];
   double jac[UL_MAX_Y][UL_MAX_Y];
   int piv[UL_MAX_Y];
   ulStatus st;
+  const double* f0 = w->jac_f0;
+  const double* dfdt = w->jac_dfdt;
 
-  if ((st = f(t, y, f0, ctx)) != UL_OK) return st;
-  w->stats.fevals++;
-
-  /* Jacobian columns by forward differences (increment ~ sqrt(eps) of the magnitude). */
-  for (int i = 0; i < n; ++i) { /* only the n x n block in use (UL_MAX_Y^2 is 38 kB) */
-    for (int j = 0; j < n; ++j) jac[i][j] = 0.0;
-  }
-  memcpy(yt, y, sizeof(double) * n);
-  for (int j = 0; j < ns; ++j) {
-    if (w->fd_skip[j]) continue;
-    const double d = fd_increment(y[j], w->fd_scale[j]);
-    yt[j] = y[j] + d;
-    const double dj = yt[j] - y[j];
-    if ((st = f(t, yt, ft, ctx)) != UL_OK) return st;
+  /* f, df/dy and df/dt at (t, y): computed once per accepted step, kept for retries. */
+  if (!w->jac_valid) {
+    double (*jy)[UL_MAX_Y] = w->jac_j;
+    if ((st = f(t, y, w->jac_f0, ctx)) != UL_OK) return st;
     w->stats.fevals++;
-    for (int i = 0; i < n; ++i) jac[i][j] = (ft[i] - f0[i]) / dj;
-    yt[j] = y[j];
-  }
-  /* Explicit time dependence (the drive), by a central difference: a one-sided one
-     leaves an error in phase with the drive that the embedded estimate cannot see
-     (both solutions share df/dt), and it shows up in the energy balance. */
-  double dfdt[UL_MAX_Y];
-  {
+    /* Jacobian columns by forward differences (fd_increment). */
+    for (int i = 0; i < n; ++i) { /* only the n x n block in use (UL_MAX_Y^2 is 38 kB) */
+      for (int j = 0; j < n; ++j) jy[i][j] = 0.0;
+    }
+    memcpy(yt, y, sizeof(double) * n);
+    for (int j = 0; j < ns; ++j) {
+      if (w->fd_skip[j]) continue;
+      const double d = fd_increment(y[j], w->fd_scale[j]);
+      yt[j] = y[j] + d;
+      const double dj = yt[j] - y[j];
+      if ((st = f(t, yt, ft, ctx)) != UL_OK) return st;
+      w->stats.fevals++;
+      for (int i = 0; i < n; ++i) jy[i][j] = (ft[i] - f0[i]) / dj;
+      yt[j] = y[j];
+    }
+    /* Explicit time dependence (the drive), by a central difference: a one-sided one
+       leaves an error in phase with the drive that the embedded estimate cannot see
+       (both solutions share df/dt), and it shows up in the energy balance. */
     const double s = w->fd_time_scale;
     const double dt = cbrt(DBL_EPSILON * fmax(fabs(t), s)) * cbrt(s * s);
     const double tp = t + dt, tm = t - dt;
@@ -168,18 +170,18 @@ static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t,
     if ((st = f(tp, y, ft, ctx)) != UL_OK) return st;
     if ((st = f(tm, y, fm, ctx)) != UL_OK) return st;
     w->stats.fevals += 2;
-    for (int i = 0; i < n; ++i) dfdt[i] = (ft[i] - fm[i]) / (tp - tm);
+    for (int i = 0; i < n; ++i) w->jac_dfdt[i] = (ft[i] - fm[i]) / (tp - tm);
+    w->stats.jacobians++;
+    w->jac_valid = 1;
   }
-  w->stats.jacobians++;
 
-  /* E = I/(h gamma) - J, factored once for all stages. */
   /* E = I/(h gamma) - J. J is block lower triangular: the trailing components (the
      ledger) do not feed back, so only the leading ns x ns block is factored and the
      trailing rows follow by substitution, k_z = h gamma (r_z + J_zy k_y). */
   const double hg = 1.0 / (h * kGamma);
-  for (int i = 0; i < ns; ++i) {
-    for (int j = 0; j < ns; ++j) jac[i][j] = -jac[i][j];
-    jac[i][i] += hg;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < ns; ++j) jac[i][j] = (i < ns) ? -w->jac_j[i][j] : w->jac_j[i][j];
+    if (i < ns) jac[i][i] += hg;
   }
   if (!lu_factor(ns, jac, piv)) return UL_ERR_NUMERIC;
 
@@ -271,6 +273,7 @@ ulStatus ul_integrate(ulIntegratorWork* w, ulRhsFn f,
   const double order = (w->method == UL_INTEGRATOR_RODAS4) ? 4.0 : 5.0;
   double y1[UL_MAX_Y], f1[UL_MAX_Y];
   int last_rejected = 0;
+  w->jac_valid = 0; /* the caller may have changed (t, y) since the last call */
   while (*t < t_end) {
     const double remaining = t_end - *t;
     if (remaining <= 4.0 * DBL_EPSILON * fmax(fabs(*t), 1.0)) {
@@ -309,6 +312,7 @@ ulStatus ul_integrate(ulIntegratorWork* w, ulRhsFn f,
     }
     if (errn <= 1.0) {
       const double tn = clipped ? t_end : *t + h;
+      w->jac_valid = 0;
       memcpy(y, y1, sizeof(double) * n);
       *t = tn;
       if (w->method == UL_INTEGRATOR_DOPRI5) memcpy(w->fsal, f1, sizeof(double) * n);

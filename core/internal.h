@@ -41,6 +41,11 @@ typedef struct ulIntegratorWork {
   double h_min;           /* step underflow threshold, s */
   long max_steps;
   int have_fsal;          /* dopri5: fsal holds f(t, y) */
+  int jac_valid;          /* rodas4: jac_f0, jac_dfdt, jac_j belong to the current (t, y), so a
+                             step retried after a rejection reuses them */
+  double jac_f0[UL_MAX_Y];   /* f(t, y) */
+  double jac_dfdt[UL_MAX_Y]; /* df/dt at (t, y) */
+  double jac_j[UL_MAX_Y][UL_MAX_Y]; /* df/dy at (t, y) (first n_stiff columns) */
   double fsal[UL_MAX_Y];
   ulRunStats stats;
 } ulIntegratorWork;

@@ -186,19 +186,26 @@ ulStatus ul_dynamics_eval(const ulParams* p, double t, const double* q, const do
     a[0][2 + j] = a[2 + j][0] = -ak[j] * s[j];
     a[1][2 + j] = a[2 + j][1] = ak[j] * c[j];
   }
-  /* B_jk sin(th_j - th_k) th_k'^2 and M_jk for all rows (the last one for lambda). */
-  double cor[UL_MAX_LINKS], mlast[UL_MAX_LINKS];
+  /* B_jk sin(th_j - th_k) th_k'^2 and M_jk for all rows (the last one for lambda),
+     over the pairs k >= j only: B and cos are symmetric, sin antisymmetric. */
+  double cor[UL_MAX_LINKS] = {0}, mlast[UL_MAX_LINKS] = {0};
+  const double ml2 = m * l * l;
   for (int j = 0; j < n; ++j) {
-    double sum = 0.0;
-    for (int k = 0; k < n; ++k) {
-      const double b = (j == k) ? m * l * l * (n - j - 0.75) : m * l * l * (n - (j > k ? j : k) - 0.5);
+    const double mjj = ml2 * (n - j - 0.75) + jc;
+    if (j < n - 1) a[2 + j][2 + j] = mjj;
+    if (j == n - 1) mlast[j] = mjj;
+    for (int k = j + 1; k < n; ++k) {
+      const double b = ml2 * (n - k - 0.5); /* max(j, k) = k */
       const double cjk = c[j] * c[k] + s[j] * s[k], sjk = s[j] * c[k] - c[j] * s[k];
-      const double mjk = b * cjk + (j == k ? jc : 0.0);
-      sum += b * sjk * thd[k] * thd[k];
-      if (j < n - 1 && k < n - 1) a[2 + j][2 + k] = mjk;
-      if (k == n - 1) mlast[j] = mjk; /* column of the prescribed angle */
+      const double mjk = b * cjk;
+      cor[j] += b * sjk * thd[k] * thd[k];
+      cor[k] -= b * sjk * thd[j] * thd[j];
+      if (k < n - 1) {
+        a[2 + j][2 + k] = a[2 + k][2 + j] = mjk;
+      } else {
+        mlast[j] = mjk; /* column of the prescribed angle */
+      }
     }
-    cor[j] = sum;
   }
   for (int j = 0; j < n - 1; ++j) rhs[2 + j] = gen[j] - cor[j] - mlast[j] * thdd_last;
 
