@@ -14,21 +14,6 @@
 #define UL_VERSION "unknown"
 #endif
 
-static ulStatus fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-
-static ulStatus fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...) {
-  if (err && err_sz > 0) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, err_sz, fmt, ap);
-    va_end(ap);
-  }
-  return s;
-}
 
 /* ---- the native engine -------------------------------------------------------------------- */
 
@@ -61,19 +46,19 @@ ulcOptions ulc_options_default(void) {
 }
 
 ulStatus ulc_tolerance_parse(const char* text, ulcTolerance* out, char* err, size_t err_sz) {
-  if (!text || !out) return fail(UL_ERR_ARG, err, err_sz, "NULL argument");
+  if (!text || !out) return ul_fail(UL_ERR_ARG, err, err_sz, "NULL argument");
   const char* eq = strchr(text, '=');
   if (!eq || eq == text) {
-    return fail(UL_ERR_PARSE, err, err_sz, "'%s': expected metric=relative_tolerance", text);
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "'%s': expected metric=relative_tolerance", text);
   }
   size_t n = (size_t)(eq - text);
   if (n >= sizeof out->metric) {
-    return fail(UL_ERR_RANGE, err, err_sz, "'%s': metric name too long", text);
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "'%s': metric name too long", text);
   }
   memcpy(out->metric, text, n);
   out->metric[n] = '\0';
   if (!uls_metric_known(out->metric, 1)) {
-    return fail(UL_ERR_RANGE, err, err_sz,
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
                 "'%s': unknown metric '%s' (speed, distance, cot, power, energy_per_cycle, "
                 "efficiency, work, dissipated, head_rms, path_rms, amplitude, phase_lag, ...)",
                 text, out->metric);
@@ -82,10 +67,10 @@ ulStatus ulc_tolerance_parse(const char* text, ulcTolerance* out, char* err, siz
   char* end = NULL;
   double x = strtod(v, &end);
   if (*v == '\0' || !end || *end != '\0') {
-    return fail(UL_ERR_PARSE, err, err_sz, "'%s': '%s' is not a number", text, v);
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "'%s': '%s' is not a number", text, v);
   }
   if (!isfinite(x) || !(x > 0.0)) {
-    return fail(UL_ERR_RANGE, err, err_sz, "'%s': the tolerance must be a finite number > 0",
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "'%s': the tolerance must be a finite number > 0",
                 text);
   }
   out->rel = x;
@@ -262,7 +247,7 @@ static ulStatus path_rms(const ulParams* p, const ulTrajectory* ref, const ulTra
     if (!in_window(a->t, win)) continue;
     ulSample b;
     if (!pose_at(tr, a->t, &hint, &b)) {
-      return fail(UL_ERR_BACKEND, err, err_sz, "trajectory does not cover t = %.17g s", a->t);
+      return ul_fail(UL_ERR_BACKEND, err, err_sz, "trajectory does not cover t = %.17g s", a->t);
     }
     ul_body_points(p, a->u, a->theta, pa);
     ul_body_points(p, b.u, b.theta, pb);
@@ -274,7 +259,7 @@ static ulStatus path_rms(const ulParams* p, const ulTrajectory* ref, const ulTra
     sc += dx * dx + dy * dy;
     ++n;
   }
-  if (n == 0) return fail(UL_ERR_BACKEND, err, err_sz, "no trajectory samples in the window");
+  if (n == 0) return ul_fail(UL_ERR_BACKEND, err, err_sz, "no trajectory samples in the window");
   *head = sqrt(sh / (double)n);
   *com = sqrt(sc / (double)n);
   return UL_OK;
@@ -285,12 +270,12 @@ static ulStatus joint_fits(const ulParams* p, const ulTrajectory* tr, const doub
                            double* amp, double* lag, char* err, size_t err_sz) {
   size_t n = 0;
   for (size_t i = 0; i < tr->count; ++i) n += in_window(tr->samples[i].t, win) ? 1u : 0u;
-  if (n < 3) return fail(UL_ERR_BACKEND, err, err_sz, "fewer than 3 trajectory samples in the window");
+  if (n < 3) return ul_fail(UL_ERR_BACKEND, err, err_sz, "fewer than 3 trajectory samples in the window");
   double* t = malloc(n * sizeof *t);
   double* y = malloc(n * sizeof *y);
   ulStatus st = UL_OK;
   if (!t || !y) {
-    st = fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
+    st = ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
     goto done;
   }
   for (int j = 0; j + 1 < p->nlink; ++j) {
@@ -303,7 +288,7 @@ static ulStatus joint_fits(const ulParams* p, const ulTrajectory* tr, const doub
       ++k;
     }
     if (ulc_fit_harmonic(t, y, n, p->omega, &amp[j], &lag[j]) != UL_OK) {
-      st = fail(UL_ERR_NUMERIC, err, err_sz, "joint %d: harmonic fit failed", j + 1);
+      st = ul_fail(UL_ERR_NUMERIC, err, err_sz, "joint %d: harmonic fit failed", j + 1);
       goto done;
     }
   }
@@ -323,10 +308,10 @@ static ulStatus run_engine(const ulcEngine* e, const ulsScene* sc, ulTrajectory*
   ul_trajectory_init(tr, sc->params.nlink);
   ulStatus st = e->run(e, sc, tr, res, info, msg, sizeof msg);
   if (st != UL_OK) {
-    return fail(st, err, err_sz, "%s: %s: %s", e->name, ul_status_str(st),
+    return ul_fail(st, err, err_sz, "%s: %s: %s", e->name, ul_status_str(st),
                 msg[0] ? msg : "(no message)");
   }
-  if (tr->count == 0) return fail(UL_ERR_BACKEND, err, err_sz, "%s: no trajectory samples", e->name);
+  if (tr->count == 0) return ul_fail(UL_ERR_BACKEND, err, err_sz, "%s: no trajectory samples", e->name);
   return UL_OK;
 }
 
@@ -408,30 +393,30 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
   double* lag = NULL;
 
   if (!sc_in || !engines) {
-    st = fail(UL_ERR_ARG, err, err_sz, "NULL scene or engine list");
+    st = ul_fail(UL_ERR_ARG, err, err_sz, "NULL scene or engine list");
     goto done;
   }
   if (n < 1 || n > ULC_MAX_ENGINES) {
-    st = fail(UL_ERR_RANGE, err, err_sz, "%d engines given (1..%d)", n, ULC_MAX_ENGINES);
+    st = ul_fail(UL_ERR_RANGE, err, err_sz, "%d engines given (1..%d)", n, ULC_MAX_ENGINES);
     goto done;
   }
   if (o.reference < 0 || o.reference >= n) {
-    st = fail(UL_ERR_RANGE, err, err_sz, "reference engine %d out of range", o.reference);
+    st = ul_fail(UL_ERR_RANGE, err, err_sz, "reference engine %d out of range", o.reference);
     goto done;
   }
   if (o.dt_levels != 0 && (o.dt_levels < 3 || o.dt_levels > ULC_MAX_DT)) {
-    st = fail(UL_ERR_RANGE, err, err_sz, "dt study levels %d (3..%d)", o.dt_levels, ULC_MAX_DT);
+    st = ul_fail(UL_ERR_RANGE, err, err_sz, "dt study levels %d (3..%d)", o.dt_levels, ULC_MAX_DT);
     goto done;
   }
   for (int i = 0; i < n; ++i) {
     if (!engines[i] || !engines[i]->run || !engines[i]->name) {
-      st = fail(UL_ERR_ARG, err, err_sz, "engine %d is incomplete", i);
+      st = ul_fail(UL_ERR_ARG, err, err_sz, "engine %d is incomplete", i);
       goto done;
     }
   }
   r = calloc(1, sizeof *r);
   if (!r) {
-    st = fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
+    st = ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
     goto done;
   }
   r->scene = *sc_in;
@@ -458,7 +443,7 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
     r->window[1] = fmin(r->window[1], r->engine[i].result.end.t);
   }
   if (!(r->window[1] > r->window[0])) {
-    st = fail(UL_ERR_BACKEND, err, err_sz, "the engines' measuring windows do not overlap");
+    st = ul_fail(UL_ERR_BACKEND, err, err_sz, "the engines' measuring windows do not overlap");
     goto done;
   }
 
@@ -491,7 +476,7 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
         char msg[256] = "";
         st = path_rms(p, &tr[ref], &tr[i], r->window, &h, &c, msg, sizeof msg);
         if (st != UL_OK) {
-          fail(st, err, err_sz, "%s: %s", r->engine[i].name, msg);
+          ul_fail(st, err, err_sz, "%s: %s", r->engine[i].name, msg);
           goto done;
         }
       }
@@ -505,7 +490,7 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
   amp = calloc((size_t)n * UL_MAX_JOINTS, sizeof *amp);
   lag = calloc((size_t)n * UL_MAX_JOINTS, sizeof *lag);
   if (!amp || !lag) {
-    st = fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
+    st = ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
     goto done;
   }
   for (int i = 0; i < n; ++i) {
@@ -513,7 +498,7 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
     st = joint_fits(p, &tr[i], r->window, &amp[i * UL_MAX_JOINTS], &lag[i * UL_MAX_JOINTS], msg,
                     sizeof msg);
     if (st != UL_OK) {
-      fail(st, err, err_sz, "%s: %s", r->engine[i].name, msg);
+      ul_fail(st, err, err_sz, "%s: %s", r->engine[i].name, msg);
       goto done;
     }
   }
@@ -562,7 +547,7 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
       d->levels = o.dt_levels;
       const double dt0 = r->engine[i].info.dt;
       if (!(dt0 > 0.0)) {
-        st = fail(UL_ERR_BACKEND, err, err_sz, "%s: reports no fixed step for the dt study",
+        st = ul_fail(UL_ERR_BACKEND, err, err_sz, "%s: reports no fixed step for the dt study",
                   engines[i]->name);
         goto done;
       }
@@ -588,7 +573,7 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
         if (st == UL_OK) {
           char msg[256] = "";
           st = joint_fits(&s2.params, &t2, r->window, a2, l2, msg, sizeof msg);
-          if (st != UL_OK) fail(st, err, err_sz, "%s: %s", engines[i]->name, msg);
+          if (st != UL_OK) ul_fail(st, err, err_sz, "%s: %s", engines[i]->name, msg);
         }
         ul_trajectory_destroy(&t2);
         if (st != UL_OK) goto done;

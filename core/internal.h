@@ -9,12 +9,6 @@
 
 #define UL_PARAMS_COOKIE 0x756c6162 /* "ulab" */
 
-/* Formats a message into err (if not NULL) and returns status s. */
-ulStatus ul_fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
 
 /* Size of the integrated vector for N links: q, qd (N+1 each) and the ledger
  * (work, friction dissipation, damping dissipation). */

@@ -61,32 +61,17 @@ namespace {
 
 /* ---- small helpers --------------------------------------------------------------- */
 
-ulStatus fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-
-ulStatus fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...) {
-  if (err && err_sz > 0) {
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(err, err_sz, fmt, ap);
-    va_end(ap);
-  }
-  return s;
-}
 
 /* Turns an exception escaping a body into UL_ERR_BACKEND with its message. */
 ulStatus backend_error(char* err, size_t err_sz) {
   try {
     throw;
   } catch (const std::bad_alloc&) {
-    return fail(UL_ERR_NOMEM, err, err_sz, "bullet twin: out of memory");
+    return ul_fail(UL_ERR_NOMEM, err, err_sz, "bullet twin: out of memory");
   } catch (const std::exception& e) {
-    return fail(UL_ERR_BACKEND, err, err_sz, "bullet twin: %s", e.what());
+    return ul_fail(UL_ERR_BACKEND, err, err_sz, "bullet twin: %s", e.what());
   } catch (...) {
-    return fail(UL_ERR_BACKEND, err, err_sz, "bullet twin: unknown C++ exception");
+    return ul_fail(UL_ERR_BACKEND, err, err_sz, "bullet twin: unknown C++ exception");
   }
 }
 
@@ -372,24 +357,24 @@ double default_dt(const ulParams& p) {
 ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t err_sz) {
   const double period = 2.0 * UL_PI / p.omega;
   if (!(std::isfinite(o.dt) && o.dt >= 0.0 && o.dt <= period / 16.0)) {
-    return fail(UL_ERR_RANGE, err, err_sz,
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
                 "bullet.dt must be 0 (default) or in (0, period/16 = %g] s (got %g)", period / 16.0,
                 o.dt);
   }
   if (o.friction < 0 || o.friction >= ULB_FRICTION_COUNT) {
-    return fail(UL_ERR_RANGE, err, err_sz, "bullet.friction must be applied or contact");
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.friction must be applied or contact");
   }
   if (o.friction == ULB_FRICTION_CONTACT && p.env == UL_ENV_VISCOUS) {
-    return fail(UL_ERR_RANGE, err, err_sz,
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
                 "bullet.friction = contact needs a dry or hybrid environment (got viscous): a "
                 "viscous medium has no contact normal load");
   }
   if (o.solver_iterations < 1 || o.solver_iterations > 100000) {
-    return fail(UL_ERR_RANGE, err, err_sz, "bullet solver iterations must be in [1, 100000] (got %d)",
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet solver iterations must be in [1, 100000] (got %d)",
                 o.solver_iterations);
   }
   if (!(std::isfinite(o.test_scale_mu_n) && o.test_scale_mu_n >= 0.0)) {
-    return fail(UL_ERR_RANGE, err, err_sz, "test_scale_mu_n must be finite and >= 0 (got %g)",
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "test_scale_mu_n must be finite and >= 0 (got %g)",
                 o.test_scale_mu_n);
   }
   return UL_OK;
@@ -612,7 +597,7 @@ Spec body_spec(const ulParams& p) {
 ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, ulbWorld** out, char* err,
                     size_t err_sz) {
   *out = nullptr;
-  if (!p) return fail(UL_ERR_ARG, err, err_sz, "params is NULL");
+  if (!p) return ul_fail(UL_ERR_ARG, err, err_sz, "params is NULL");
   ulStatus st;
   if (validate && (st = ul_params_validate(p, err, err_sz)) != UL_OK) return st;
   ulbOptions o = o_in ? *o_in : ulb_options_default();
@@ -752,23 +737,23 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
   /* Blow-up detection. */
   for (size_t i = 0; i < nd; ++i) {
     if (!std::isfinite(v[i])) {
-      return fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin: non-finite velocity (dof %zu) at t = %.9g s",
+      return ul_fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin: non-finite velocity (dof %zu) at t = %.9g s",
                   i, w->t);
     }
   }
   for (int L = 0; L < mb->getNumLinks(); ++L) {
     if (!std::isfinite(mb->getJointPos(L))) {
-      return fail(UL_ERR_NUMERIC, err, err_sz,
+      return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                   "bullet twin: non-finite joint position (link %d) at t = %.9g s", L, w->t);
     }
   }
   const double u = energy(w);
   const double ed = w->diss_f + w->diss_d;
   if (!std::isfinite(u) || !std::isfinite(w->work) || !std::isfinite(ed)) {
-    return fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin: non-finite energy ledger at t = %.9g s", w->t);
+    return ul_fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin: non-finite energy ledger at t = %.9g s", w->t);
   }
   if (u > 1e6 * (w->e_scale + std::fabs(w->work))) {
-    return fail(UL_ERR_NUMERIC, err, err_sz,
+    return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                 "bullet twin: runaway energy at t = %.9g s: U = %.3g J (scale %.3g J); bullet.dt = %g s "
                 "is probably too large for this body",
                 w->t, u, w->e_scale, h_si);
@@ -776,7 +761,7 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
   const double gap = std::fabs(w->work + w->push_work - ed - (u - w->u0));
   const double scale = std::fabs(w->work) + std::fabs(ed) + std::fabs(u) + std::fabs(w->u0) + w->e_scale;
   if (gap > 0.05 * scale) {
-    return fail(UL_ERR_NUMERIC, err, err_sz,
+    return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                 "bullet twin: energy balance lost at t = %.9g s: W - Ed - dU = %.3g J against a scale "
                 "of %.3g J (unstable step; bullet.dt = %g s)",
                 w->t, w->work + w->push_work - ed - (u - w->u0), scale, h_si);
@@ -792,13 +777,13 @@ namespace {
 ulStatus advance_to(ulbWorld* w, double t_target, char* err, size_t err_sz) {
   const double remaining = t_target - w->t;
   if (remaining < -1e-12 * std::fmax(1.0, std::fabs(t_target))) {
-    return fail(UL_ERR_ARG, err, err_sz, "bullet twin: cannot advance backwards from t = %g to %g s", w->t,
+    return ul_fail(UL_ERR_ARG, err, err_sz, "bullet twin: cannot advance backwards from t = %g to %g s", w->t,
                 t_target);
   }
   if (remaining <= 1e-12 * std::fmax(1.0, std::fabs(t_target))) return UL_OK;
   const double nsteps = std::ceil(remaining / w->o.dt - 1e-9);
   if (static_cast<double>(w->steps) + nsteps > static_cast<double>(w->p.max_steps)) {
-    return fail(UL_ERR_NUMERIC, err, err_sz,
+    return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                 "bullet twin: step budget run.max_steps = %ld exceeded at t = %g s (bullet.dt = %g s)",
                 w->p.max_steps, w->t, w->o.dt);
   }
@@ -877,7 +862,7 @@ ulStatus advance(Runner& r, double t_target, char* err, size_t err_sz) {
       if (ts > t_target + snap) break;
       const double to = (std::fabs(ts - t_target) <= snap) ? t_target : ts;
       if ((st = advance_to(r.w, to, err, err_sz)) != UL_OK) return st;
-      if ((st = push_sample(r)) != UL_OK) return fail(st, err, err_sz, "out of memory storing the trajectory");
+      if ((st = push_sample(r)) != UL_OK) return ul_fail(st, err, err_sz, "out of memory storing the trajectory");
       r.next_k++;
     }
   }
@@ -921,7 +906,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgr
   r.sample_dt = (p->sample_dt > 0.0) ? p->sample_dt : period / 64.0;
   if (traj) {
     ul_trajectory_init(traj, p->nlink);
-    if ((st = push_sample(r)) != UL_OK) return fail(st, err, err_sz, "out of memory storing the trajectory");
+    if ((st = push_sample(r)) != UL_OK) return ul_fail(st, err, err_sz, "out of memory storing the trajectory");
     r.next_k = 1;
   }
   if (p->protocol == UL_PROTOCOL_WINDOW) {
@@ -957,7 +942,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgr
       if (r.t_final < (k + p->periodic_cycles + 2) * period) r.t_final = 2.0 * r.t_final;
     }
     if (calm < 2) {
-      return fail(UL_ERR_NUMERIC, err, err_sz,
+      return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                   "bullet twin, periodic protocol: per-cycle speed and power did not settle to "
                   "run.periodic_tol = %g within run.max_cycles = %d cycles (last speed %.6g m/s, power "
                   "%.6g W)",
@@ -1103,7 +1088,7 @@ void ulb_world_free(ulbWorld* w) {
 }
 
 ulStatus ulb_step(ulbWorld* w, char* err, size_t err_sz) {
-  if (!w) return fail(UL_ERR_ARG, err, err_sz, "world is NULL");
+  if (!w) return ul_fail(UL_ERR_ARG, err, err_sz, "world is NULL");
   try {
     return step(w, w->o.dt, err, err_sz);
   } catch (...) {
@@ -1112,7 +1097,7 @@ ulStatus ulb_step(ulbWorld* w, char* err, size_t err_sz) {
 }
 
 ulStatus ulb_world_advance(ulbWorld* w, double t_target, char* err, size_t err_sz) {
-  if (!w) return fail(UL_ERR_ARG, err, err_sz, "world is NULL");
+  if (!w) return ul_fail(UL_ERR_ARG, err, err_sz, "world is NULL");
   try {
     return advance_to(w, t_target, err, err_sz);
   } catch (...) {
@@ -1140,7 +1125,7 @@ void ulb_world_info(const ulbWorld* w, ulbInfo* out) {
 
 ulStatus ulb_run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgressFn progress,
                  void* user, ulResult* out, ulbInfo* info, char* err, size_t err_sz) {
-  if (!p || !out) return fail(UL_ERR_ARG, err, err_sz, "params or result is NULL");
+  if (!p || !out) return ul_fail(UL_ERR_ARG, err, err_sz, "params or result is NULL");
   try {
     return run(p, o, traj, progress, user, out, info, err, err_sz);
   } catch (...) {
@@ -1169,7 +1154,7 @@ double ulb_testing_jacobian_check(const ulbWorld* w) { return w->jac_check; }
 ulStatus ulb_testing_probe(const ulParams* p, const ulbOptions* o_in, double yaw, const double v0[2],
                            const double push[2], double duration, ulbProbe* out, char* err,
                            size_t err_sz) {
-  if (!p || !v0 || !push || !out) return fail(UL_ERR_ARG, err, err_sz, "NULL argument");
+  if (!p || !v0 || !push || !out) return ul_fail(UL_ERR_ARG, err, err_sz, "NULL argument");
   try {
     std::memset(out, 0, sizeof *out);
     ulbOptions o = o_in ? *o_in : ulb_options_default();

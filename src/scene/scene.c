@@ -246,22 +246,6 @@ static ulStatus fail_at(Parser* ps, ulStatus s, const char* fmt, ...) {
   return s;
 }
 
-/* Plain formatted message (no place prefix). */
-static ulStatus fail_msg(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-
-static ulStatus fail_msg(ulStatus s, char* err, size_t err_sz, const char* fmt, ...) {
-  if (err && err_sz > 0) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, err_sz, fmt, ap);
-    va_end(ap);
-  }
-  return s;
-}
 
 /* ---- small helpers ------------------------------------------------------------------- */
 
@@ -870,10 +854,10 @@ static ulStatus parse(Parser* ps) {
   int rc = ini_parse_stream(read_line, ps, on_key, ps);
   if (ps->status != UL_OK) return ps->status;
   if (ps->f && ferror(ps->f)) {
-    return fail_msg(UL_ERR_IO, ps->err, ps->err_sz, "%s: read error: %s", ps->name,
+    return ul_fail(UL_ERR_IO, ps->err, ps->err_sz, "%s: read error: %s", ps->name,
                     strerror(errno));
   }
-  if (rc == -2) return fail_msg(UL_ERR_NOMEM, ps->err, ps->err_sz, "%s: out of memory", ps->name);
+  if (rc == -2) return ul_fail(UL_ERR_NOMEM, ps->err, ps->err_sz, "%s: out of memory", ps->name);
   if (rc != 0) {
     /* libinih found an error the line classifier did not (should not happen) */
     ps->line = rc;
@@ -901,7 +885,7 @@ static ulStatus load_common(Parser* ps, const char* name, ulsScene* out) {
 }
 
 ulStatus uls_scene_read(FILE* f, const char* name, ulsScene* out, char* err, size_t err_sz) {
-  if (!f || !out) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_read: NULL argument");
+  if (!f || !out) return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_read: NULL argument");
   Parser ps;
   memset(&ps, 0, sizeof ps);
   ps.f = f;
@@ -913,7 +897,7 @@ ulStatus uls_scene_read(FILE* f, const char* name, ulsScene* out, char* err, siz
 ulStatus uls_scene_parse_string(const char* text, const char* name, ulsScene* out, char* err,
                                 size_t err_sz) {
   if (!text || !out) {
-    return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_parse_string: NULL argument");
+    return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_parse_string: NULL argument");
   }
   Parser ps;
   memset(&ps, 0, sizeof ps);
@@ -924,7 +908,7 @@ ulStatus uls_scene_parse_string(const char* text, const char* name, ulsScene* ou
 }
 
 ulStatus uls_scene_load(const char* path, ulsScene* out, char* err, size_t err_sz) {
-  if (!out) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_load: out is NULL");
+  if (!out) return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_load: out is NULL");
   if (!path) {
     uls_scene_default(out);
     return UL_OK;
@@ -933,7 +917,7 @@ ulStatus uls_scene_load(const char* path, ulsScene* out, char* err, size_t err_s
   if (!f) {
     int e = errno;
     uls_scene_default(out);
-    return fail_msg(UL_ERR_IO, err, err_sz, "%s: cannot open: %s", path, strerror(e));
+    return ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot open: %s", path, strerror(e));
   }
   ulStatus st = uls_scene_read(f, path, out, err, err_sz);
   fclose(f);
@@ -952,7 +936,7 @@ static void trim_copy(char* dst, size_t dst_sz, const char* b, const char* e) {
 }
 
 ulStatus uls_scene_set(ulsScene* sc, const char* assignment, char* err, size_t err_sz) {
-  if (!sc || !assignment) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_set: NULL argument");
+  if (!sc || !assignment) return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_set: NULL argument");
   Parser ps;
   memset(&ps, 0, sizeof ps);
   ps.sc = sc;
@@ -1030,19 +1014,19 @@ static ulStatus resolve_joint_list(const ulsScene* sc, int key, double* values, 
   links_place(sc, lp, sizeof lp);
   const KeyDef* kd = &kKeys[key];
   if (allow_one) {
-    return fail_msg(UL_ERR_RANGE, err, err_sz,
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
                     "%s%s.%s: %d values given, but body.links = %d%s needs 1 (all joints) or "
                     "%d (one per joint)",
                     place, kSections[kd->section], kd->name, given, sc->params.nlink, lp, nj);
   }
-  return fail_msg(UL_ERR_RANGE, err, err_sz,
+  return ul_fail(UL_ERR_RANGE, err, err_sz,
                   "%s%s.%s: %d values given, but body.links = %d%s needs exactly %d "
                   "(links 1..N-1, relative to the heading)",
                   place, kSections[kd->section], kd->name, given, sc->params.nlink, lp, nj);
 }
 
 ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
-  if (!sc) return fail_msg(UL_ERR_ARG, err, err_sz, "uls_scene_finish: sc is NULL");
+  if (!sc) return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_finish: sc is NULL");
   ulParams* p = &sc->params;
   char place[600];
   ulStatus st;
@@ -1060,14 +1044,14 @@ ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
   if (!(p->t_end > p->t_start)) {
     int key = sc->src.line[K_END] != 0 ? K_END : K_START;
     key_place(sc, key, place, sizeof place);
-    return fail_msg(UL_ERR_RANGE, err, err_sz, "%srun.end = %.10g: must be > run.start = %.10g s",
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "%srun.end = %.10g: must be > run.start = %.10g s",
                     place, p->t_end, p->t_start);
   }
 
   /* the Bullet twin's contact treatment replaces dry friction; viscous has none */
   if (sc->bullet_friction == ULS_BULLET_CONTACT && p->env == UL_ENV_VISCOUS) {
     key_place(sc, K_BULLET_FRICTION, place, sizeof place);
-    return fail_msg(UL_ERR_RANGE, err, err_sz,
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
                     "%sbullet.friction = contact: needs dry friction (environment.kind = dry or "
                     "hybrid, not viscous)",
                     place);
@@ -1104,7 +1088,7 @@ ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
     } else {
       place[0] = '\0';
     }
-    return fail_msg(st, err, err_sz, "%s%s", place, msg);
+    return ul_fail(st, err, err_sz, "%s%s", place, msg);
   }
   return UL_OK;
 }

@@ -55,6 +55,14 @@ typedef enum ulStatus {
 /* Short English name of a status ("ok", "numeric failure", ...). Never NULL. */
 const char* ul_status_str(ulStatus s);
 
+/* Formats a message (printf-style) into err, if err is not NULL, and returns s: the one
+ * error-reporting helper of every module. Nullable: err. */
+ulStatus ul_fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
 /* ---- parameters --------------------------------------------------------------- */
 typedef enum ulEnvKind {
   UL_ENV_DRY = 0,  /* Coulomb friction at link midpoints, eqs 2.7-2.8 */
