@@ -122,9 +122,10 @@ static int chol_solve(int n, double (*a)[UL_MAX_Q], double* b) {
 ulStatus ul_dynamics_eval(const ulParams* p, double t, const double* q, const double* qd,
                           ulDynamics* out) {
   const int n = p->nlink, nq = n + 1;
+  if (n < 2 || n > UL_MAX_LINKS) return UL_ERR_ARG; /* params are validated; this tells the compiler */
   const double l = p->length / n, m = p->mass / n, jc = m * l * l / 12.0;
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd_last;
-  double c[UL_MAX_LINKS] = {0}, s[UL_MAX_LINKS] = {0};
+  double c[UL_MAX_LINKS], s[UL_MAX_LINKS];
   double fx[UL_MAX_LINKS], fy[UL_MAX_LINKS], tau[UL_MAX_LINKS];
   double gen[UL_MAX_LINKS]; /* generalised non-conservative + elastic force on each th_i row */
   angles(p, t, q, qd, th, thd, &thdd_last);
@@ -168,7 +169,7 @@ ulStatus ul_dynamics_eval(const ulParams* p, double t, const double* q, const do
 
   /* Mass matrix of the free coordinates and the right-hand side. */
   double a[UL_MAX_Q][UL_MAX_Q], rhs[UL_MAX_Q];
-  double ak[UL_MAX_LINKS] = {0};
+  double ak[UL_MAX_LINKS];
   for (int k = 0; k < n; ++k) ak[k] = m * l * (n - k - 0.5);
   for (int i = 0; i < nq; ++i) { /* only the nq x nq block in use (UL_MAX_Q^2 is 8.7 kB) */
     for (int j = 0; j < nq; ++j) a[i][j] = 0.0;
@@ -188,8 +189,9 @@ ulStatus ul_dynamics_eval(const ulParams* p, double t, const double* q, const do
   }
   /* B_jk sin(th_j - th_k) th_k'^2 and M_jk for all rows (the last one for lambda),
      over the pairs k >= j only: B and cos are symmetric, sin antisymmetric. */
-  double cor[UL_MAX_LINKS] = {0}, mlast[UL_MAX_LINKS] = {0};
+  double cor[UL_MAX_LINKS], mlast[UL_MAX_LINKS];
   const double ml2 = m * l * l;
+  for (int j = 0; j < n; ++j) cor[j] = mlast[j] = 0.0; /* only the n entries in use */
   for (int j = 0; j < n; ++j) {
     const double mjj = ml2 * (n - j - 0.75) + jc;
     if (j < n - 1) a[2 + j][2 + j] = mjj;

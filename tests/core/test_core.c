@@ -182,8 +182,9 @@ static void test_energy_balance(void) {
   for (int e = 0; e < UL_ENV_COUNT; ++e) {
     ulParams p = base((ulEnvKind)e, 3.0);
     ulResult r = run_ok(&p);
-    /* The residual tracks run.rtol (1e-7): measured 1.1e-7 (dry), 3e-9..4e-8 on the
-       10 s default window. A broken ledger or equation gives 1e-3 and worse. */
+    /* The residual tracks run.rtol (1e-7): measured on this 3 s window 4.5e-8 (dry),
+       8.9e-10 (viscous), 5.5e-8 (hybrid); `undulab run --set environment.kind=K
+       --set run.end=3 --json`. A broken ledger or equation gives 1e-3 and worse. */
     if (!(r.metrics.residual < 3e-7)) fprintf(stderr, "    %s residual %.3g\n", ul_env_name((ulEnvKind)e), r.metrics.residual);
     UL_CHECK(r.metrics.residual < 3e-7);
     UL_CHECK(r.metrics.work > 0);
@@ -211,7 +212,7 @@ static void test_mirror_symmetry(void) {
       worst = fmax(worst, fabs(a.samples[i].com[0] - b.samples[i].com[0]));
       worst = fmax(worst, fabs(a.samples[i].com[1] + b.samples[i].com[1]));
     }
-    /* Integration error of two runs at rtol 1e-7 (measured 1.3e-6 L on the dry case). */
+    /* Integration error of two runs at rtol 1e-7 (measured 8.0e-7 L dry, 1.0e-9 L viscous). */
     if (!(worst < 1e-5 * p.length)) fprintf(stderr, "    mirror path deviation %.3g m\n", worst);
     UL_CHECK(worst < 1e-5 * p.length);
     ul_trajectory_destroy(&a);
