@@ -62,7 +62,7 @@ static const char* kind_name(ulcRowKind k) {
   return (k >= 0 && k < ULC_ROW_KIND_COUNT) ? kNames[k] : "?";
 }
 
-static void json_string(FILE* f, const char* s) {
+void ulc_json_string(FILE* f, const char* s) {
   fputc('"', f);
   for (const unsigned char* c = (const unsigned char*)(s ? s : ""); *c; ++c) {
     switch (*c) {
@@ -382,7 +382,7 @@ static void json_engine_map(FILE* f, const ulcReport* r, const double* v, int sk
     if (skip_ref && i == r->reference) continue;
     if (!first) fputs(", ", f);
     first = 0;
-    json_string(f, r->engine[i].name);
+    ulc_json_string(f, r->engine[i].name);
     fputs(": ", f);
     json_num(f, v[i]);
   }
@@ -394,11 +394,11 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
   char* ini = scene_text(&r->scene);
   if (!ini) return UL_ERR_IO;
   fprintf(f, "%s\n    {\"scene\": ", index ? "," : "");
-  json_string(f, r->scene.path[0] ? r->scene.path : NULL);
+  ulc_json_string(f, r->scene.path[0] ? r->scene.path : NULL);
   fputs(", \"title\": ", f);
-  json_string(f, r->scene.title);
+  ulc_json_string(f, r->scene.title);
   fputs(",\n     \"scene_as_run\": ", f);
-  json_string(f, ini);
+  ulc_json_string(f, ini);
   free(ini);
   fprintf(f, ",\n     \"env\": \"%s\", \"links\": %d, \"protocol\": \"%s\", \"sample_dt\": ", ul_env_name(p->env),
           p->nlink, ul_protocol_name(p->protocol));
@@ -408,18 +408,18 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
   fputs(", ", f);
   json_num(f, r->window[1]);
   fputs("], \"reference\": ", f);
-  json_string(f, r->engine[r->reference].name);
+  ulc_json_string(f, r->engine[r->reference].name);
   fputs(",\n     \"engines\": [", f);
   for (int i = 0; i < r->n_engines; ++i) {
     const ulcEngineRun* e = &r->engine[i];
     fprintf(f, "%s\n       {\"name\": ", i ? "," : "");
-    json_string(f, e->name);
+    ulc_json_string(f, e->name);
     fputs(", \"version\": ", f);
-    json_string(f, e->info.version);
+    ulc_json_string(f, e->info.version);
     fputs(", \"precision\": ", f);
-    json_string(f, e->info.precision);
+    ulc_json_string(f, e->info.precision);
     fputs(", \"settings\": ", f);
-    json_string(f, e->info.settings);
+    ulc_json_string(f, e->info.settings);
     fputs(", \"dt\": ", f);
     json_num(f, e->info.dt);
     fputs(", \"tracking_error\": ", f);
@@ -432,11 +432,11 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
   for (int k = 0; k < r->n_rows; ++k) {
     const ulcRow* row = &r->rows[k];
     fprintf(f, "%s\n       {\"name\": ", k ? "," : "");
-    json_string(f, row->name);
+    ulc_json_string(f, row->name);
     fprintf(f, ", \"kind\": \"%s\", \"unit\": ", kind_name(row->kind));
-    json_string(f, row->unit);
+    ulc_json_string(f, row->unit);
     fputs(", \"tolerance_key\": ", f);
-    json_string(f, row->tol_key);
+    ulc_json_string(f, row->tol_key);
     fputs(", \"tolerance\": ", f);
     if (row->tol_source != ULC_TOL_NONE) {
       json_num(f, row->tol);
@@ -463,7 +463,7 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
       if (i == r->reference) continue;
       fprintf(f, "%s", first ? "" : ", ");
       first = 0;
-      json_string(f, r->engine[i].name);
+      ulc_json_string(f, r->engine[i].name);
       fprintf(f, ": %s", row->check[i] == ULC_CHECK_PASS ? "\"pass\"" : row->check[i] == ULC_CHECK_FAIL ? "\"fail\"" : "null");
     }
     fputs("}}", f);
@@ -472,7 +472,7 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
   for (int k = 0; k < r->n_dt; ++k) {
     const ulcDtStudy* d = &r->dt[k];
     fprintf(f, "%s\n       {\"engine\": ", k ? "," : "");
-    json_string(f, r->engine[d->engine].name);
+    ulc_json_string(f, r->engine[d->engine].name);
     fputs(", \"dt\": [", f);
     for (int lv = 0; lv < d->levels; ++lv) {
       if (lv) fputs(", ", f);
@@ -484,7 +484,7 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
     for (int m = 0; m < d->n_rows; ++m) {
       const ulcDtRow* dr = &d->rows[m];
       fprintf(f, "%s\n         {\"name\": ", m ? "," : "");
-      json_string(f, dr->name);
+      ulc_json_string(f, dr->name);
       fputs(", \"value\": [", f);
       for (int lv = 0; lv < d->levels; ++lv) {
         if (lv) fputs(", ", f);

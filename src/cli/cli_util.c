@@ -1,5 +1,6 @@
 /* undulab command-line program: helpers shared by the subcommands (see cli_util.h). */
 #include "cli_util.h"
+#include "ul/compare.h" /* ulc_json_string */
 
 #include <math.h>
 #include <stdarg.h>
@@ -81,30 +82,10 @@ int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out
 
 /* ---- JSON ---------------------------------------------------------------------------------- */
 
-static void json_string(FILE* f, const char* s) {
-  fputc('"', f);
-  for (const unsigned char* c = (const unsigned char*)s; *c; ++c) {
-    switch (*c) {
-      case '"': fputs("\\\"", f); break;
-      case '\\': fputs("\\\\", f); break;
-      case '\n': fputs("\\n", f); break;
-      case '\r': fputs("\\r", f); break;
-      case '\t': fputs("\\t", f); break;
-      default:
-        if (*c < 0x20) {
-          fprintf(f, "\\u%04x", *c);
-        } else {
-          fputc(*c, f);
-        }
-    }
-  }
-  fputc('"', f);
-}
-
 static void json_key(FILE* f, int* first, const char* key) {
   fputs(*first ? "{\n  " : ",\n  ", f);
   *first = 0;
-  json_string(f, key);
+  ulc_json_string(f, key);
   fputs(": ", f);
 }
 
@@ -125,7 +106,7 @@ static void json_long(FILE* f, int* first, const char* key, long v) {
 static void json_str(FILE* f, int* first, const char* key, const char* v) {
   json_key(f, first, key);
   if (v) {
-    json_string(f, v);
+    ulc_json_string(f, v);
   } else {
     fputs("null", f);
   }
@@ -239,7 +220,7 @@ void ul_cli_result_json(FILE* f, const char* engine, const ulsScene* sc, const u
     for (int i = 0; i < sc->n_expect; ++i) {
       fputs(efirst ? "{" : ", ", f);
       efirst = 0;
-      json_string(f, sc->expect[i].name);
+      ulc_json_string(f, sc->expect[i].name);
       fprintf(f, ": %.17g", sc->expect[i].value);
     }
     fputs("}", f);

@@ -245,6 +245,10 @@ ulStatus ulc_format_parse(const char* name, ulcFormat* out);
  * document (CSV header, JSON array, markdown title); report writes one scene. The
  * summary "N passed, N failed" is not written here (the program prints it last).
  * UL_ERR_IO if a write fails. */
+/* Writes s as a JSON string literal (quotes and escapes; NULL as ""). Shared with the
+ * CLI's JSON output so there is one escaper. */
+void ulc_json_string(FILE* f, const char* s);
+
 ulStatus ulc_write_begin(FILE* f, ulcFormat fmt);
 ulStatus ulc_write_report(FILE* f, ulcFormat fmt, const ulcReport* r, int index);
 ulStatus ulc_write_end(FILE* f, ulcFormat fmt, int n_passed, int n_failed);
