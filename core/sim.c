@@ -92,14 +92,8 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   s->u0 = ul_energy(p, 0.0, s->y, s->y + nq);
 
   /* Natural scales: link length, 1 rad, l omega, omega, and the energy of one
-     cycle (environment work at the body's own speed scale plus elastic energy). */
-  const double v = p->length * p->omega * fabs(p->amplitude);
-  double f_scale = 0.0, k_max = 0.0;
-  if (p->env != UL_ENV_VISCOUS) f_scale += p->mu_n * p->mass * p->gravity;
-  if (p->env != UL_ENV_DRY) f_scale += p->c_n * p->length * v;
-  for (int j = 0; j < n - 1; ++j) k_max = fmax(k_max, fmax(p->stiffness[j], p->damping[j] * p->omega));
-  s->e_scale = f_scale * p->length * fabs(p->amplitude) + k_max * p->amplitude * p->amplitude +
-               p->mass * v * v;
+     cycle (ul_energy_scale, shared with every engine's blow-up checks). */
+  s->e_scale = ul_energy_scale(p);
 
   ulIntegratorWork* w = &s->w;
   memset(w, 0, sizeof *w);

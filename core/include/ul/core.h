@@ -294,11 +294,53 @@ typedef struct ulResult {
   int settled;               /* periodic protocol: 1 if the criterion was met */
 } ulResult;
 
-/* Runs the protocol of p from the initial state. If traj is not NULL it receives
- * samples every sample_dt from t = 0 to the end of the run. Nullable: traj,
- * progress, err. */
+/* Runs the protocol of p from the initial state with the native model. If traj is not
+ * NULL it receives samples every sample_dt from t = 0 to the end of the run.
+ * Nullable: traj, progress, err. */
 ulStatus ul_run(const ulParams* p, ulTrajectory* traj, ulProgressFn progress, void* user,
                 ulResult* out, char* err, size_t err_sz);
+
+/* ---- the protocol runner: any engine, measured the same way -------------------- */
+
+/* What the protocol runner needs of an engine: a time-stepper it can advance to any
+ * time and sample. Every engine (native, Bullet, ...) runs its protocols through
+ * ul_run_stepper, so windows, the periodic settle test, trajectory sampling, progress
+ * and the blow-up checks are the same for all. */
+typedef struct ulStepper {
+  void* self;         /* the engine's state, passed to every call */
+  const char* label;  /* prefix of messages ("bullet twin"); NULL or "" for none */
+  /* relative energy-balance gap |W - Ed - dU| / scale beyond which the run is lost
+     (scale = |W| + Ed + |U| + |U0| + ul_energy_scale); engines with a first-order
+     ledger need a looser value than the native integrator */
+  double balance_tol;
+  /* Integrates to exactly t_target (>= the current time). UL_OK or a failure with a
+     message (numeric: UL_ERR_NUMERIC). */
+  ulStatus (*advance)(void* self, double t_target, char* err, size_t err_sz);
+  /* The pose and ledger now (t = the time of the last advance). */
+  void (*sample)(const void* self, ulSample* out);
+  /* Work counters so far (steps, evaluations...). Nullable: the runner then reports 0. */
+  void (*stats)(const void* self, ulRunStats* out);
+} ulStepper;
+
+/* Runs p's protocol (window or periodic) with stepper st, which must be at t = 0 in the
+ * initial state: samples every sample_dt into traj (if not NULL), checks every sample
+ * (finite, energy balance, runaway energy: ul_sample_check), reports progress, and
+ * fills out with ul_metrics_compute over the engine's own ledger. Nullable: traj,
+ * progress, err. */
+ulStatus ul_run_stepper(const ulParams* p, const ulStepper* st, ulTrajectory* traj,
+                        ulProgressFn progress, void* user, ulResult* out, char* err, size_t err_sz);
+
+/* Characteristic energy of one cycle of p, J: environment work at the body's speed scale
+ * over the amplitude, plus elastic and kinetic energy scales. Used by every engine's
+ * blow-up checks and the ledger tolerances. */
+double ul_energy_scale(const ulParams* p);
+
+/* The blow-up checks every engine shares: s must be finite, its energy balance
+ * |W - Ed - (U - U0)| within balance_tol of the scale |W| + Ed + |U| + |U0| + e_scale,
+ * and U below 1e6 (e_scale + |W|). u0 is U at t = 0. UL_OK or UL_ERR_NUMERIC with a
+ * message that starts with label (if any). Nullable: label, err. */
+ulStatus ul_sample_check(const ulParams* p, const ulSample* s, double u0, double e_scale,
+                         double balance_tol, const char* label, char* err, size_t err_sz);
 
 #ifdef __cplusplus
 }
