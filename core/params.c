@@ -33,6 +33,8 @@ ulParams ul_params_default(void) {
   p.c_t = 0.07;
   p.c_n = 3.0;
   p.gravity = UL_G_STANDARD;
+  p.friction_law = UL_FRICTION_TANH; /* becomes coulomb with the event-driven integrator */
+  p.inertia = 1;
   p.friction_eps = 1e-4; /* m/s; moves the metrics by < 0.03% (README, "Convergence studies") */
   /* Gait: a = pi/6, omega = 2 pi rad/s, heading 0. */
   p.amplitude = UL_PI / 6.0;
@@ -79,6 +81,11 @@ ulStatus ul_params_validate(const ulParams* p, char* err, size_t err_sz) {
   CHECK(isfinite(p->c_n) && p->c_n >= 0, "environment.c_n must be >= 0 N s/m^2 (got %g)", p->c_n);
   CHECK(isfinite(p->gravity) && p->gravity > 0, "environment.gravity must be > 0 m/s^2 (got %g)",
         p->gravity);
+  CHECK(p->friction_law >= 0 && p->friction_law < UL_FRICTION_LAW_COUNT,
+        "environment.friction_law is not coulomb or tanh");
+  CHECK(p->inertia == 0 || p->inertia == 1, "body.inertia must be on or off (got %d)", p->inertia);
+  CHECK(p->inertia == 1 || p->env == UL_ENV_VISCOUS,
+        "body.inertia = off needs environment.kind = viscous (dry friction needs inertia)");
   CHECK(isfinite(p->friction_eps) && p->friction_eps > 0,
         "environment.friction_eps must be > 0 m/s (got %g)", p->friction_eps);
   /* The scene format asks for a in (0, pi/2]; the core also takes -a (the mirror image

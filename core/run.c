@@ -205,6 +205,13 @@ ulStatus ul_run_stepper(const ulParams* p, const ulStepper* stp, ulTrajectory* t
     out->cycles_run = k + p->periodic_cycles;
   }
   st = ul_metrics_compute(p, &out->start, &out->end, &out->metrics, err, err_sz);
+  out->events = out->end.events - out->start.events;
+  for (int i = 0; i < p->nlink; ++i) {
+    for (int c = 0; c < 2; ++c) {
+      out->stick_fraction[i][c] =
+          (out->end.stick_time[i][c] - out->start.stick_time[i][c]) / (out->end.t - out->start.t);
+    }
+  }
   if (stp->stats) stp->stats(stp->self, &out->stats);
   if (progress) progress(r.t_final, r.t_final, user);
   return st;

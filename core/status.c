@@ -30,6 +30,11 @@ const char* ul_integrator_name(ulIntegrator i) {
   return (i >= 0 && i < UL_INTEGRATOR_COUNT) ? names[i] : "?";
 }
 
+const char* ul_friction_law_name(ulFrictionLaw f) {
+  static const char* const names[UL_FRICTION_LAW_COUNT] = {"coulomb", "tanh"};
+  return (f >= 0 && f < UL_FRICTION_LAW_COUNT) ? names[f] : "?";
+}
+
 const char* ul_mode_name(ulMode m) {
   static const char* const names[UL_MODE_COUNT] = {"undulation", "reversed"};
   return (m >= 0 && m < UL_MODE_COUNT) ? names[m] : "?";

@@ -59,6 +59,8 @@ typedef enum KeyId {
   K_C_N,
   K_GRAVITY,
   K_FRICTION_EPS,
+  K_FRICTION_LAW,
+  K_INERTIA,
   K_AMPLITUDE,
   K_AMPLITUDE_DEG,
   K_OMEGA,
@@ -139,6 +141,9 @@ static const KeyDef kKeys[K_COUNT] = {
                    "must be > 0 m/s^2"},
     [K_FRICTION_EPS] = {S_ENVIRONMENT, "friction_eps", KT_NUMBER, G_NONE, 1, R_GT, 0, 0,
                         "must be > 0 m/s"},
+    [K_FRICTION_LAW] = {S_ENVIRONMENT, "friction_law", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
+                        "must be one of coulomb, tanh"},
+    [K_INERTIA] = {S_BODY, "inertia", KT_ENUM, G_NONE, 1, R_NONE, 0, 0, "must be one of on, off"},
     [K_AMPLITUDE] = {S_GAIT, "amplitude", KT_NUMBER, G_AMPLITUDE, 1, R_OC, 0, UL_PI / 2,
                      "must be in (0, pi/2] rad"},
     [K_AMPLITUDE_DEG] = {S_GAIT, "amplitude_deg", KT_NUMBER, G_AMPLITUDE, DEG, R_OC, 0, 90,
@@ -481,6 +486,20 @@ static ulStatus apply_enum(Parser* ps, int key, const char* value) {
           p->integrator = (ulIntegrator)i;
           return UL_OK;
         }
+      }
+      break;
+    case K_FRICTION_LAW:
+      for (int i = 0; i < UL_FRICTION_LAW_COUNT; ++i) {
+        if (strcmp(value, ul_friction_law_name((ulFrictionLaw)i)) == 0) {
+          p->friction_law = (ulFrictionLaw)i;
+          return UL_OK;
+        }
+      }
+      break;
+    case K_INERTIA:
+      if (strcmp(value, "on") == 0 || strcmp(value, "off") == 0) {
+        p->inertia = strcmp(value, "on") == 0;
+        return UL_OK;
       }
       break;
     case K_BULLET_FRICTION:
@@ -1048,6 +1067,23 @@ ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
                     place, p->t_end, p->t_start);
   }
 
+  /* the regulariser's width belongs to the tanh law */
+  if (sc->src.line[K_FRICTION_EPS] != 0 && p->friction_law != UL_FRICTION_TANH) {
+    key_place(sc, K_FRICTION_EPS, place, sizeof place);
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "%senvironment.friction_eps = %.10g: applies to the tanh law only, but "
+                   "environment.friction_law = %s (set environment.friction_law = tanh, or drop "
+                   "friction_eps)",
+                   place, p->friction_eps, ul_friction_law_name(p->friction_law));
+  }
+  if (!p->inertia && p->env != UL_ENV_VISCOUS) {
+    key_place(sc, K_INERTIA, place, sizeof place);
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "%sbody.inertia = off: needs environment.kind = viscous (dry friction needs "
+                   "inertia; got %s)",
+                   place, ul_env_name(p->env));
+  }
+
   /* the Bullet twin's contact treatment replaces dry friction; viscous has none */
   if (sc->bullet_friction == ULS_BULLET_CONTACT && p->env == UL_ENV_VISCOUS) {
     key_place(sc, K_BULLET_FRICTION, place, sizeof place);
@@ -1186,10 +1222,13 @@ ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
           num(b, p->mass));
   write_joint_list(f, "stiffness", p->stiffness, nj);
   write_joint_list(f, "damping", p->damping, nj);
+  if (!p->inertia) fputs("inertia = off\n", f);
 
   fprintf(f, "\n[environment]\nkind = %s\nmu_t = %s\nmu_n = %s\nc_t = %s\nc_n = %s\n",
           ul_env_name(p->env), num(a, p->mu_t), num(b, p->mu_n), num(c, p->c_t), num(d, p->c_n));
-  fprintf(f, "gravity = %s\nfriction_eps = %s\n", num(a, p->gravity), num(b, p->friction_eps));
+  fprintf(f, "gravity = %s\nfriction_law = %s\n", num(a, p->gravity),
+          ul_friction_law_name(p->friction_law));
+  if (p->friction_law == UL_FRICTION_TANH) fprintf(f, "friction_eps = %s\n", num(b, p->friction_eps));
 
   fprintf(f, "\n[gait]\namplitude = %s\nomega = %s\nphase = %s\n", num(a, p->amplitude),
           num(b, p->omega), num(c, p->phase));

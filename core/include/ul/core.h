@@ -71,6 +71,14 @@ typedef enum ulEnvKind {
   UL_ENV_COUNT
 } ulEnvKind;
 
+/* Dry friction law (environment.friction_law), for dry and hybrid media. */
+typedef enum ulFrictionLaw {
+  UL_FRICTION_COULOMB = 0, /* eq 2.8 as written: set-valued sgn per component, with stiction,
+                              integrated event by event (no regulariser) */
+  UL_FRICTION_TANH,        /* sgn(v) regularised as tanh(v / friction_eps) */
+  UL_FRICTION_LAW_COUNT
+} ulFrictionLaw;
+
 typedef enum ulProtocol {
   UL_PROTOCOL_WINDOW = 0, /* measure over [t_start, t_end] of a run started from rest */
   UL_PROTOCOL_PERIODIC,   /* run cycle by cycle until per-cycle speed and power settle,
@@ -105,7 +113,8 @@ typedef struct ulParams {
   double mu_t, mu_n;     /* dry friction coefficients, tangential / normal, dimensionless (>= 0) */
   double c_t, c_n;       /* viscous (RFT) drag coefficients per unit length, N s/m^2 (>= 0) */
   double gravity;        /* g, m/s^2 (> 0); normal load of link i is m_i g */
-  double friction_eps;   /* regularisation width of sgn in dry friction, m/s (> 0):
+  ulFrictionLaw friction_law; /* dry and hybrid: the exact Coulomb law or tanh */
+  double friction_eps;   /* tanh law only: regularisation width of sgn, m/s (> 0):
                             sgn(v) ~ tanh(v / friction_eps) */
 
   /* gait: theta_N(t) = phase + amplitude sin(omega t) */
@@ -118,6 +127,12 @@ typedef struct ulParams {
      All generalised velocities start at zero; link N starts at its prescribed
      rate a omega. The centre of mass starts at the origin. */
   double init_theta[UL_MAX_LINKS];
+
+  /* inertia: 1 = the paper's equations (eq 2.4, with the links' mass and inertia);
+     0 = the inertialess (low-Reynolds, RFT) limit of postulate iv: velocities follow
+     from the balance of drag, elastic, damping and actuator forces at every instant.
+     Inertialess needs a viscous medium (dry friction needs inertia). */
+  int inertia;
 
   /* run */
   ulProtocol protocol;
@@ -150,6 +165,7 @@ const char* ul_env_name(ulEnvKind e);
 const char* ul_protocol_name(ulProtocol p);
 const char* ul_integrator_name(ulIntegrator i);
 const char* ul_mode_name(ulMode m);
+const char* ul_friction_law_name(ulFrictionLaw f); /* "coulomb", "tanh" */
 
 /* ---- physics building blocks (shared with the Bullet twin) -------------------- */
 
@@ -183,6 +199,11 @@ typedef struct ulSample {
   double diss_friction;          /* energy dissipated by the environment since t = 0, J */
   double diss_damping;           /* energy dissipated by joint damping since t = 0, J */
   double energy;                 /* kinetic + elastic energy U at t, J (eq 2.15) */
+  /* Dry friction, Coulomb law (all zero otherwise): */
+  long events;                   /* stick/slip events since t = 0 */
+  double stick_time[UL_MAX_LINKS][2]; /* s each link's tangential [0] and normal [1] velocity
+                                         component has stuck since t = 0 */
+  unsigned char stuck[UL_MAX_LINKS][2]; /* 1 if that component sticks at t */
 } ulSample;
 
 /* Joint points P_0..P_N (nlink+1 rows of x, y in m) of a pose. */
@@ -292,6 +313,9 @@ typedef struct ulResult {
   ulSample start, end;       /* samples bounding the measuring window */
   int cycles_run;            /* periodic protocol: cycles integrated; window: 0 */
   int settled;               /* periodic protocol: 1 if the criterion was met */
+  long events;               /* stick/slip events in the window (Coulomb law; else 0) */
+  double stick_fraction[UL_MAX_LINKS][2]; /* fraction of the window each link's tangential [0]
+                                             and normal [1] component stuck (first nlink rows) */
 } ulResult;
 
 /* Runs the protocol of p from the initial state with the native model. If traj is not
