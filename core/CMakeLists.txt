@@ -2,6 +2,9 @@
 add_library(ul_core STATIC
   status.c
   params.c
+  chain.c
+  friction.c
+  contact.c
   physics.c
   integrate.c
   sim.c

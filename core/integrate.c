@@ -1,62 +1,99 @@
-/* Error-controlled integrators for y' = f(t, y), without allocation.
+/* Error-controlled integrators for y' = f(t, y), without allocation per step, with event
+ * location for piecewise-smooth problems (the exact Coulomb law).
  *
- * RODAS4: the stiffly accurate, L-stable Rosenbrock method of order 4 with an
- * embedded order-3 estimate (Hairer & Wanner, Solving ODEs II, 2nd ed., sec. IV.7,
- * coefficients as tabulated there), in the form
- *   (I/(h gamma) - J) k_i = f(t + alpha_i h, y + sum_j a_ij k_j) + sum_j (c_ij/h) k_j
- *                           + h gamma_i df/dt,
- *   y1 = y + sum_i m_i k_i,   error = k_6.
- * J is a forward-difference Jacobian of the first n_stiff components; the others
- * (the ledger) must not feed back into f (their Jacobian columns are zero), which makes
- * the linear systems block triangular. L-stability lets
- * the step grow through the stiff phases of regularised dry friction (sticking
- * contacts) and of short bodies (fast internal modes).
- * DOPRI5: explicit Dormand-Prince 5(4) with FSAL, for cross-checks on non-stiff
- * cases.
- * Both use the mixed error norm sqrt(mean((e_i / (atol_i + rtol max|y_i|))^2)), with
- * |y1_i - y0_i| in place of max|y_i| for accumulated integrals (the energy ledger), so
- * that their error stays a fraction rtol of what each step adds;
- * a safety factor 0.9 and growth limits [0.2, 6], and land exactly on t_end.
+ * ROS34PW2 (default): the four-stage, order-3 Rosenbrock-W method of Rang & Angermann
+ * (BIT 45, 2005), L-stable and stiffly accurate, with an embedded order-2 estimate. A
+ * W-method keeps its order with any approximation W of the Jacobian, so the model supplies
+ * the structured one it can factor in O(N) (the chain's inertia, the derivatives of drag
+ * and regularised friction, the joint springs and dampers: sim.c), and the method never
+ * needs the dense Jacobian. The explicit time dependence (the drive) enters through a
+ * forward difference of f in t (any approximation keeps the order, too).
+ * RODAS4: the stiffly accurate, L-stable Rosenbrock method of order 4(3) of Hairer &
+ * Wanner (Solving ODEs II, sec. IV.7), with a finite-difference Jacobian of the whole
+ * problem (dense, O(N^3) per step): a cross-check of the W-method.
+ * DOPRI5: explicit Dormand-Prince 5(4), for cross-checks on non-stiff cases.
+ *
+ * Both Rosenbrock methods are used in the transformed form of Hairer & Wanner (IV.7.11):
+ *   (I/(h gamma) - W) u_i = f(t + alpha_i h, y + sum_j a_ij u_j) + sum_j (c_ij/h) u_j
+ *                          + h gamma_i f_t,      y1 = y + sum_i m_i u_i,
+ * error sum_i e_i u_i. The last n_int components (the energy ledger) are integrals: W has
+ * zero rows for them (W-method), their error is measured against the step's increment.
+ * Error norm sqrt(mean((e_i / (atol_i + rtol max|y_i|))^2)); step control by the PI
+ * controller of Gustafsson (exponents 0.7/q and 0.4/q, safety 0.9, growth in [0.2, 6]);
+ * steps land exactly on t_end.
+ *
+ * Events: after each accepted step the problem may report, from the cubic Hermite
+ * interpolant of the step, the first point theta in (0, 1) where its mode must change;
+ * the step is then retaken from its start to end exactly there, the problem switches
+ * its mode and the integration restarts from the new state (f is re-evaluated).
  */
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "internal.h"
 
-/* ---- RODAS4 coefficients (Hairer & Wanner) ---- */
-#define RS 6
-static const double kGamma = 0.25;
-static const double kAlpha[RS] = {0.0, 0.386, 0.21, 0.63, 1.0, 1.0};
-static const double kGammaI[RS] = {0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0};
-static const double kA[RS][RS] = {
-    {0},
-    {1.544},
-    {0.9466785280815826, 0.2557011698983284},
-    {3.314825187068521, 2.896124015972201, 0.9986419139977817},
-    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950},
-    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0},
-};
-static const double kC[RS][RS] = {
-    {0},
-    {-5.6688},
-    {-2.430093356833875, -0.2063599157091915},
-    {-0.1073529058151375, -9.594562251023355, -20.47028614809616},
-    {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160},
-    {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136,
-     -6.058818238834054},
-};
-static const double kM[RS] = {1.221224509226641, 6.019134481288629, 12.53708332932087,
-                              -0.6878860361058950, 1.0, 1.0};
+/* ---- Rosenbrock tableaus (transformed form) ---- */
+#define RMAX 6
+typedef struct Tableau {
+  int s;                    /* stages */
+  double gamma;
+  double q;                 /* order of the error estimate's leading term (for control) */
+  double alpha[RMAX], gi[RMAX];
+  double a[RMAX][RMAX], c[RMAX][RMAX];
+  double m[RMAX], e[RMAX];
+} Tableau;
 
-/* ---- small dense LU with partial pivoting ---- */
-static int lu_factor(int n, double (*a)[UL_MAX_Y], int* piv) {
+/* Rang & Angermann's ROS34PW2 (coefficients as in their paper; transformed with the
+   inverse of the Gamma matrix: a = A Gamma^-1, c = diag(1/gamma) - Gamma^-1,
+   m = b Gamma^-1, e = (b - b_hat) Gamma^-1). */
+static const Tableau kRos34pw2 = {
+    4, 4.3586652150845900e-01, 3.0,
+    {0.0, 8.7173304301691801e-01, 7.3157995778885238e-01, 1.0},
+    {4.3586652150845900e-01, -4.3586652150845900e-01, -4.1333337623388650e-01, 0.0},
+    {{0.0},
+     {2.0},
+     {1.4192173174557647e+00, -2.5923221167296973e-01},
+     {4.1847604823191604e+00, -2.8519201735549599e-01, 2.2942803602790418e+00}},
+    {{0.0},
+     {-4.5885607205580836e+00},
+     {-4.1847604823191604e+00, 2.8519201735549599e-01},
+     {-6.3681792001283597e+00, -6.7956209444668367e+00, 2.8700986043310555e+00}},
+    {4.1847604823191604e+00, -2.8519201735549599e-01, 2.2942803602790418e+00, 1.0},
+    {2.7774994764796810e-01, -1.4032398951759992e+00, 1.7726301276675507e+00, 0.5},
+};
+
+/* RODAS4 (Hairer & Wanner); error = u_6. */
+static const Tableau kRodas4 = {
+    6, 0.25, 4.0,
+    {0.0, 0.386, 0.21, 0.63, 1.0, 1.0},
+    {0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0},
+    {{0},
+     {1.544},
+     {0.9466785280815826, 0.2557011698983284},
+     {3.314825187068521, 2.896124015972201, 0.9986419139977817},
+     {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950},
+     {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0}},
+    {{0},
+     {-5.6688},
+     {-2.430093356833875, -0.2063599157091915},
+     {-0.1073529058151375, -9.594562251023355, -20.47028614809616},
+     {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160},
+     {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136,
+      -6.058818238834054}},
+    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0, 1.0},
+    {0.0, 0.0, 0.0, 0.0, 0.0, 1.0},
+};
+
+/* ---- small dense LU with partial pivoting (rodas4) ---- */
+static int lu_factor(int n, int ld, double* a, int* piv) {
   for (int k = 0; k < n; ++k) {
     int p = k;
-    double best = fabs(a[k][k]);
+    double best = fabs(a[k * ld + k]);
     for (int i = k + 1; i < n; ++i) {
-      if (fabs(a[i][k]) > best) {
-        best = fabs(a[i][k]);
+      if (fabs(a[i * ld + k]) > best) {
+        best = fabs(a[i * ld + k]);
         p = i;
       }
     }
@@ -64,26 +101,26 @@ static int lu_factor(int n, double (*a)[UL_MAX_Y], int* piv) {
     piv[k] = p;
     if (p != k) {
       for (int j = 0; j < n; ++j) {
-        const double tmp = a[k][j];
-        a[k][j] = a[p][j];
-        a[p][j] = tmp;
+        const double tmp = a[k * ld + j];
+        a[k * ld + j] = a[p * ld + j];
+        a[p * ld + j] = tmp;
       }
     }
     for (int i = k + 1; i < n; ++i) {
-      const double f = a[i][k] / a[k][k];
-      a[i][k] = f;
+      const double f = a[i * ld + k] / a[k * ld + k];
+      a[i * ld + k] = f;
       if (f != 0.0) {
-        for (int j = k + 1; j < n; ++j) a[i][j] -= f * a[k][j];
+        for (int j = k + 1; j < n; ++j) a[i * ld + j] -= f * a[k * ld + j];
       }
     }
   }
   return 1;
 }
 
-/* Solves A x = b with the factors of lu_factor (b in place). The row interchanges
- * are applied to b first, all of them, because the factorisation swapped whole rows
- * of L as it went (LAPACK getrs order); only then the two triangular solves. */
-static void lu_solve(int n, double (*a)[UL_MAX_Y], const int* piv, double* b) {
+/* Solves A x = b with the factors of lu_factor (b in place). The row interchanges are
+ * applied to b first, all of them, because the factorisation swapped whole rows of L as it
+ * went (LAPACK getrs order); only then the two triangular solves. */
+static void lu_solve(int n, int ld, const double* a, const int* piv, double* b) {
   for (int k = 0; k < n; ++k) {
     if (piv[k] != k) {
       const double tmp = b[k];
@@ -92,24 +129,24 @@ static void lu_solve(int n, double (*a)[UL_MAX_Y], const int* piv, double* b) {
     }
   }
   for (int k = 0; k < n; ++k) {
-    for (int i = k + 1; i < n; ++i) b[i] -= a[i][k] * b[k];
+    for (int i = k + 1; i < n; ++i) b[i] -= a[i * ld + k] * b[k];
   }
   for (int i = n - 1; i >= 0; --i) {
     double s = b[i];
-    for (int j = i + 1; j < n; ++j) s -= a[i][j] * b[j];
-    b[i] = s / a[i][i];
+    for (int j = i + 1; j < n; ++j) s -= a[i * ld + j] * b[j];
+    b[i] = s / a[i * ld + i];
   }
 }
 
-static double err_norm(const ulIntegratorWork* w, const double* y0, const double* y1, const double* e) {
+static double err_norm(const ulIntegratorState* w, int n, int n_int, const double* y0,
+                       const double* y1, const double* e) {
   double sum = 0.0;
-  for (int i = 0; i < w->n; ++i) {
-    const double mag = (i < w->first_increment) ? fmax(fabs(y0[i]), fabs(y1[i])) : fabs(y1[i] - y0[i]);
-    const double sc = w->atol[i] + w->rtol * mag;
-    const double r = e[i] / sc;
+  for (int i = 0; i < n; ++i) {
+    const double mag = (i < n - n_int) ? fmax(fabs(y0[i]), fabs(y1[i])) : fabs(y1[i] - y0[i]);
+    const double r = e[i] / (w->atol[i] + w->rtol * mag);
     sum += r * r;
   }
-  return sqrt(sum / w->n);
+  return sqrt(sum / n);
 }
 
 static int all_finite(int n, const double* v) {
@@ -119,103 +156,122 @@ static int all_finite(int n, const double* v) {
   return 1;
 }
 
-/* Forward-difference increment for a variable of size |x| on which f varies over
- * the scale s (for velocities in dry friction: the regularisation width). The
- * truncation error is ~d/s and the round-off error ~eps |x| / d (f sees x rounded
- * to its ulp); d = sqrt(eps max(|x|, s) s) balances the two. For |x| <= s this is
- * the textbook sqrt(eps) s. */
-static double fd_increment(double x, double s) {
-  return sqrt(DBL_EPSILON * fmax(fabs(x), s) * s);
+/* Forward-difference increment for a variable of size |x| on which f varies over the scale
+ * s: the truncation error is ~d/s and the round-off error ~eps |x| / d; d = sqrt(eps max(|x|,
+ * s) s) balances the two. */
+static double fd_increment(double x, double s) { return sqrt(DBL_EPSILON * fmax(fabs(x), s) * s); }
+
+/* rodas4: (I/(h gamma) - J) from a finite-difference Jacobian of the leading n - n_int
+ * components (the ledger's columns are zero), factored in w->lu. */
+static ulStatus rodas4_jacobian(ulIntegratorState* w, const ulOde* ode, double t, const double* y,
+                                const double* f0, double* dfdt) {
+  const int n = ode->n, ns = n - ode->n_int;
+  if (!w->jac) {
+    w->jac = (double*)malloc(sizeof(double) * (size_t)n * (size_t)n);
+    w->lu = (double*)malloc(sizeof(double) * (size_t)n * (size_t)n);
+    w->piv = (int*)malloc(sizeof(int) * (size_t)n);
+    if (!w->jac || !w->lu || !w->piv) return UL_ERR_NOMEM;
+  }
+  double yt[UL_MAX_Y], ft[UL_MAX_Y], fm[UL_MAX_Y];
+  ulStatus st;
+  memcpy(yt, y, sizeof(double) * n);
+  for (int j = 0; j < ns; ++j) {
+    if (w->fd_skip[j]) {
+      for (int i = 0; i < n; ++i) w->jac[i * n + j] = 0.0;
+      continue;
+    }
+    const double d = fd_increment(y[j], w->fd_scale[j]);
+    yt[j] = y[j] + d;
+    const double dj = yt[j] - y[j];
+    if ((st = ode->f(ode->ctx, t, yt, ft)) != UL_OK) return st;
+    w->stats.fevals++;
+    for (int i = 0; i < n; ++i) w->jac[i * n + j] = (ft[i] - f0[i]) / dj;
+    yt[j] = y[j];
+  }
+  /* explicit time dependence by a central difference (a one-sided one leaves an error in
+     phase with the drive that the embedded estimate cannot see) */
+  const double s = w->fd_time_scale;
+  const double dt = cbrt(DBL_EPSILON * fmax(fabs(t), s)) * cbrt(s * s);
+  const double tp = t + dt, tm = t - dt;
+  if ((st = ode->f(ode->ctx, tp, y, ft)) != UL_OK) return st;
+  if ((st = ode->f(ode->ctx, tm, y, fm)) != UL_OK) return st;
+  w->stats.fevals += 2;
+  for (int i = 0; i < n; ++i) dfdt[i] = (ft[i] - fm[i]) / (tp - tm);
+  w->stats.jacobians++;
+  return UL_OK;
 }
 
-/* One RODAS4 step of size h from (t, y); writes y1 and the error norm. Returns
- * UL_OK, or UL_ERR_NUMERIC when an evaluation failed (the caller shrinks h). */
-static ulStatus rodas4_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t, const double* y,
-                            double h, double* y1, double* errn) {
-  const int n = w->n, ns = w->n_stiff;
-  double ft[UL_MAX_Y], yt[UL_MAX_Y], k[RS][UL_MAX_Y];
-  double jac[UL_MAX_Y][UL_MAX_Y];
-  int piv[UL_MAX_Y];
+/* One Rosenbrock step of size h from (t, y) with f0 = f(t, y): y1 and the error norm.
+ * UL_OK, or a failure of an evaluation or of the linear algebra (the caller shrinks h). */
+static ulStatus rosenbrock_step(ulIntegratorState* w, const ulOde* ode, const Tableau* tb,
+                                double t, const double* y, const double* f0, double h, double* y1,
+                                double* errn) {
+  const int n = ode->n, ns = n - ode->n_int;
+  const int structured = (w->method == UL_INTEGRATOR_ROS34PW2);
+  double u[RMAX][UL_MAX_Y], yt[UL_MAX_Y], ft[UL_MAX_Y], dfdt[UL_MAX_Y];
+  const double hg = h * tb->gamma;
   ulStatus st;
-  const double* f0 = w->jac_f0;
-  const double* dfdt = w->jac_dfdt;
 
-  /* f, df/dy and df/dt at (t, y): computed once per accepted step, kept for retries. */
-  if (!w->jac_valid) {
-    double (*jy)[UL_MAX_Y] = w->jac_j;
-    if ((st = f(t, y, w->jac_f0, ctx)) != UL_OK) return st;
+  /* W (or J) and f_t at (t, y) */
+  if (structured) {
+    const double dt = sqrt(DBL_EPSILON) * fmax(w->fd_time_scale, fabs(t) * 1e-3);
+    if ((st = ode->f(ode->ctx, t + dt, y, ft)) != UL_OK) return st;
     w->stats.fevals++;
-    /* Jacobian columns by forward differences (fd_increment). */
-    for (int i = 0; i < n; ++i) { /* only the n x n block in use (UL_MAX_Y^2 is 38 kB) */
-      for (int j = 0; j < n; ++j) jy[i][j] = 0.0;
-    }
-    memcpy(yt, y, sizeof(double) * n);
-    for (int j = 0; j < ns; ++j) {
-      if (w->fd_skip[j]) continue;
-      const double d = fd_increment(y[j], w->fd_scale[j]);
-      yt[j] = y[j] + d;
-      const double dj = yt[j] - y[j];
-      if ((st = f(t, yt, ft, ctx)) != UL_OK) return st;
-      w->stats.fevals++;
-      for (int i = 0; i < n; ++i) jy[i][j] = (ft[i] - f0[i]) / dj;
-      yt[j] = y[j];
-    }
-    /* Explicit time dependence (the drive), by a central difference: a one-sided one
-       leaves an error in phase with the drive that the embedded estimate cannot see
-       (both solutions share df/dt), and it shows up in the energy balance. */
-    const double s = w->fd_time_scale;
-    const double dt = cbrt(DBL_EPSILON * fmax(fabs(t), s)) * cbrt(s * s);
-    const double tp = t + dt, tm = t - dt;
-    double fm[UL_MAX_Y];
-    if ((st = f(tp, y, ft, ctx)) != UL_OK) return st;
-    if ((st = f(tm, y, fm, ctx)) != UL_OK) return st;
-    w->stats.fevals += 2;
-    for (int i = 0; i < n; ++i) w->jac_dfdt[i] = (ft[i] - fm[i]) / (tp - tm);
+    for (int i = 0; i < n; ++i) dfdt[i] = (ft[i] - f0[i]) / dt;
+    if ((st = ode->w_prepare(ode->ctx, t, y, f0, hg)) != UL_OK) return st;
     w->stats.jacobians++;
-    w->jac_valid = 1;
+  } else {
+    if ((st = rodas4_jacobian(w, ode, t, y, f0, dfdt)) != UL_OK) return st;
+    /* E = I/(h gamma) - J, factored over the leading ns x ns block; the ledger rows
+       follow by substitution, u_z = h gamma (r_z + J_zy u_y). */
+    for (int i = 0; i < ns; ++i) {
+      for (int j = 0; j < ns; ++j) w->lu[i * n + j] = -w->jac[i * n + j];
+      w->lu[i * n + i] += 1.0 / hg;
+    }
+    if (!lu_factor(ns, n, w->lu, w->piv)) return UL_ERR_NUMERIC;
   }
 
-  /* E = I/(h gamma) - J. J is block lower triangular: the trailing components (the
-     ledger) do not feed back, so only the leading ns x ns block is factored and the
-     trailing rows follow by substitution, k_z = h gamma (r_z + J_zy k_y). */
-  const double hg = 1.0 / (h * kGamma);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < ns; ++j) jac[i][j] = (i < ns) ? -w->jac_j[i][j] : w->jac_j[i][j];
-    if (i < ns) jac[i][i] += hg;
-  }
-  if (!lu_factor(ns, jac, piv)) return UL_ERR_NUMERIC;
-
-  for (int s = 0; s < RS; ++s) {
+  for (int s = 0; s < tb->s; ++s) {
     const double* fs = f0;
     if (s > 0) {
       for (int i = 0; i < n; ++i) {
         double acc = y[i];
-        for (int j = 0; j < s; ++j) acc += kA[s][j] * k[j][i];
+        for (int j = 0; j < s; ++j) acc += tb->a[s][j] * u[j][i];
         yt[i] = acc;
       }
-      if ((st = f(t + kAlpha[s] * h, yt, ft, ctx)) != UL_OK) return st;
+      if ((st = ode->f(ode->ctx, t + tb->alpha[s] * h, yt, ft)) != UL_OK) return st;
       w->stats.fevals++;
       fs = ft;
     }
+    double* us = u[s];
     for (int i = 0; i < n; ++i) {
-      double acc = fs[i] + h * kGammaI[s] * dfdt[i];
-      for (int j = 0; j < s; ++j) acc += (kC[s][j] / h) * k[j][i];
-      k[s][i] = acc;
+      double acc = fs[i] + h * tb->gi[s] * dfdt[i];
+      for (int j = 0; j < s; ++j) acc += (tb->c[s][j] / h) * u[j][i];
+      us[i] = acc;
     }
-    lu_solve(ns, jac, piv, k[s]);
-    for (int i = ns; i < n; ++i) {
-      double acc = k[s][i];
-      for (int j = 0; j < ns; ++j) acc += jac[i][j] * k[s][j];
-      k[s][i] = acc / hg;
+    if (structured) {
+      if ((st = ode->w_solve(ode->ctx, us)) != UL_OK) return st;
+    } else {
+      lu_solve(ns, n, w->lu, w->piv, us);
+      for (int i = ns; i < n; ++i) {
+        double acc = us[i];
+        for (int j = 0; j < ns; ++j) acc += w->jac[i * n + j] * us[j];
+        us[i] = acc * hg;
+      }
     }
   }
+  double e[UL_MAX_Y];
   for (int i = 0; i < n; ++i) {
-    double acc = y[i];
-    for (int s = 0; s < RS; ++s) acc += kM[s] * k[s][i];
+    double acc = y[i], er = 0.0;
+    for (int s = 0; s < tb->s; ++s) {
+      acc += tb->m[s] * u[s][i];
+      er += tb->e[s] * u[s][i];
+    }
     y1[i] = acc;
+    e[i] = er;
   }
   if (!all_finite(n, y1)) return UL_ERR_NUMERIC;
-  *errn = err_norm(w, y, y1, k[RS - 1]);
+  *errn = err_norm(w, n, ode->n_int, y, y1, e);
   return UL_OK;
 }
 
@@ -234,46 +290,81 @@ static const double dpA[7][6] = {
 static const double dpE[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200,
                               22.0 / 525, -1.0 / 40};
 
-static ulStatus dopri5_step(ulIntegratorWork* w, ulRhsFn f, void* ctx, double t, const double* y,
-                            double h, double* y1, double* f1, double* errn) {
-  const int n = w->n;
+static ulStatus dopri5_step(ulIntegratorState* w, const ulOde* ode, double t, const double* y,
+                            const double* f0, double h, double* y1, double* f1, double* errn) {
+  const int n = ode->n;
   double k[7][UL_MAX_Y], yt[UL_MAX_Y], e[UL_MAX_Y];
   ulStatus st;
-  if (!w->have_fsal) {
-    if ((st = f(t, y, w->fsal, ctx)) != UL_OK) return st;
-    w->stats.fevals++;
-    w->have_fsal = 1;
-  }
-  memcpy(k[0], w->fsal, sizeof(double) * n);
+  memcpy(k[0], f0, sizeof(double) * n);
   for (int s = 1; s < 7; ++s) {
     for (int i = 0; i < n; ++i) {
       double acc = y[i];
       for (int j = 0; j < s; ++j) acc += h * dpA[s][j] * k[j][i];
       yt[i] = acc;
     }
-    if ((st = f(t + dpC[s] * h, yt, k[s], ctx)) != UL_OK) return st;
+    if (s == 6) break; /* stage 7 is f at the solution: the next step's f0 */
+    if ((st = ode->f(ode->ctx, t + dpC[s] * h, yt, k[s])) != UL_OK) return st;
     w->stats.fevals++;
   }
-  memcpy(y1, yt, sizeof(double) * n); /* stage 7 point is the 5th-order solution */
+  memcpy(y1, yt, sizeof(double) * n);
+  if (!all_finite(n, y1)) return UL_ERR_NUMERIC;
+  if ((st = ode->f(ode->ctx, t + h, y1, k[6])) != UL_OK) return st;
+  w->stats.fevals++;
   memcpy(f1, k[6], sizeof(double) * n);
   for (int i = 0; i < n; ++i) {
     double acc = 0.0;
     for (int s = 0; s < 7; ++s) acc += dpE[s] * k[s][i];
     e[i] = h * acc;
   }
-  if (!all_finite(n, y1)) return UL_ERR_NUMERIC;
-  *errn = err_norm(w, y, y1, e);
+  *errn = err_norm(w, n, ode->n_int, y, y1, e);
   return UL_OK;
 }
 
-ulStatus ul_integrate(ulIntegratorWork* w, ulRhsFn f,
-                      ulStatus (*check)(double, const double*, void*, char*, size_t), void* ctx,
-                      double* t, double* y, double t_end, char* err, size_t err_sz) {
-  const int n = w->n;
-  const double order = (w->method == UL_INTEGRATOR_RODAS4) ? 4.0 : 5.0;
+/* One step; f1 receives f(t + h, y1) when the method computes it (dopri5, FSAL): *have_f1. */
+static ulStatus take_step(ulIntegratorState* w, const ulOde* ode, double t, const double* y,
+                          const double* f0, double h, double* y1, double* f1, int* have_f1,
+                          double* errn) {
+  *have_f1 = 0;
+  switch (w->method) {
+    case UL_INTEGRATOR_ROS34PW2: return rosenbrock_step(w, ode, &kRos34pw2, t, y, f0, h, y1, errn);
+    case UL_INTEGRATOR_RODAS4: return rosenbrock_step(w, ode, &kRodas4, t, y, f0, h, y1, errn);
+    default: *have_f1 = 1; return dopri5_step(w, ode, t, y, f0, h, y1, f1, errn);
+  }
+}
+
+static double method_order(ulIntegrator m) {
+  switch (m) {
+    case UL_INTEGRATOR_ROS34PW2: return kRos34pw2.q;
+    case UL_INTEGRATOR_RODAS4: return kRodas4.q;
+    default: return 5.0;
+  }
+}
+
+void ul_hermite(int n, double h, const double* y0, const double* f0, const double* y1,
+                const double* f1, double th, double* out) {
+  const double t2 = th * th, t3 = t2 * th;
+  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + th, h01 = -2 * t3 + 3 * t2,
+               h11 = t3 - t2;
+  for (int i = 0; i < n; ++i) out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
+}
+
+void ul_integrator_init(ulIntegratorState* w) { memset(w, 0, sizeof *w); }
+
+void ul_integrator_destroy(ulIntegratorState* w) {
+  free(w->jac);
+  free(w->lu);
+  free(w->piv);
+  w->jac = w->lu = NULL;
+  w->piv = NULL;
+}
+
+ulStatus ul_integrate(ulIntegratorState* w, const ulOde* ode, double* t, double* y, double t_end,
+                      char* err, size_t err_sz) {
+  const int n = ode->n;
+  const double q = method_order(w->method);
   double y1[UL_MAX_Y], f1[UL_MAX_Y];
   int last_rejected = 0;
-  w->jac_valid = 0; /* the caller may have changed (t, y) since the last call */
+  ulStatus st;
   while (*t < t_end) {
     const double remaining = t_end - *t;
     if (remaining <= 4.0 * DBL_EPSILON * fmax(fabs(*t), 1.0)) {
@@ -298,42 +389,91 @@ ulStatus ul_integrate(ulIntegratorWork* w, ulRhsFn f,
       return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                      "step budget run.max_steps = %ld exhausted at t = %.9g s", w->max_steps, *t);
     }
+    if (!w->have_f0) {
+      if ((st = ode->f(ode->ctx, *t, y, w->f0)) != UL_OK) {
+        return ul_fail(UL_ERR_NUMERIC, err, err_sz,
+                       "the equations of motion cannot be evaluated at t = %.9g s (%s)", *t,
+                       ul_status_str(st));
+      }
+      w->stats.fevals++;
+      w->have_f0 = 1;
+    }
     double errn = 0.0;
-    ulStatus st = (w->method == UL_INTEGRATOR_RODAS4)
-                      ? rodas4_step(w, f, ctx, *t, y, h, y1, &errn)
-                      : dopri5_step(w, f, ctx, *t, y, h, y1, f1, &errn);
+    int have_f1 = 0;
+    st = take_step(w, ode, *t, y, w->f0, h, y1, f1, &have_f1, &errn);
+    if (st == UL_ERR_NOMEM) return ul_fail(st, err, err_sz, "out of memory in the integrator");
     if (st != UL_OK || !isfinite(errn)) {
-      /* A failed evaluation (singular matrix, non-finite value) inside the step:
-         treat as a hard rejection. */
+      /* a failed evaluation (singular matrix, non-finite value) inside the step: a hard
+         rejection */
       w->stats.rejected++;
       w->h = 0.1 * h;
       last_rejected = 1;
       continue;
     }
-    if (errn <= 1.0) {
-      const double tn = clipped ? t_end : *t + h;
-      w->jac_valid = 0;
-      memcpy(y, y1, sizeof(double) * n);
-      *t = tn;
-      if (w->method == UL_INTEGRATOR_DOPRI5) memcpy(w->fsal, f1, sizeof(double) * n);
-      w->stats.steps++;
-      if (w->stats.steps == 1 || h < w->stats.h_min) w->stats.h_min = h;
-      if (h > w->stats.h_max) w->stats.h_max = h;
-      double fac = (errn > 0.0) ? 0.9 * pow(errn, -1.0 / order) : 6.0;
-      fac = fmin(6.0, fmax(0.2, fac));
-      if (last_rejected) fac = fmin(fac, 1.0);
-      const double hn = h * fac;
-      /* A step shortened to land on t_end must not shrink the next one. */
-      w->h = clipped ? fmax(hn, w->h) : hn;
-      last_rejected = 0;
-      if (check && (st = check(*t, y, ctx, err, err_sz)) != UL_OK) return st;
-    } else {
+    if (errn > 1.0) {
       w->stats.rejected++;
-      double fac = 0.9 * pow(errn, -1.0 / order);
-      fac = fmin(0.9, fmax(0.2, fac));
-      w->h = h * fac;
+      w->h = h * fmin(0.9, fmax(0.2, 0.9 * pow(errn, -1.0 / q)));
       last_rejected = 1;
+      continue;
     }
+    /* accepted: f at the end (the interpolant, and the next step's f0) */
+    if (!have_f1) {
+      if ((st = ode->f(ode->ctx, *t + h, y1, f1)) != UL_OK) {
+        w->stats.rejected++;
+        w->h = 0.5 * h;
+        last_rejected = 1;
+        continue;
+      }
+      w->stats.fevals++;
+    }
+    double theta = 2.0;
+    if (ode->event_find) {
+      if ((st = ode->event_find(ode->ctx, *t, h, y, w->f0, y1, f1, &theta)) != UL_OK) {
+        return ul_fail(st, err, err_sz, "event location failed at t = %.9g s", *t);
+      }
+    }
+    int event = 0;
+    if (theta < 1.0) {
+      /* retake the step to land on the event */
+      const double he = fmax(theta * h, 1e-6 * h);
+      double ee = 0.0;
+      st = take_step(w, ode, *t, y, w->f0, he, y1, f1, &have_f1, &ee);
+      if (st != UL_OK || !isfinite(ee) || ee > 1.0) {
+        w->stats.rejected++;
+        w->h = he * ((st == UL_OK && isfinite(ee)) ? fmin(0.9, fmax(0.2, 0.9 * pow(ee, -1.0 / q))) : 0.1);
+        last_rejected = 1;
+        continue;
+      }
+      h = he;
+      errn = ee;
+      clipped = 0;
+      event = 1;
+    }
+    const double t0 = *t;
+    memcpy(y, y1, sizeof(double) * n);
+    *t = (clipped && !event) ? t_end : t0 + h;
+    w->stats.steps++;
+    if (w->stats.steps == 1 || h < w->stats.h_min) w->stats.h_min = h;
+    if (h > w->stats.h_max) w->stats.h_max = h;
+    if (ode->accepted && (st = ode->accepted(ode->ctx, t0, h, y, err, err_sz)) != UL_OK) return st;
+    if (event) {
+      if ((st = ode->event_apply(ode->ctx, *t, y, err, err_sz)) != UL_OK) return st;
+      w->have_f0 = 0; /* the mode (and f) changed */
+      last_rejected = 0;
+      continue;       /* keep the step size: the solution is C1 across the event */
+    }
+    memcpy(w->f0, f1, sizeof(double) * n); /* FSAL: f at the new state */
+    /* PI step-size controller (Gustafsson), I-controller after a rejection */
+    const double e = fmax(errn, 1e-10);
+    double fac = 0.9 * pow(e, -0.7 / q) * pow(fmax(w->err_prev, 1e-4), 0.4 / q);
+    if (last_rejected || w->err_prev == 0.0) fac = 0.9 * pow(e, -1.0 / q);
+    fac = fmin(6.0, fmax(0.2, fac));
+    if (last_rejected) fac = fmin(fac, 1.0);
+    w->err_prev = e;
+    const double hn = h * fac;
+    /* a step shortened to land on t_end must not shrink the next one */
+    w->h = clipped ? fmax(hn, w->h) : hn;
+    last_rejected = 0;
   }
   return UL_OK;
 }

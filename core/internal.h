@@ -9,44 +9,184 @@
 
 #define UL_PARAMS_COOKIE 0x756c6162 /* "ulab" */
 
+/* ---- the link chain (chain.c) ------------------------------------------------------ */
 
-/* Size of the integrated vector for N links: q, qd (N+1 each) and the ledger
- * (work, friction dissipation, damping dissipation). */
-#define UL_LEDGER_N 3
-#define UL_MAX_Y (2 * UL_MAX_Q + UL_LEDGER_N)
+/* Kinematics of one state: angles, points and velocities, everything the recursion and
+ * the force laws need. Positions are relative to R = P_{N-1} (the driven link's joint
+ * point); velocities are absolute. 0-based links i = 0..n-1, the driven link last. */
+typedef struct ulChain {
+  int n;                              /* links */
+  double l, m, J;                     /* link length m, mass kg, central inertia kg m^2 */
+  double th[UL_MAX_LINKS];            /* absolute angles, rad */
+  double thd[UL_MAX_LINKS];           /* rates, rad/s */
+  double thdd_drive;                  /* prescribed angular acceleration of the driven link */
+  double c[UL_MAX_LINKS], s[UL_MAX_LINKS]; /* cos, sin of th */
+  double P[UL_MAX_LINKS + 1][2];      /* joint points P_0..P_N relative to R, m */
+  double Pd[UL_MAX_LINKS + 1][2];     /* their velocities, m/s */
+  double d[UL_MAX_LINKS][2];          /* link centres relative to R, m */
+  double vc[UL_MAX_LINKS][2];         /* link-centre velocities, m/s */
+  double R[2];                        /* R in world coordinates, m */
+} ulChain;
 
-/* Right-hand side of y' = f(t, y); returns UL_OK or UL_ERR_NUMERIC. */
-typedef ulStatus (*ulRhsFn)(double t, const double* y, double* ydot, void* ctx);
+/* The inward pass of the articulated-body recursion over one operator. */
+typedef struct ulChainFactor {
+  int n;
+  double U[UL_MAX_LINKS][3];      /* IA_j s_j per joint */
+  double D[UL_MAX_LINKS];         /* s_j^T IA_j s_j + d_j */
+  double Ia[UL_MAX_LINKS][3][3];  /* articulated inertia joint j passes to its parent */
+  double IAr[3][3];               /* articulated inertia of the whole chain at the root */
+  double root_inv[2][2];          /* inverse of its translational block */
+  double root_det;
+} ulChainFactor;
 
-/* Error-controlled integrator workspace (no allocation: fixed-size arrays). */
-typedef struct ulIntegratorWork {
+/* A solution: the links' spatial accelerations (or velocities) at R, the joint rates and
+ * the moment the root needs (the actuator torque lambda). */
+typedef struct ulChainSol {
+  double a[UL_MAX_LINKS][3];
+  double psi[UL_MAX_LINKS];   /* joint j: d/dt (theta_j - theta_{j+1}) (or its rate) */
+  double root_lin[2];         /* linear part of the root's spatial vector at R */
+  double lambda;              /* N m */
+} ulChainSol;
+
+void ul_chain_kinematics(const ulParams* p, double t, const double* q, const double* qd,
+                         ulChain* ch);
+void ul_spatial_at(const double ac[3][3], const double d[2], double out[3][3]);
+void ul_spatial_inertia(double m, double J, const double d[2], double out[3][3]);
+/* Factors the operator sum_i J_i^T A_i J_i + sum_j dj_j e_j e_j^T (A at R; dj may be NULL). */
+void ul_chain_factor(const ulChain* ch, const double (*A)[3][3], const double* dj,
+                     ulChainFactor* f);
+int ul_chain_factor_ok(const ulChainFactor* f); /* 1 if every pivot is positive and finite */
+/* Solves for link loads (spatial forces at R, n rows), joint torques tau (n-1; NULL = 0),
+ * the prescribed root rate, and the velocity-product terms cj (n-1 rows; NULL in the
+ * linear systems). first: the loads, torques and cj of links and joints below it are zero
+ * (a load on one link: its index; 0 in general). */
+void ul_chain_solve(const ulChain* ch, const ulChainFactor* f, const double (*load)[3],
+                    const double* tau, double root_rate, const double (*cj)[3], int first,
+                    ulChainSol* out);
+/* The solution in the coordinates of eq 2.5: x = (u1, u2, theta_1 .. theta_{N-1}) rates
+ * (or accelerations: with_centripetal adds the theta'^2 terms, root_point is then the
+ * classical acceleration of P_{N-1}). */
+void ul_chain_to_q(const ulChain* ch, const ulChainSol* sol, const double root_point[2],
+                   int with_centripetal, double* x);
+/* Twists at R of every link for the generalised velocity x (N+1 entries) with the driven
+ * link at rate xn (linear: no drive unless xn != 0). */
+void ul_chain_twists(const ulChain* ch, const double* x, double xn, double (*tw)[3]);
+/* Link loads that represent the generalised force g of eq 2.5 coordinates. */
+void ul_chain_load_q(const ulChain* ch, const double* g, double (*load)[3]);
+void ul_chain_centre_twist(const ulChain* ch, int i, double out[3]);
+
+/* ---- resistance laws (friction.c) -------------------------------------------------- */
+
+/* One law of the ground or the medium acting on a link, in the link's own frame:
+ * velocity (vt, vn, w) of the centre and the rotation, force (ft, fn, tau). */
+typedef struct ulLaw {
+  const char* name;     /* "coulomb", "tanh", "viscous" */
+  int set_valued;       /* 1: integrated event by event (the exact Coulomb law) */
+  int dry;              /* 1: acts with the normal load m g at the midpoint */
+  void (*force)(const ulParams* p, double m, double l, const double v[3], double f[3]);
+  /* df/dv (3x3, link frame); NULL: the law's force does not depend smoothly on v */
+  void (*jacobian)(const ulParams* p, double m, double l, const double v[3], double j[3][3]);
+  /* power to tow the straight body along its axis at speed |v| (eqs 2.17-2.18), W */
+  double (*tow_power)(const ulParams* p, double v);
+  /* velocity scale on which the force varies, m/s (finite differences); 0 = none */
+  double (*velocity_scale)(const ulParams* p);
+} ulLaw;
+
+/* The laws of p's environment (dry law and/or viscous drag), at most 2. */
+int ul_env_laws(const ulParams* p, const ulLaw** laws);
+/* Sum of the smooth laws' forces and of their Jacobians (set-valued laws skipped). */
+void ul_link_smooth_force(const ulParams* p, double m, double l, const double v[3], double f[3]);
+void ul_link_smooth_jacobian(const ulParams* p, double m, double l, const double v[3],
+                             double j[3][3]);
+/* 1 if p's dry friction uses the exact (set-valued) Coulomb law. */
+int ul_env_coulomb(const ulParams* p);
+/* Energy to tow the straight body along its axis at speed v for dt, summed over the laws (J). */
+double ul_tow_energy(const ulParams* p, double v, double dt);
+/* Smallest velocity scale of the environment's smooth laws (m/s); 0 if none varies. */
+double ul_env_velocity_scale(const ulParams* p);
+
+/* ---- equations of motion (physics.c) ------------------------------------------------- */
+
+/* Forward dynamics of the chain in state ch (from ul_chain_kinematics) under the link
+ * forces fext (per link: fx, fy in the world frame at the centre, moment about it):
+ * builds and factors the inertia operator into fac, solves, and writes the accelerations
+ * qdd (N+1, eq 2.5 coordinates), the actuator torque and the solution. Nullable: sol. */
+ulStatus ul_forward(const ulParams* p, const ulChain* ch, const double (*fext)[3], ulChainFactor* fac,
+                    ulChainSol* sol, double* qdd, double* lambda);
+/* Joint torques of the springs and dampers on psi_j = theta_j - theta_{j+1}. */
+void ul_joint_torques(const ulParams* p, const ulChain* ch, double* tau);
+/* Power dissipated by the dampers, W. */
+double ul_damping_power(const ulParams* p, const ulChain* ch);
+
+/* ---- dense helpers of the exact Coulomb law (contact.c) ------------------------------- */
+
+int ul_chol(int n, double* a);                       /* in place, lower; 0 if not SPD */
+void ul_chol_solve(int n, const double* a, double* b);
+void ul_regularise(int n, double* a);                /* a += 1e-12 max(diag) I */
+/* min 1/2 z^T A z + b^T z over |z_i| <= bound_i (A n x n SPD, row-major); state[i] = -1, 0,
+ * +1 for z at -bound, inside, at +bound. work: n*n doubles. 1 on success, 0 if A is not
+ * positive definite or the iteration did not end (an undecidable mode). */
+int ul_boxqp(int n, const double* a, const double* b, const double* bound, double* z, int* state,
+             double* work);
+
+/* ---- integrators (integrate.c) ------------------------------------------------------ */
+
+/* The problem an integrator advances: y' = f(t, y) with n components, the last n_int of
+ * which are accumulated integrals (the ledger: their error is measured against the
+ * step's increment, and nothing depends on them). */
+typedef struct ulOde {
+  int n, n_int;
+  void* ctx;
+  ulStatus (*f)(void* ctx, double t, const double* y, double* ydot);
+  /* W-methods: factor the structured W at (t, y) for the shift 1/(h gamma)... */
+  ulStatus (*w_prepare)(void* ctx, double t, const double* y, const double* f0, double hg);
+  /* ... and solve (I/hg - W) x = r in place (x = r on entry) */
+  ulStatus (*w_solve)(void* ctx, double* x);
+  /* After each accepted step: the step is y0 -> y1 over [t0, t0 + h] with f0 = f(t0, y0)
+     and f1 = f(t1, y1); returns the fraction theta in (0, 1] of the step at which the
+     first event occurs (> 1: none). Nullable. */
+  ulStatus (*event_find)(void* ctx, double t0, double h, const double* y0, const double* f0,
+                         const double* y1, const double* f1, double* theta);
+  /* At an event at time t (the step has been retaken to land on it): switch the mode,
+     adjust y in place. Nullable when event_find is. */
+  ulStatus (*event_apply)(void* ctx, double t, double* y, char* err, size_t err_sz);
+  /* After every accepted step (blow-up checks, stick times). Nullable. */
+  ulStatus (*accepted)(void* ctx, double t0, double h, const double* y, char* err, size_t err_sz);
+} ulOde;
+
+#define UL_MAX_Y (2 * UL_MAX_Q + 3)
+
+/* Integrator state: tolerances, step size, counters, workspace (no allocation per step). */
+typedef struct ulIntegratorState {
   ulIntegrator method;
-  int n;                  /* length of y */
-  int n_stiff;            /* leading entries of y whose Jacobian columns are computed */
-  int first_increment;    /* entries from here on (the ledger) are accumulated integrals: their
-                             error is measured against the step's increment, not their size */
   double rtol;
-  double atol[UL_MAX_Y];  /* absolute tolerance per component */
-  double fd_scale[UL_MAX_Y]; /* magnitude used for finite-difference increments */
-  int fd_skip[UL_MAX_Y];  /* 1: f does not depend on this component (its Jacobian column is 0) */
-  double fd_time_scale;   /* time scale of the explicit time dependence, s (finite differences) */
-  double h;               /* next step size to try, s */
-  double h_max;           /* largest step allowed, s */
-  double h_min;           /* step underflow threshold, s */
+  double atol[UL_MAX_Y];      /* absolute tolerance per component */
+  double fd_scale[UL_MAX_Y];  /* rodas4: magnitude used for finite-difference increments */
+  int fd_skip[UL_MAX_Y];      /* rodas4: 1 if f does not depend on this component */
+  double fd_time_scale;       /* rodas4: time scale of the explicit time dependence, s */
+  double h;                   /* next step size to try, s */
+  double h_max, h_min;        /* s */
+  double err_prev;            /* error norm of the last accepted step (PI controller) */
   long max_steps;
-  int have_fsal;          /* dopri5: fsal holds f(t, y) */
-  int jac_valid;          /* rodas4: jac_f0, jac_dfdt, jac_j belong to the current (t, y), so a
-                             step retried after a rejection reuses them */
-  double jac_f0[UL_MAX_Y];   /* f(t, y) */
-  double jac_dfdt[UL_MAX_Y]; /* df/dt at (t, y) */
-  double jac_j[UL_MAX_Y][UL_MAX_Y]; /* df/dy at (t, y) (first n_stiff columns) */
-  double fsal[UL_MAX_Y];
+  int have_f0;                /* f0 holds f(t, y) of the current state */
+  double f0[UL_MAX_Y];
+  double* jac;                /* rodas4: n x n Jacobian (owned, allocated on first use) */
+  double* lu;                 /* rodas4: factored matrix (owned) */
+  int* piv;                   /* rodas4 */
   ulRunStats stats;
-} ulIntegratorWork;
+} ulIntegratorState;
 
-/* Integrates y from *t to exactly t_end. check(t, y, ctx) runs after every
- * accepted step (blow-up detection) and may return UL_ERR_NUMERIC. */
-ulStatus ul_integrate(ulIntegratorWork* w, ulRhsFn f, ulStatus (*check)(double, const double*, void*, char*, size_t),
-                      void* ctx, double* t, double* y, double t_end, char* err, size_t err_sz);
+void ul_integrator_init(ulIntegratorState* w);
+void ul_integrator_destroy(ulIntegratorState* w);
+/* Integrates from *t to exactly t_end. */
+ulStatus ul_integrate(ulIntegratorState* w, const ulOde* ode, double* t, double* y, double t_end,
+                      char* err, size_t err_sz);
+/* Cubic Hermite interpolation of the step y0 -> y1 (f0, f1 the derivatives) at theta. */
+void ul_hermite(int n, double h, const double* y0, const double* f0, const double* y1,
+                const double* f1, double theta, double* out);
+
+/* The simulation's problem and state vector (tests; sim.c). */
+const ulOde* ul_sim_ode(ulSim* s);
+double* ul_sim_y(ulSim* s);
 
 #endif

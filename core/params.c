@@ -47,7 +47,7 @@ ulParams ul_params_default(void) {
   p.periodic_tol = 1e-4;
   p.periodic_cycles = 4;
   p.max_cycles = 400;
-  p.integrator = UL_INTEGRATOR_RODAS4;
+  p.integrator = UL_INTEGRATOR_AUTO;
   p.rtol = 1e-7;
   p.atol = 1e-10;
   p.sample_dt = 0.0;
@@ -86,6 +86,8 @@ ulStatus ul_params_validate(const ulParams* p, char* err, size_t err_sz) {
   CHECK(p->inertia == 0 || p->inertia == 1, "body.inertia must be on or off (got %d)", p->inertia);
   CHECK(p->inertia == 1 || p->env == UL_ENV_VISCOUS,
         "body.inertia = off needs environment.kind = viscous (dry friction needs inertia)");
+  CHECK(p->inertia == 1 || (p->c_t > 0 && p->c_n > 0),
+        "body.inertia = off needs environment.c_t > 0 and c_n > 0 (got %g, %g)", p->c_t, p->c_n);
   CHECK(isfinite(p->friction_eps) && p->friction_eps > 0,
         "environment.friction_eps must be > 0 m/s (got %g)", p->friction_eps);
   /* The scene format asks for a in (0, pi/2]; the core also takes -a (the mirror image
@@ -109,7 +111,7 @@ ulStatus ul_params_validate(const ulParams* p, char* err, size_t err_sz) {
         "run.max_cycles must be > run.periodic_cycles + 2 = %d (got %d)", p->periodic_cycles + 2,
         p->max_cycles);
   CHECK(p->integrator >= 0 && p->integrator < UL_INTEGRATOR_COUNT,
-        "run.integrator is not rodas4 or dopri5");
+        "run.integrator is not auto, ros34pw2, rodas4 or dopri5");
   CHECK(isfinite(p->rtol) && p->rtol >= 1e-14 && p->rtol <= 1e-2,
         "run.rtol must be in [1e-14, 1e-2] (got %g)", p->rtol);
   CHECK(isfinite(p->atol) && p->atol > 0 && p->atol <= 1e-2, "run.atol must be in (0, 1e-2] (got %g)",

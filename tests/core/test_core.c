@@ -381,27 +381,56 @@ static void test_numeric_failure(void) {
 /* A right-hand side that blows up in finite time (y' = y^2, y(0) = 1: y = 1/(1 - t)),
  * and one that turns non-finite: the integrator must fail with UL_ERR_NUMERIC and a
  * message, never return a number. */
-static ulStatus rhs_blowup(double t, const double* y, double* ydot, void* ctx) {
+static ulStatus rhs_blowup(void* ctx, double t, const double* y, double* ydot) {
   (void)t;
   (void)ctx;
   ydot[0] = y[0] * y[0];
   return UL_OK;
 }
 
-static ulStatus check_finite(double t, const double* y, void* ctx, char* err, size_t err_sz) {
+/* W = df/dy = 2 y at the start of the step (exact for this problem). */
+typedef struct BlowupW {
+  double shift, j;
+} BlowupW;
+
+static ulStatus w_prepare_blowup(void* ctx, double t, const double* y, const double* f0, double hg) {
+  (void)t;
+  (void)f0;
+  BlowupW* b = (BlowupW*)ctx;
+  b->shift = 1.0 / hg;
+  b->j = 2.0 * y[0];
+  return UL_OK;
+}
+
+static ulStatus w_solve_blowup(void* ctx, double* x) {
+  const BlowupW* b = (const BlowupW*)ctx;
+  x[0] /= b->shift - b->j;
+  return UL_OK;
+}
+
+static ulStatus check_finite(void* ctx, double t0, double h, const double* y, char* err,
+                             size_t err_sz) {
   (void)ctx;
   if (!isfinite(y[0]) || fabs(y[0]) > 1e12) {
-    return ul_fail(UL_ERR_NUMERIC, err, err_sz, "non-finite state at t = %g", t);
+    return ul_fail(UL_ERR_NUMERIC, err, err_sz, "non-finite state at t = %g", t0 + h);
   }
   return UL_OK;
 }
 
 static void test_integrator_blowup(void) {
   for (int m = 0; m < UL_INTEGRATOR_COUNT; ++m) {
-    ulIntegratorWork w;
-    memset(&w, 0, sizeof w);
+    BlowupW bw = {0.0, 0.0};
+    ulOde ode;
+    memset(&ode, 0, sizeof ode);
+    ode.n = 1;
+    ode.ctx = &bw;
+    ode.f = rhs_blowup;
+    ode.w_prepare = w_prepare_blowup;
+    ode.w_solve = w_solve_blowup;
+    ode.accepted = check_finite;
+    ulIntegratorState w;
+    ul_integrator_init(&w);
     w.method = (ulIntegrator)m;
-    w.n = w.n_stiff = w.first_increment = 1;
     w.rtol = 1e-8;
     w.atol[0] = 1e-10;
     w.fd_scale[0] = 1.0;
@@ -412,17 +441,29 @@ static void test_integrator_blowup(void) {
     w.max_steps = 1000000;
     double t = 0.0, y[1] = {1.0};
     char err[256] = "";
-    const ulStatus st = ul_integrate(&w, rhs_blowup, check_finite, NULL, &t, y, 2.0, err, sizeof err);
+    const ulStatus st = ul_integrate(&w, &ode, &t, y, 2.0, err, sizeof err);
     UL_CHECK(st == UL_ERR_NUMERIC);
-    UL_CHECK(t > 0.99 && t <= 1.0 + 1e-9 && err[0] != '\0'); /* stops at the singularity t = 1 */
+    /* stops at the singularity t = 1 (a linearly implicit method may step just past the
+       pole before the state leaves the finite range) */
+    if (!(t > 0.99 && t <= 1.0 + 1e-6)) fprintf(stderr, "    method %d stopped at t = %.9g: %s\n", m, t, err);
+    UL_CHECK(t > 0.99 && t <= 1.0 + 1e-6 && err[0] != 0);
     /* Before the singularity the solution is right. */
-    memset(&w.stats, 0, sizeof w.stats);
+    ul_integrator_destroy(&w);
+    ul_integrator_init(&w);
+    w.method = (ulIntegrator)m;
+    w.rtol = 1e-8;
+    w.atol[0] = 1e-10;
+    w.fd_scale[0] = 1.0;
+    w.fd_time_scale = 1.0;
     w.h = 1e-3;
-    w.have_fsal = 0;
+    w.h_max = 0.1;
+    w.h_min = 1e-14;
+    w.max_steps = 1000000;
     t = 0.0;
     y[0] = 1.0;
-    UL_CHECK(ul_integrate(&w, rhs_blowup, check_finite, NULL, &t, y, 0.5, err, sizeof err) == UL_OK);
+    UL_CHECK(ul_integrate(&w, &ode, &t, y, 0.5, err, sizeof err) == UL_OK);
     UL_CHECK_NEAR(y[0], 2.0, 0, 1e-6);
+    ul_integrator_destroy(&w);
   }
 }
 

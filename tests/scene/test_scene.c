@@ -270,8 +270,8 @@ static void test_set_errors(void) {
       {"body.mass=nan", UL_ERR_RANGE, "body.mass = nan: must be a finite number"},
       {"body.mass=inf", UL_ERR_RANGE, "body.mass = inf: must be a finite number"},
       {"body.mass=1e999", UL_ERR_RANGE, "must be a finite number"},
-      {"body.links=1", UL_ERR_RANGE, "body.links = 1: must be an integer in [2, 32]"},
-      {"body.links=33", UL_ERR_RANGE, "body.links = 33"},
+      {"body.links=1", UL_ERR_RANGE, "body.links = 1: must be an integer in [2, 128]"},
+      {"body.links=129", UL_ERR_RANGE, "body.links = 129"},
       {"body.links=3.5", UL_ERR_PARSE, "body.links = 3.5: not an integer"},
       {"body.stiffness=1,-2", UL_ERR_RANGE, "item 2 (-2) must be >= 0"},
       {"gait.amplitude=0", UL_ERR_RANGE, "gait.amplitude = 0: must be in (0, pi/2] rad"},
@@ -386,10 +386,18 @@ static void test_lists(void) {
   UL_CHECK(contains(g_err, "item 2 (x) is not a number"));
   UL_CHECK(load_text("[initial]\ntheta = 0, 4\n", &sc) == UL_ERR_RANGE);
   UL_CHECK(contains(g_err, "item 2 (4) must be in [-pi, pi] rad"));
-  UL_CHECK(load_text("[body]\nstiffness = 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 "
-                     "22 23 24 25 26 27 28 29 30 31 32\n",
-                     &sc) == UL_ERR_RANGE);
-  UL_CHECK(contains(g_err, "more than 31 values"));
+  {
+    /* one value more than the joints of the longest body: UL_MAX_LINKS values */
+    char text[1024] = "[body]\nstiffness =";
+    for (int i = 1; i <= UL_MAX_LINKS; ++i) { /* indented continuation lines of 16 values */
+      snprintf(text + strlen(text), sizeof text - strlen(text), "%s %d", (i % 16 == 1 && i > 1) ? "\n " : "", i);
+    }
+    strcat(text, "\n");
+    UL_CHECK(load_text(text, &sc) == UL_ERR_RANGE);
+    char want[64];
+    snprintf(want, sizeof want, "more than %d values", UL_MAX_JOINTS);
+    UL_CHECK(contains(g_err, want));
+  }
 
   /* an indented line after a scalar key is a continuation: an error, not a new key */
   UL_CHECK(load_text("[body]\nlength = 0.5\n  mass = 0.3\n", &sc) == UL_ERR_PARSE);

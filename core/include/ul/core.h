@@ -34,7 +34,7 @@ extern "C" {
 
 /* ---- constants (units in comments) ---------------------------------------- */
 #define UL_PI 3.14159265358979323846
-#define UL_MAX_LINKS 32                   /* largest N supported */
+#define UL_MAX_LINKS 128                  /* largest N supported */
 #define UL_MAX_JOINTS (UL_MAX_LINKS - 1)  /* joints between links */
 #define UL_MAX_Q (UL_MAX_LINKS + 1)       /* generalised coordinates: u1, u2, theta_1..theta_{N-1} */
 #define UL_G_STANDARD 9.81                /* m/s^2, default gravitational acceleration */
@@ -87,8 +87,14 @@ typedef enum ulProtocol {
 } ulProtocol;
 
 typedef enum ulIntegrator {
-  UL_INTEGRATOR_RODAS4 = 0, /* L-stable Rosenbrock, order 4(3), for stiff cases (default) */
-  UL_INTEGRATOR_DOPRI5,     /* explicit Dormand-Prince 5(4), for cross-checks */
+  UL_INTEGRATOR_RODAS4 = 0, /* L-stable Rosenbrock 4(3) with a finite-difference Jacobian
+                               (dense, O(N^3) per step): a cross-check */
+  UL_INTEGRATOR_DOPRI5,     /* explicit Dormand-Prince 5(4): a cross-check on non-stiff cases */
+  UL_INTEGRATOR_ROS34PW2,   /* L-stable Rosenbrock-W 3(2) of Rang & Angermann with the chain's
+                               structured analytic Jacobian, O(N) per step */
+  UL_INTEGRATOR_AUTO,       /* chosen per run from the body's stiffness (default): dopri5 when
+                               the fastest mode allows explicit steps, else rodas4 (N <= 10)
+                               or ros34pw2 (ul_sim_method reports the choice) */
   UL_INTEGRATOR_COUNT
 } ulIntegrator;
 
@@ -238,6 +244,7 @@ void ul_energy_parts(const ulParams* p, double t, const double* q, const double*
 /* ---- integration -------------------------------------------------------------- */
 
 typedef struct ulRunStats {
+  ulIntegrator method; /* the method that ran (run.integrator = auto resolved) */
   long steps;        /* accepted steps */
   long rejected;     /* rejected steps (error too large) */
   long fevals;       /* right-hand-side evaluations */
