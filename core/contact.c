@@ -49,6 +49,41 @@ void ul_chol_solve(int n, const double* a, double* b) {
   }
 }
 
+int ul_chol_safe(int n, double* a, double* work) {
+  /* exact when the matrix is comfortably positive definite (the common case), else
+     regularised; work keeps the matrix for ul_chol_safe_solve's refinement */
+  memcpy(work, a, sizeof(double) * (size_t)n * (size_t)n);
+  if (ul_chol(n, a)) {
+    double dmin = INFINITY, dmax = 0.0;
+    for (int i = 0; i < n; ++i) {
+      dmin = fmin(dmin, a[i * n + i]);
+      dmax = fmax(dmax, a[i * n + i]);
+    }
+    if (dmin * dmin > 1e-10 * dmax * dmax) return 1;
+  }
+  memcpy(a, work, sizeof(double) * (size_t)n * (size_t)n);
+  ul_regularise(n, a);
+  return ul_chol(n, a) ? 2 : 0;
+}
+
+void ul_chol_safe_solve(int n, const double* l, const double* a, int how, double* b) {
+  double rhs[2 * UL_MAX_LINKS], r[2 * UL_MAX_LINKS];
+  memcpy(rhs, b, sizeof(double) * (size_t)n);
+  ul_chol_solve(n, l, b);
+  /* regularised: iterated Tikhonov refinement towards the least-norm exact solution, so
+     that a consistent system (more sticking components than freedoms) is solved to
+     round-off (without it the sticking velocities would drift by delta / lambda) */
+  for (int it = 0; how == 2 && it < 3; ++it) {
+    for (int i = 0; i < n; ++i) {
+      double acc = rhs[i];
+      for (int j = 0; j < n; ++j) acc -= a[i * n + j] * b[j];
+      r[i] = acc;
+    }
+    ul_chol_solve(n, l, r);
+    for (int i = 0; i < n; ++i) b[i] += r[i];
+  }
+}
+
 void ul_regularise(int n, double* a) {
   double dmax = 0.0;
   for (int i = 0; i < n; ++i) dmax = fmax(dmax, a[i * n + i]);

@@ -33,7 +33,7 @@ ulParams ul_params_default(void) {
   p.c_t = 0.07;
   p.c_n = 3.0;
   p.gravity = UL_G_STANDARD;
-  p.friction_law = UL_FRICTION_TANH; /* becomes coulomb with the event-driven integrator */
+  p.friction_law = UL_FRICTION_COULOMB; /* eq 2.8 as written (README, "Dry friction") */
   p.inertia = 1;
   p.friction_eps = 1e-4; /* m/s; moves the metrics by < 0.03% (README, "Convergence studies") */
   /* Gait: a = pi/6, omega = 2 pi rad/s, heading 0. */

@@ -84,6 +84,11 @@ struct ulSim {
   double wD[UL_MAX_LINKS][3][3];   /* -d(force)/d(twist) of the smooth laws, at R */
   int wns;                          /* sticking components when W was made */
 
+  /* test probe: a constant force (world frame) at each link centre, N; its work counts as
+     actuator work (ul_sim_set_probe; zero in every run of the library) */
+  double probe[UL_MAX_LINKS][2];
+  int have_probe;
+
   /* scratch */
   ulChain ch;
   ulChainFactor fac;
@@ -199,6 +204,18 @@ static double link_forces(const ulSim* s, const ulChain* ch, const signed char* 
   return pw;
 }
 
+/* Adds the test probe's forces to fext; returns their power (W). */
+static double add_probe(const ulSim* s, const ulChain* ch, double (*fext)[3]) {
+  if (!s->have_probe) return 0.0;
+  double pw = 0.0;
+  for (int i = 0; i < ch->n; ++i) {
+    fext[i][0] += s->probe[i][0];
+    fext[i][1] += s->probe[i][1];
+    pw += s->probe[i][0] * ch->vc[i][0] + s->probe[i][1] * ch->vc[i][1];
+  }
+  return pw;
+}
+
 /* Unit-load responses of the listed components in the factor fac at state ch: xc rows
  * (generalised accelerations), lamc, and their mutual responses a (m x m). */
 static void unit_responses(ulSim* s, const ulChain* ch, const ulChainFactor* fac, const int* list,
@@ -227,6 +244,7 @@ static ulStatus rhs_inertia(void* ctx, double t, const double* y, double* ydot) 
   double fext[UL_MAX_LINKS][3], lam = 0.0;
   ul_chain_kinematics(&s->p, t, y, y + nq, ch);
   double p_fric = link_forces(s, ch, NULL, fext);
+  const double p_probe = add_probe(s, ch, fext);
   double* qdd = ydot + nq;
   ulStatus st = ul_forward(&s->p, ch, (const double (*)[3])fext, &s->fac, &s->sol, qdd, &lam);
   if (st != UL_OK) return st;
@@ -237,9 +255,9 @@ static ulStatus rhs_inertia(void* ctx, double t, const double* y, double* ydot) 
     unit_responses(s, ch, &s->fac, s->sidx, m, NULL, NULL, s->da);
     double z[NC_MAX];
     for (int k = 0; k < m; ++k) z[k] = -comp_rate(ch, &s->sol, s->cl[s->sidx[k]], s->ck[s->sidx[k]]);
-    ul_regularise(m, s->da);
-    if (!ul_chol(m, s->da)) return UL_ERR_NUMERIC;
-    ul_chol_solve(m, s->da, z);
+    const int how = ul_chol_safe(m, s->da, s->work);
+    if (!how) return UL_ERR_NUMERIC;
+    ul_chol_safe_solve(m, s->da, s->work, how, z);
     double load[UL_MAX_LINKS][3], one[UL_MAX_LINKS][3], dq[UL_MAX_Q];
     memset(load, 0, sizeof(double) * 3 * (size_t)n);
     int first = n;
@@ -257,7 +275,7 @@ static ulStatus rhs_inertia(void* ctx, double t, const double* y, double* ydot) 
     lam += s->sol2.lambda;
   }
   memcpy(ydot, y + nq, sizeof(double) * nq);
-  ydot[2 * nq + 0] = lam * ch->thd[n - 1];
+  ydot[2 * nq + 0] = lam * ch->thd[n - 1] + p_probe;
   ydot[2 * nq + 1] = p_fric;
   ydot[2 * nq + 2] = ul_damping_power(&s->p, ch);
   return isfinite(lam) && isfinite(p_fric) ? UL_OK : UL_ERR_NUMERIC;
@@ -361,11 +379,9 @@ static ulStatus w_prepare(void* ctx, double t, const double* y, const double* f0
     ul_chain_factor(ch, (const double (*)[3][3])s->wI, NULL, &s->mfac);
     if (!ul_chain_factor_ok(&s->mfac)) return UL_ERR_NUMERIC;
     unit_responses(s, ch, &s->mfac, s->sidx, m, s->wxc, NULL, s->wda);
-    ul_regularise(m, s->wda);
-    if (!ul_chol(m, s->wda)) return UL_ERR_NUMERIC;
+    if (!ul_chol_safe(m, s->wda, s->work)) return UL_ERR_NUMERIC;
     unit_responses(s, ch, &s->wfac, s->sidx, m, s->yc, NULL, s->sa);
-    ul_regularise(m, s->sa);
-    if (!ul_chol(m, s->sa)) return UL_ERR_NUMERIC;
+    if (!ul_chol_safe(m, s->sa, s->work)) return UL_ERR_NUMERIC;
   }
   return UL_OK;
 }
@@ -604,13 +620,14 @@ static ulStatus event_find(void* ctx, double t0, double h, const double* y0, con
  * sticking set. force_slip: a component that must leave the stuck set (its force reached
  * the bound) if the QP would keep every mode as it was; -1 for none. */
 static ulStatus mode_decide(ulSim* s, double t, double* y, const signed char* in, int force_slip,
-                            char* err, size_t err_sz) {
+                            int* changed_out, char* err, size_t err_sz) {
   const int nq = s->nq;
   ulChain* ch = &s->ch;
   int list[NC_MAX], m = 0;
   for (int c = 0; c < s->nc; ++c) {
     if (in[c]) list[m++] = c;
   }
+  if (changed_out) *changed_out = 0;
   if (m == 0) return UL_OK;
   signed char old_stuck[NC_MAX], old_sigma[NC_MAX];
   memcpy(old_stuck, s->stuck, sizeof old_stuck);
@@ -623,6 +640,7 @@ static ulStatus mode_decide(ulSim* s, double t, double* y, const signed char* in
     ul_chain_kinematics(&s->p, t, y, y + nq, ch);
     for (int k = 0; k < m; ++k) s->stuck[list[k]] = 0; /* out of the stuck set while deciding */
     link_forces(s, ch, skip, fext);
+    add_probe(s, ch, fext);
     ulStatus st = ul_forward(&s->p, ch, (const double (*)[3])fext, &s->fac, &s->sol, qdd, &lam);
     if (st != UL_OK) return ul_fail(st, err, err_sz, "singular equations of motion at t = %.9g s", t);
     double b[NC_MAX], bound[NC_MAX], z[NC_MAX];
@@ -659,23 +677,29 @@ static ulStatus mode_decide(ulSim* s, double t, double* y, const signed char* in
     if (m == 0) break;
   }
   rebuild_sidx(s);
+  if (changed_out) {
+    for (int c = 0; c < s->nc; ++c) {
+      if (s->stuck[c] != old_stuck[c] || (!s->stuck[c] && s->sigma[c] != old_sigma[c])) *changed_out = 1;
+    }
+  }
   /* project the velocities onto the sticking set: qd -= M^-1 G^T (G M^-1 G^T)^-1 G qd */
   if (s->ns > 0) {
     const int ms = s->ns;
     ul_chain_kinematics(&s->p, t, y, y + nq, ch);
     double lam = 0.0, qdd[UL_MAX_Q], fext[UL_MAX_LINKS][3];
     link_forces(s, ch, NULL, fext);
+    add_probe(s, ch, fext);
     if (ul_forward(&s->p, ch, (const double (*)[3])fext, &s->fac, &s->sol, qdd, &lam) != UL_OK) {
       return ul_fail(UL_ERR_NUMERIC, err, err_sz, "singular equations of motion at t = %.9g s", t);
     }
     unit_responses(s, ch, &s->fac, s->sidx, ms, s->xc, NULL, s->da);
-    ul_regularise(ms, s->da);
-    if (!ul_chol(ms, s->da)) {
+    const int how = ul_chol_safe(ms, s->da, s->work);
+    if (!how) {
       return ul_fail(UL_ERR_NUMERIC, err, err_sz, "undecidable stick/slip mode at t = %.9g s", t);
     }
     double w[NC_MAX];
     for (int k = 0; k < ms; ++k) w[k] = comp_vel(ch, s->cl[s->sidx[k]], s->ck[s->sidx[k]]);
-    ul_chol_solve(ms, s->da, w);
+    ul_chol_safe_solve(ms, s->da, s->work, how, w);
     for (int k = 0; k < ms; ++k) {
       for (int i = 0; i < nq; ++i) y[nq + i] -= w[k] * s->xc[(size_t)k * nq + i];
     }
@@ -714,7 +738,9 @@ static ulStatus event_apply(void* ctx, double t, double* y, char* err, size_t er
       }
     }
   }
-  if ((st = mode_decide(s, t, y, in, force_slip, err, err_sz)) != UL_OK) return st;
+  int changed = 0;
+  if ((st = mode_decide(s, t, y, in, force_slip, &changed, err, err_sz)) != UL_OK) return st;
+  if (!changed) return UL_OK; /* an event is a change of mode */
   s->events++;
   /* accumulating events (Zeno): ZENO_N events within ZENO_SPAN periods */
   const double span = ZENO_SPAN * 2.0 * UL_PI / s->p.omega;
@@ -952,7 +978,7 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
       in[c] = fabs(v) <= s->v_tol;
       s->sigma[c] = (signed char)(v >= 0.0 ? 1 : -1);
     }
-    if (mode_decide(s, 0.0, s->y, in, -1, err, err_sz) != UL_OK) {
+    if (mode_decide(s, 0.0, s->y, in, -1, NULL, err, err_sz) != UL_OK) {
       ul_sim_free(s);
       return NULL;
     }
@@ -1025,3 +1051,28 @@ void ul_sim_sample(const ulSim* s, ulSample* out) {
 const ulOde* ul_sim_ode(ulSim* s) { return &s->ode; }
 
 double* ul_sim_y(ulSim* s) { return s->y; }
+
+void ul_sim_set_probe(ulSim* s, const double (*f)[2]) {
+  s->have_probe = 0;
+  for (int i = 0; i < s->n; ++i) {
+    s->probe[i][0] = f ? f[i][0] : 0.0;
+    s->probe[i][1] = f ? f[i][1] : 0.0;
+    if (s->probe[i][0] != 0.0 || s->probe[i][1] != 0.0) s->have_probe = 1;
+  }
+  s->w.have_f0 = 0; /* f changed */
+  s->ev_valid = 0;
+}
+
+ulStatus ul_sim_decide_mode(ulSim* s, char* err, size_t err_sz) {
+  if (!s->coulomb || s->nc == 0) return UL_OK;
+  ul_chain_kinematics(&s->p, s->t, s->y, s->y + s->nq, &s->ch);
+  signed char in[NC_MAX];
+  for (int c = 0; c < s->nc; ++c) {
+    const double v = comp_vel(&s->ch, s->cl[c], s->ck[c]);
+    in[c] = s->stuck[c] || fabs(v) <= s->v_tol;
+    if (!s->stuck[c] && fabs(v) > s->v_tol) s->sigma[c] = (signed char)(v >= 0.0 ? 1 : -1);
+  }
+  s->ev_valid = 0;
+  s->w.have_f0 = 0;
+  return mode_decide(s, s->t, s->y, in, -1, NULL, err, err_sz);
+}

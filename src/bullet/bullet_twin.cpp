@@ -557,6 +557,9 @@ ulbWorld* make_world(const ulParams& p, const ulbOptions& o, const Spec& s, bool
   w->un.energy = w->un.force * w->un.len;
   w->pf = p;
   w->pf.mu_n = p.mu_n * o.test_scale_mu_n;
+  /* applied friction is the regularised law (an explicit force needs a smooth one); its
+     native partner is the tanh law with the same width, contact mode's the exact law */
+  w->pf.friction_law = UL_FRICTION_TANH;
   w->mu_t = p.mu_t;
   w->mu_n = p.mu_n * o.test_scale_mu_n;
   if (contact) {

@@ -4,3 +4,10 @@ target_link_libraries(test_core PRIVATE ul_core ul_test_support m)
 target_include_directories(test_core PRIVATE ${CMAKE_SOURCE_DIR}/core)
 add_test(NAME core COMMAND test_core)
 set_tests_properties(core PROPERTIES LABELS core TIMEOUT 300)
+
+# The exact Coulomb law against closed forms (uses the simulation's test probe).
+add_executable(test_coulomb test_coulomb.c)
+target_link_libraries(test_coulomb PRIVATE ul_core ul_test_support m)
+target_include_directories(test_coulomb PRIVATE ${CMAKE_SOURCE_DIR}/core)
+add_test(NAME core.coulomb COMMAND test_coulomb)
+set_tests_properties(core.coulomb PROPERTIES LABELS core TIMEOUT 300)

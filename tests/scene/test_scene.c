@@ -555,7 +555,7 @@ static void test_round_trip_everything(void) {
       "body.length=0.123456789", "body.mass=1e-3",
       "environment.kind=hybrid", "environment.mu_t=0.1", "environment.mu_n=0.7",
       "environment.c_t=0.3", "environment.c_n=1.1", "environment.gravity=1.62",
-      "environment.friction_eps=3e-5",
+      "environment.friction_law=tanh", "environment.friction_eps=3e-5",
       "gait.amplitude_deg=33.3", "gait.frequency=0.7", "gait.phase_deg=-45",
       "run.start=1.5", "run.end=7.25", "run.protocol=periodic", "run.integrator=dopri5",
       "run.rtol=1e-7", "run.atol=1e-9", "run.sample_dt=0.01", "run.max_steps=123456",
