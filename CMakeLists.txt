@@ -7,6 +7,7 @@ option(UL_WITH_RENDER "Build the OSMesa/libpng renderer" ON)
 option(UL_BUILD_TESTS "Build the ctest suite" ON)
 option(UL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(UL_WERROR "Treat warnings as errors" OFF)
+option(UL_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; everything gets ASan+UBSan)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
@@ -41,6 +42,17 @@ if(UL_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Fuzzing (tests/fuzz, driven by tests/fuzz/run.sh in build-fuzz/): the whole project
+# gets coverage instrumentation plus ASan/UBSan, the harnesses link libFuzzer.
+if(UL_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "UL_FUZZ needs clang (configure with CC=clang CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 
 add_subdirectory(core)
@@ -65,4 +77,8 @@ add_subdirectory(src/cli)
 if(UL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# Fuzz harnesses (UL_FUZZ) and their regression test (default suite, labels fuzz + module).
+if(UL_BUILD_TESTS OR UL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

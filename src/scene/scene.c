@@ -525,7 +525,9 @@ static int title_writable(const char* s, size_t* len_out) {
   for (size_t i = 0; i < n; ++i) {
     unsigned char c = (unsigned char)s[i];
     if (c < 0x20 || c == 0x7f) return 0;
-    if (c == ';' && i > 0 && isspace((unsigned char)s[i - 1])) return 0;
+    /* fuzz finding (tests/fuzz/regress/set/title_leading_semicolon): a leading ';' follows
+       the blank of "title = " when written, so libinih reads it as a comment too */
+    if (c == ';' && (i == 0 || isspace((unsigned char)s[i - 1]))) return 0;
   }
   return 1;
 }
@@ -534,7 +536,9 @@ static ulStatus apply_title(Parser* ps, const char* value) {
   size_t n = 0;
   if (!title_writable(value, &n)) {
     return fail_at(ps, UL_ERR_RANGE,
-                   "scene.title = %s: must be printable text without a blank before ';'", value);
+                   "scene.title = %s: must be printable text without a blank before ';' (or a "
+                   "leading ';')",
+                   value);
   }
   if (n >= sizeof ps->sc->title) {
     return fail_at(ps, UL_ERR_RANGE, "scene.title: longer than %d characters",
@@ -1212,8 +1216,16 @@ ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
 
   fputs("; undulab scene, all keys explicit (uls_scene_write); loads back to the same scene\n", f);
   if (sc->path[0]) {
+    /* fuzz finding (tests/fuzz/regress/scene/long_path): this line, too, must stay within
+       libinih's INI_MAX_LINE (200), so a long path shows only its last 160 characters */
+    const char* shown = sc->path;
+    size_t plen = strlen(shown);
     fputs("; source: ", f);
-    for (const char* ch = sc->path; *ch; ++ch) fputc((unsigned char)*ch < 0x20 ? '?' : *ch, f);
+    if (plen > 160) {
+      fputs("...", f);
+      shown += plen - 160;
+    }
+    for (const char* ch = shown; *ch; ++ch) fputc((unsigned char)*ch < 0x20 ? '?' : *ch, f);
     fputc('\n', f);
   }
   if (sc->title[0]) fprintf(f, "\n[scene]\ntitle = %s\n", sc->title);

@@ -106,7 +106,7 @@ const char* uls_bullet_friction_name(ulsBulletFriction f);
  * explicit values, each the shortest %.15g-%.17g text that reads back to the same
  * double). For reports ("the scene as run"). UL_ERR_IO on failure;
  * UL_ERR_ARG if sc or f is NULL or the title cannot be written as an INI value
- * (control characters, surrounding blanks, or a blank followed by ';'). */
+ * (control characters, surrounding blanks, a leading ';' or a blank followed by ';'). */
 ulStatus uls_scene_write(const ulsScene* sc, FILE* f);
 
 #ifdef __cplusplus
