@@ -123,7 +123,11 @@ static ulStatus parse_keys(ulwAxis* a, const char* keys, const char* spec, char*
   for (char* k = strtok_r(buf, "+", &save); k; k = strtok_r(NULL, "+", &save)) {
     k = trim(k);
     const char* dot = strchr(k, '.');
-    if (!dot || dot == k || dot[1] == '\0' || strlen(k) >= ULW_KEY_MAX || strpbrk(k, " =,;")) {
+    /* fuzz finding (tests/fuzz/regress/vary/key_carriage_return): uls_scene_set trims
+       any isspace() around a key, so "body.mass\r" was accepted and put a line break
+       into the CSV header; no blank of any kind in a key */
+    if (!dot || dot == k || dot[1] == '\0' || strlen(k) >= ULW_KEY_MAX ||
+        strpbrk(k, " =,;\t\n\v\f\r")) {
       set_err(err, err_sz, "--vary %s: '%s' is not a scene key (section.key)", spec, k);
       return UL_ERR_PARSE;
     }
@@ -198,6 +202,10 @@ static ulStatus parse_range(ulwAxis* a, char* text, int log_default, const char*
     } else {
       double f = (double)i / (double)(count - 1);
       v = lg ? exp(log(lo) + (log(hi) - log(lo)) * f) : lo + (hi - lo) * f;
+      /* fuzz finding (tests/fuzz/regress/vary/range_span_overflow): hi - lo overflows for
+         ranges such as -1e308:1e308, giving inf; interpolate without the difference then
+         (only there, so that every other range keeps its values bit for bit) */
+      if (!lg && !isfinite(v)) v = lo * (1.0 - f) + hi * f;
     }
     a->numbers[i] = v;
     format_double(v, a->values[i], ULW_VALUE_MAX);

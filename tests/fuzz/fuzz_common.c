@@ -67,6 +67,19 @@ int ulf_input_status(ulStatus st) {
   return st == UL_OK || st == UL_ERR_PARSE || st == UL_ERR_RANGE;
 }
 
+int ulf_huge_range(const char* spec) {
+  const char* eq = strchr(spec, '=');
+  if (!eq) return 0;
+  /* the third ':'-separated token, empty tokens skipped (strtok, as ulw_plan_add_axis) */
+  const char* s = eq + 1;
+  for (int tok = 0; *s; ++tok) {
+    while (*s == ':') ++s;
+    if (tok == 2) return strtol(s, NULL, 10) > ULF_MAX_COUNT;
+    while (*s && *s != ':') ++s;
+  }
+  return 0;
+}
+
 /* ---- scenes ------------------------------------------------------------------------- */
 
 int ulf_scenes_equal(const ulsScene* a, const ulsScene* b) {

@@ -72,6 +72,13 @@ int ulf_scenes_equal(const ulsScene* a, const ulsScene* b);
  * give an identical scene; a second write gives the same bytes. ULF_CHECK on failure. */
 void ulf_scene_roundtrip(const ulsScene* sc);
 
+/* Axis specs: 1 if "KEY=start:stop:count..." asks for more than ULF_MAX_COUNT values.
+ * The sweep accepts up to 10^6 values per axis (and 16 axes) by design; building such
+ * axes only costs seconds and memory, which a fuzzer would report as timeouts or
+ * out-of-memory, so the harnesses skip them (tests/fuzz/README.md). */
+#define ULF_MAX_COUNT 5000
+int ulf_huge_range(const char* spec);
+
 /* The harnesses (one per parser). */
 ulStatus ulf_scene_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz);
 ulStatus ulf_set_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz);

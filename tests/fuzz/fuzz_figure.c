@@ -10,7 +10,8 @@
  * names; each panel's plan is built (or refused with exit code 2), also with the x count
  * overridden as --points does. A preset's base scene is looked up only if it is a plain
  * file name (letters, digits, '_', ending in ".ini"), so that a fuzzed name cannot make
- * the harness read /dev/stdin or a device; the scene loader has its own harness.
+ * the harness read /dev/stdin or a device (the scene loader has its own harness), and
+ * only if no axis is a range of more than ULF_MAX_COUNT values (see ulf_huge_range).
  * Messages go to stderr through ul_cli_error; the libFuzzer binary silences that stream.
  */
 #define ul_cmd_figure ulf_cmd_figure_unused
@@ -53,7 +54,10 @@ ulStatus ulf_figure_one(const uint8_t* data, size_t size, char* msg, size_t msg_
       const Panel* pn = &p->panels[k];
       ULF_CHECK(pn->x[0] != '\0' && pn->label[0] != '\0', "panel %d without x or label", k);
       ULF_CHECK(pn->nsets >= 0 && pn->nsets <= MAX_SETS, "panel %d: %d sets", k, pn->nsets);
-      if (!plain_scene_name(p->scene)) continue;
+      if (!plain_scene_name(p->scene) || ulf_huge_range(pn->x)) continue;
+      int huge = 0;
+      for (int i = 0; i < p->nlegend; ++i) huge |= ulf_huge_range(p->legend[i].vary);
+      if (huge) continue;
       for (int points = 0; points <= 3; points += 3) {
         FigArgs fa;
         memset(&fa, 0, sizeof fa);

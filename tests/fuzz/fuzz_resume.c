@@ -50,24 +50,31 @@ static const ulwPlan* fixed_plan(int which) {
   return &plans[which];
 }
 
-/* Fields 0..ncols+1 of line with small and large buffers: always terminated, never longer. */
+/* ulw_csv_field into a buffer of sz bytes: the byte after it stays untouched and a
+ * present field comes back terminated. Returns what ulw_csv_field returned. */
+static int field_in(const char* line, int col, char* out, size_t sz) {
+  out[0] = 'x';
+  out[sz] = '#';
+  int got = ulw_csv_field(line, col, out, sz);
+  ULF_CHECK(out[sz] == '#', "ulw_csv_field wrote past a buffer of %zu", sz);
+  if (got && sz > 0) ULF_CHECK(memchr(out, '\0', sz) != NULL, "field %d not terminated", col);
+  return got;
+}
+
+/* Every field of line with a large buffer; the first two and the last with tiny ones. */
 static void check_fields(const char* line) {
-  static const size_t kSizes[] = {0, 1, 2, 7, 64, ULW_ROW_MAX};
+  static const size_t kTiny[] = {0, 1, 7};
   char* out = malloc(ULW_ROW_MAX + 1);
   ULF_CHECK(out != NULL, "out of memory");
-  for (int col = 0; col < 48; ++col) {
-    int any = 0;
-    for (size_t s = 0; s < sizeof kSizes / sizeof kSizes[0]; ++s) {
-      out[0] = 'x';
-      out[kSizes[s]] = '#'; /* the byte after the buffer must stay untouched */
-      int got = ulw_csv_field(line, col, out, kSizes[s]);
-      ULF_CHECK(out[kSizes[s]] == '#', "ulw_csv_field wrote past a buffer of %zu", kSizes[s]);
-      if (got && kSizes[s] > 0) {
-        ULF_CHECK(memchr(out, '\0', kSizes[s]) != NULL, "field %d not terminated", col);
-      }
-      any |= got;
+  int col = 0;
+  while (col < 64 && field_in(line, col, out, ULW_ROW_MAX)) ++col;
+  int cols[3] = {0, 1, col > 0 ? col - 1 : 0};
+  for (int c = 0; c < 3; ++c) {
+    for (size_t s = 0; s < sizeof kTiny / sizeof kTiny[0]; ++s) {
+      int got = field_in(line, cols[c], out, kTiny[s]);
+      ULF_CHECK(got == (cols[c] < col), "ulw_csv_field(col %d) depends on the buffer size",
+                cols[c]);
     }
-    if (!any) break;
   }
   free(out);
 }
@@ -125,7 +132,6 @@ ulStatus ulf_resume_one(const uint8_t* data, size_t size, char* msg, size_t msg_
       size_t idx = (size_t)-1;
       ULF_CHECK(ulw_csv_row_match(plan, rows[i], &idx) == 1 && idx == i,
                 "row %zu does not match its own index (%zu): '%s'", i, idx, rows[i]);
-      check_fields(rows[i]);
       memcpy(image + len, rows[i], rl);
       len += rl;
     }
@@ -139,7 +145,7 @@ ulStatus ulf_resume_one(const uint8_t* data, size_t size, char* msg, size_t msg_
     }
     free(image);
   }
-  /* the field reader on every raw line, accepted or not */
+  /* the field reader on every raw line, accepted or not (the rows among them) */
   for (char* line = file; *line;) {
     char* nl = strchr(line, '\n');
     char save = 0;

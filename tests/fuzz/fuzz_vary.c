@@ -16,8 +16,7 @@
  *     the CSV header is one line whose fields are "index", the axis names, ...; and for a
  *     sample of grid points a CSV row reads back: ulw_csv_row_match finds its index and
  *     ulw_csv_field returns each axis value text.
- * Counts above ULF_MAX_COUNT are skipped (the sweep accepts up to 10^6 values per axis by
- * design; building such axes only costs time and memory, see tests/fuzz/README.md).
+ * Ranges of more than ULF_MAX_COUNT values are skipped (see ulf_huge_range).
  */
 #include "fuzz_common.h"
 
@@ -26,19 +25,6 @@
 #include <string.h>
 
 #include "ul/sweep.h"
-
-#define ULF_MAX_COUNT 5000
-
-/* 1 if the spec is a range whose count field asks for more than ULF_MAX_COUNT values. */
-static int huge_range(const char* spec) {
-  const char* eq = strchr(spec, '=');
-  if (!eq) return 0;
-  const char* c1 = strchr(eq + 1, ':');
-  const char* c2 = c1 ? strchr(c1 + 1, ':') : NULL;
-  if (!c2) return 0;
-  long v = strtol(c2 + 1, NULL, 10);
-  return v > ULF_MAX_COUNT;
-}
 
 static void check_axis(const ulwAxis* a, const char* spec) {
   ULF_CHECK(a->nkeys >= 1 && a->nkeys <= ULW_MAX_LINKED, "%s: %d keys", spec, a->nkeys);
@@ -158,7 +144,7 @@ ulStatus ulf_vary_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz
       ULF_CHECK(plan->engines != 0, "no engine selected");
       continue;
     }
-    if (huge_range(line)) continue;
+    if (ulf_huge_range(line)) continue;
     int before = plan->naxes;
     st = ulw_plan_add_axis(plan, line, log_default, msg, msg_sz);
     ULF_CHECK(ulf_input_status(st), "ulw_plan_add_axis('%s'): unexpected status %s: %s", line,

@@ -8,7 +8,8 @@
 # Configures build-fuzz/ once (clang, -DUL_FUZZ=ON: coverage + ASan + UBSan everywhere,
 # no Bullet, no ctest suite) and builds the fuzz_* binaries. For each harness it first
 # replays the saved findings of tests/fuzz/regress/<harness>/, then fuzzes one process
-# (-jobs=1) from the committed seeds tests/fuzz/corpus/<harness>/ plus the inputs earlier
+# (-jobs=1, with the dictionary tests/fuzz/dict/<harness>.dict if there is one) from the
+# committed seeds tests/fuzz/corpus/<harness>/ plus the inputs earlier
 # runs kept in build-fuzz/fuzz-corpus/<harness>/ (new inputs go there, never into the
 # source tree). Fails (exit 1) on any crash, leak, timeout, out-of-memory or UBSan
 # report, or a broken harness rule (ULF_CHECK); the input is saved as
@@ -65,6 +66,8 @@ for h in "${harnesses[@]}"; do
   mkdir -p "$corpus" "$artifacts"
   opts=(-timeout="$timeout_s" -max_len="${max_len[$h]:-4096}" -rss_limit_mb=2048
         -artifact_prefix="$artifacts/")
+  dict="tests/fuzz/dict/$h.dict"
+  [ -f "$dict" ] && opts+=(-dict="$dict")
   : >"$hlog"
 
   # 1. the saved findings: each must now pass through the harness
