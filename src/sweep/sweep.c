@@ -202,7 +202,7 @@ static ulStatus parse_range(ulwAxis* a, char* text, int log_default, const char*
     } else {
       double f = (double)i / (double)(count - 1);
       v = lg ? exp(log(lo) + (log(hi) - log(lo)) * f) : lo + (hi - lo) * f;
-      /* fuzz finding (tests/fuzz/regress/vary/range_span_overflow): hi - lo overflows for
+      /* found with tests/fuzz (regress/vary/range_span_overflow): hi - lo overflows for
          ranges such as -1e308:1e308, giving inf; interpolate without the difference then
          (only there, so that every other range keeps its values bit for bit) */
       if (!lg && !isfinite(v)) v = lo * (1.0 - f) + hi * f;
