@@ -140,9 +140,19 @@ static void lu_solve(int n, int ld, const double* a, const int* piv, double* b) 
 
 static double err_norm(const ulIntegratorState* w, int n, int n_int, const double* y0,
                        const double* y1, const double* e) {
+  /* the ledger: each entry's error against the step's whole energy flow (the sum of the
+     entries' increments), so that a small entry (damping in a nearly undamped body) is
+     as accurate as the metrics need, not more */
+  double flow = 0.0;
+  for (int i = n - n_int; i < n; ++i) flow += fabs(y1[i] - y0[i]);
   double sum = 0.0;
   for (int i = 0; i < n; ++i) {
-    const double mag = (i < n - n_int) ? fmax(fabs(y0[i]), fabs(y1[i])) : fabs(y1[i] - y0[i]);
+    double mag = flow;
+    if (i < n - n_int) {
+      /* states: relative to the larger of the value and its natural scale; scale < 0
+         marks a position whose value is arbitrary (translation invariance) */
+      mag = (w->scale[i] < 0.0) ? -w->scale[i] : fmax(fmax(fabs(y0[i]), fabs(y1[i])), w->scale[i]);
+    }
     const double r = e[i] / (w->atol[i] + w->rtol * mag);
     sum += r * r;
   }

@@ -168,6 +168,9 @@ typedef struct ulIntegratorState {
   ulIntegrator method;
   double rtol;
   double atol[UL_MAX_Y];      /* absolute tolerance per component */
+  double scale[UL_MAX_Y];     /* natural magnitude of each state component: its error is measured
+                                 against rtol max(|y|, scale); a negative scale: against rtol
+                                 |scale| alone (a position that only matters relative to others) */
   double fd_scale[UL_MAX_Y];  /* rodas4: magnitude used for finite-difference increments */
   int fd_skip[UL_MAX_Y];      /* rodas4: 1 if f does not depend on this component */
   double fd_time_scale;       /* rodas4: time scale of the explicit time dependence, s */

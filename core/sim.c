@@ -913,8 +913,11 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   const double v_scale = p->length * p->omega * fabs(p->amplitude);
   s->v_tol = 10.0 * (p->rtol * v_scale + p->atol * l * p->omega);
 
-  /* integrator: tolerances in natural scales (link length, 1 rad, l omega, omega, the
-     energy of one cycle) */
+  /* integrator: absolute tolerances in natural scales (link length, 1 rad, l omega, omega,
+     the energy of one cycle); relative ones against the body's own scales: positions u
+     against L (where the body is does not matter, only how far it went), angles against
+     1 rad, velocities against L omega a and omega a (so that a velocity passing through 0
+     is not held to a relative accuracy it does not need) */
   ulIntegratorState* w = &s->w;
   ul_integrator_init(w);
   w->rtol = p->rtol;
@@ -922,6 +925,8 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   for (int i = 0; i < nq; ++i) {
     const double pos = (i < 2) ? l : 1.0, vel = (i < 2) ? l * p->omega : p->omega;
     w->atol[i] = p->atol * pos;
+    w->scale[i] = (i < 2) ? -p->length : 1.0;
+    w->scale[nq + i] = ((i < 2) ? p->length : 1.0) * p->omega * fabs(p->amplitude);
     w->fd_scale[i] = pos;
     if (s->inertia) {
       w->atol[nq + i] = p->atol * vel;
