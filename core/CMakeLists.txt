@@ -6,6 +6,7 @@ add_library(ul_core STATIC
   integrate.c
   sim.c
   metrics.c
+  metric_table.c
   run.c
   trajectory.c)
 target_include_directories(ul_core PUBLIC include PRIVATE .)
