@@ -43,22 +43,28 @@ endif()
 
 find_package(PkgConfig REQUIRED)
 
-add_subdirectory(core)
-add_subdirectory(src/scene)
+# Libraries and modules. The light libraries (core, engine registry, scene, compare,
+# sweep) are linked into `undulab`; the heavy parts (the Bullet twin, the renderer, the
+# figures, MPI) are shared libraries with a SONAME, or command modules, in lib/ of the
+# build tree, opened with dlopen only by the commands that need them (README "Start-up
+# and modules"). Every object is position independent, so that the static libraries
+# can be linked into those shared objects (and kept private there).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
-# Optional engines and outputs: each folder decides whether its dependency is present.
-if(EXISTS ${CMAKE_SOURCE_DIR}/src/bullet/CMakeLists.txt)
-  add_subdirectory(src/bullet)
-endif()
-if(EXISTS ${CMAKE_SOURCE_DIR}/compare/CMakeLists.txt)
-  add_subdirectory(compare)
-endif()
-if(EXISTS ${CMAKE_SOURCE_DIR}/src/render/CMakeLists.txt)
-  add_subdirectory(src/render)
-endif()
-if(EXISTS ${CMAKE_SOURCE_DIR}/src/sweep/CMakeLists.txt)
-  add_subdirectory(src/sweep)
-endif()
+add_subdirectory(core)
+add_subdirectory(src/engine)
+
+# Engines: each folder adds its descriptor to ul_engine and builds its module (one line
+# per engine here, one row in src/engine/registry.c).
+add_subdirectory(src/bullet)
+
+add_subdirectory(src/scene)
+add_subdirectory(compare)
+add_subdirectory(src/sweep)
+# Outputs: each folder decides whether its dependency is present.
+add_subdirectory(src/render)
+add_subdirectory(src/figure)
 
 add_subdirectory(src/cli)
 

@@ -10,32 +10,66 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifndef UL_VERSION
-#define UL_VERSION "unknown"
-#endif
+#include "ul/metrics.h"
 
+/* ---- engines of the registry ------------------------------------------------------------------ */
 
-/* ---- the native engine -------------------------------------------------------------------- */
-
-static ulStatus native_run(const ulcEngine* e, const ulsScene* sc, ulTrajectory* traj,
-                           ulResult* out, ulcEngineInfo* info, char* err, size_t err_sz) {
-  (void)e;
-  const ulParams* p = &sc->params;
-  ulStatus st = ul_run(p, traj, NULL, NULL, out, err, err_sz);
+/* Runs the slot's engine on the scene through the one scene -> engine path
+ * (uls_scene_run); user NULL is the registry's reference engine. */
+static ulStatus registry_run(const ulcEngine* ce, const ulsScene* sc, ulTrajectory* traj,
+                             ulResult* out, ulcEngineInfo* info, char* err, size_t err_sz) {
+  const ulcEngineSlot* slot = (const ulcEngineSlot*)ce->user;
+  const uleEngine* e = slot ? slot->e : ule_engine_at(0);
+  ulParams p = sc->params;
+  const double scale = slot ? slot->test_scale_mu_n : 1.0;
+  if (scale != 1.0) p.mu_n *= scale;
+  uleInfo ui;
+  memset(&ui, 0, sizeof ui);
+  ulStatus st = uls_scene_run(sc, e, slot ? slot->variant : NULL, &p, traj, NULL, NULL, out, &ui,
+                              err, err_sz);
   memset(info, 0, sizeof *info);
-  snprintf(info->version, sizeof info->version, "undulab core %s", UL_VERSION);
-  snprintf(info->precision, sizeof info->precision, "double");
-  snprintf(info->settings, sizeof info->settings, "%s, rtol %g, atol %g",
-           ul_integrator_name(p->integrator), p->rtol, p->atol);
-  info->dt = 0.0;
-  info->tracking_error = 0.0;
-  if (st == UL_OK) info->steps = out->stats.steps;
+  snprintf(info->version, sizeof info->version, "%s", ui.version);
+  snprintf(info->precision, sizeof info->precision, "%s", ui.precision);
+  if (scale != 1.0) {
+    snprintf(info->settings, sizeof info->settings, "%.80s, TEST PERTURBATION mu_n x %g",
+             ui.settings, scale);
+  } else {
+    snprintf(info->settings, sizeof info->settings, "%s", ui.settings);
+  }
+  info->dt = ui.dt;
+  info->tracking_error = ui.tracking_error;
+  info->steps = ui.steps;
+  info->wall_time = ui.wall_time;
   return st;
 }
 
-static const ulcEngine kNative = {"native", native_run, NULL, 0};
+static const ulcEngine kNative = {ule_reference_name, registry_run, NULL, 0, NULL};
 
 const ulcEngine* ulc_engine_native(void) { return &kNative; }
+
+ulStatus ulc_engine_make(const char* spec, double test_scale_mu_n, ulcEngineSlot* slot, char* err,
+                         size_t err_sz) {
+  if (!slot) return ul_fail(UL_ERR_ARG, err, err_sz, "ulc_engine_make: slot is NULL");
+  memset(slot, 0, sizeof *slot);
+  const uleEngine* e = NULL;
+  ulStatus st = ule_spec_parse(spec, &e, slot->variant, sizeof slot->variant, err, err_sz);
+  if (st != UL_OK) return st;
+  if (strlen(spec) >= sizeof slot->name) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "engine '%s': name too long", spec);
+  }
+  snprintf(slot->name, sizeof slot->name, "%s", spec);
+  slot->e = e;
+  slot->test_scale_mu_n = ule_engine_index(e) == 0 ? 1.0 : test_scale_mu_n;
+  slot->engine.name = slot->name;
+  slot->engine.run = registry_run;
+  slot->engine.user = slot;
+  if (e->step_key) {
+    snprintf(slot->step_key, sizeof slot->step_key, "%s.%s", e->name, e->step_key);
+    slot->engine.fixed_step = 1;
+    slot->engine.step_key = slot->step_key;
+  }
+  return UL_OK;
+}
 
 /* ---- options ------------------------------------------------------------------------------- */
 
@@ -58,10 +92,10 @@ ulStatus ulc_tolerance_parse(const char* text, ulcTolerance* out, char* err, siz
   memcpy(out->metric, text, n);
   out->metric[n] = '\0';
   if (!uls_metric_known(out->metric, 1)) {
-    return ul_fail(UL_ERR_RANGE, err, err_sz,
-                "'%s': unknown metric '%s' (speed, distance, cot, power, energy_per_cycle, "
-                "efficiency, work, dissipated, head_rms, path_rms, amplitude, phase_lag, ...)",
-                text, out->metric);
+    char list[512];
+    ul_metric_list(1, list, sizeof list);
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "'%s': unknown metric '%s' (%s)", text, out->metric,
+                   list);
   }
   const char* v = eq + 1;
   char* end = NULL;
@@ -167,30 +201,17 @@ static double wrap_pi(double x) {
   return x;
 }
 
-/* ---- metric lookup ------------------------------------------------------------------------- */
+/* ---- metrics ---------------------------------------------------------------------------------- */
 
-typedef struct MetricDef {
-  const char* name;
-  const char* unit;
-} MetricDef;
+/* The value of a scalar row (a metric of the table) in a result. */
+static double metric_value(const ulParams* p, const ulResult* r, const char* name) {
+  const ulMetricDef* m = ul_metric_find(name);
+  return m ? ul_metric_real(m, p, r) : NAN;
+}
 
-static const MetricDef kScalar[] = {
-    {"speed", "m/s"},       {"distance", "m"},  {"cot", "J/(kg m)"},
-    {"power", "W"},         {"energy_per_cycle", "J"}, {"efficiency", "1"},
-    {"work", "J"},          {"dissipated", "J"},
-};
-#define N_SCALAR ((int)(sizeof kScalar / sizeof kScalar[0]))
-
-static double metric_value(const ulMetrics* m, const char* name) {
-  if (strcmp(name, "speed") == 0) return m->speed;
-  if (strcmp(name, "distance") == 0) return m->distance;
-  if (strcmp(name, "cot") == 0) return m->cot;
-  if (strcmp(name, "power") == 0) return m->power;
-  if (strcmp(name, "energy_per_cycle") == 0) return m->energy_per_cycle;
-  if (strcmp(name, "efficiency") == 0) return m->efficiency;
-  if (strcmp(name, "work") == 0) return m->work;
-  if (strcmp(name, "dissipated") == 0) return m->dissipated;
-  return NAN;
+static const char* metric_unit(const char* name) {
+  const ulMetricDef* m = ul_metric_find(name);
+  return m ? m->unit : "";
 }
 
 static double rel_of(double v, double ref) {
@@ -449,16 +470,17 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
 
   const int ref = o.reference;
   const int nj = p->nlink - 1;
-  /* scalar metrics */
-  for (int m = 0; m < N_SCALAR; ++m) {
+  /* scalar metrics: the comparison rows of the metrics table, in their order */
+  for (int k = 1; ul_metric_nth(UL_ORDER_COMPARE, k); ++k) {
+    const ulMetricDef* m = ul_metric_nth(UL_ORDER_COMPARE, k);
     ulcRow* row = &r->rows[r->n_rows++];
-    init_row(row, kScalar[m].name, kScalar[m].name, kScalar[m].unit, ULC_ROW_METRIC);
-    const ulsEntry* ex = uls_scene_expect(&r->scene, kScalar[m].name);
+    init_row(row, m->name, m->name, m->unit, ULC_ROW_METRIC);
+    const ulsEntry* ex = uls_scene_expect(&r->scene, m->name);
     if (ex) {
       row->has_expect = 1;
       row->expect = ex->value;
     }
-    for (int i = 0; i < n; ++i) row->value[i] = metric_value(&r->engine[i].result.metrics, row->name);
+    for (int i = 0; i < n; ++i) row->value[i] = ul_metric_real(m, p, &r->engine[i].result);
     for (int i = 0; i < n; ++i) {
       row->abs_diff[i] = row->value[i] - row->value[ref];
       row->rel_diff[i] = rel_of(row->value[i], row->value[ref]);
@@ -468,8 +490,8 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
   {
     ulcRow* head = &r->rows[r->n_rows++];
     ulcRow* com = &r->rows[r->n_rows++];
-    init_row(head, "head_rms", "head_rms", "1", ULC_ROW_PATH);
-    init_row(com, "path_rms", "path_rms", "1", ULC_ROW_PATH);
+    init_row(head, "head_rms", "head_rms", metric_unit("head_rms"), ULC_ROW_PATH);
+    init_row(com, "path_rms", "path_rms", metric_unit("path_rms"), ULC_ROW_PATH);
     for (int i = 0; i < n; ++i) {
       double h = 0.0, c = 0.0;
       if (i != ref) {
@@ -506,10 +528,10 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
     char name[ULS_NAME_MAX];
     ulcRow* ra = &r->rows[r->n_rows++];
     snprintf(name, sizeof name, "amplitude_%d", j + 1);
-    init_row(ra, name, "amplitude", "rad", ULC_ROW_AMPLITUDE);
+    init_row(ra, name, "amplitude", metric_unit("amplitude"), ULC_ROW_AMPLITUDE);
     ulcRow* rl = &r->rows[r->n_rows++];
     snprintf(name, sizeof name, "phase_lag_%d", j + 1);
-    init_row(rl, name, "phase_lag", "rad", ULC_ROW_PHASE);
+    init_row(rl, name, "phase_lag", metric_unit("phase_lag"), ULC_ROW_PHASE);
     for (int i = 0; i < n; ++i) {
       ra->value[i] = amp[i * UL_MAX_JOINTS + j];
       rl->value[i] = lag[i * UL_MAX_JOINTS + j];
@@ -563,8 +585,16 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
       d->dt[0] = dt0;
       d->steps[0] = r->engine[i].info.steps;
       for (int lv = 1; lv < d->levels; ++lv) {
+        /* the engine's step key set to dt / 2^lv (%.17g reads back to the same double) */
         ulsScene s2 = r->scene;
-        s2.bullet_dt = dt0 / (double)(1 << lv);
+        char assign[160], why[512] = "";
+        snprintf(assign, sizeof assign, "%s=%.17g", engines[i]->step_key ? engines[i]->step_key : "",
+                 dt0 / (double)(1 << lv));
+        st = uls_scene_override(&s2, assign, why, sizeof why);
+        if (st != UL_OK) {
+          ul_fail(st, err, err_sz, "%s: dt study: %s", engines[i]->name, why);
+          goto done;
+        }
         ulTrajectory t2;
         ulResult res2;
         ulcEngineInfo info2;
@@ -585,7 +615,7 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
           if (sscanf(dr->name, "amplitude_%d", &jn) == 1 && jn >= 1 && jn <= nj) {
             dr->value[lv] = a2[jn - 1];
           } else {
-            dr->value[lv] = metric_value(&res2.metrics, dr->name);
+            dr->value[lv] = metric_value(&s2.params, &res2, dr->name);
           }
         }
       }

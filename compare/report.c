@@ -3,6 +3,7 @@
  * so the same runs give the same bytes. JSON numbers use %.17g (non-finite: null).
  */
 #include "ul/compare.h"
+#include "ul/metrics.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -354,25 +355,22 @@ static void write_csv(FILE* f, const ulcReport* r) {
 
 /* ---- json ------------------------------------------------------------------------------------ */
 
-static void json_metrics(FILE* f, const ulMetrics* m) {
-  const struct {
-    const char* k;
-    double v;
-  } kv[] = {{"t_start", m->t0},          {"t_end", m->t1},
-            {"duration", m->duration},   {"cycles", m->cycles},
-            {"distance", m->distance},   {"lateral", m->lateral},
-            {"speed", m->speed},         {"work", m->work},
-            {"dissipated", m->dissipated}, {"diss_friction", m->diss_friction},
-            {"diss_damping", m->diss_damping}, {"delta_u", m->delta_u},
-            {"residual", m->residual},   {"cot", m->cot},
-            {"cot_min", m->cot_min},     {"efficiency", m->efficiency},
-            {"power", m->power},         {"energy_per_cycle", m->energy_per_cycle}};
+/* The "metrics" object: every field of ulMetrics, in the order of the metrics table. */
+static void json_metrics(FILE* f, const ulParams* p, const ulResult* res) {
+  int first = 1;
   fputc('{', f);
-  for (size_t i = 0; i < sizeof kv / sizeof kv[0]; ++i) {
-    fprintf(f, "%s\"%s\": ", i ? ", " : "", kv[i].k);
-    json_num(f, kv[i].v);
+  for (int i = 0; i < ul_metric_count(); ++i) {
+    const ulMetricDef* m = ul_metric_at(i);
+    if (!(m->flags & UL_METRIC_MEASURED)) continue;
+    fprintf(f, "%s\"%s\": ", first ? "" : ", ", m->name);
+    first = 0;
+    if (m->type == UL_METRIC_NAME) {
+      fprintf(f, "\"%s\"", ul_metric_text(m, p, res));
+    } else {
+      json_num(f, ul_metric_real(m, p, res));
+    }
   }
-  fprintf(f, ", \"mode\": \"%s\"}", ul_mode_name(m->mode));
+  fputc('}', f);
 }
 
 static void json_engine_map(FILE* f, const ulcReport* r, const double* v, int skip_ref) {
@@ -425,7 +423,7 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
     fputs(", \"tracking_error\": ", f);
     json_num(f, e->info.tracking_error);
     fprintf(f, ", \"steps\": %ld, \"rejected\": %ld,\n        \"metrics\": ", e->info.steps, e->result.stats.rejected);
-    json_metrics(f, &e->result.metrics);
+    json_metrics(f, &r->scene.params, &e->result);
     fputc('}', f);
   }
   fputs("],\n     \"rows\": [", f);

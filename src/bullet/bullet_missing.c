@@ -21,27 +21,9 @@ static ulStatus missing(char* err, size_t err_sz) {
   return UL_ERR_BACKEND;
 }
 
-ulbOptions ulb_options_default(void) {
-  ulbOptions o;
-  memset(&o, 0, sizeof o);
-  o.dt = 0.0;
-  o.friction = ULB_FRICTION_APPLIED;
-  o.solver_iterations = 100;
-  o.test_scale_mu_n = 1.0;
-  return o;
-}
-
 double ulb_dt_default(const ulParams* p) {
   (void)p;
   return ULB_DT_DEFAULT;
-}
-
-const char* ulb_friction_name(ulbFriction f) {
-  switch (f) {
-    case ULB_FRICTION_APPLIED: return "applied";
-    case ULB_FRICTION_CONTACT: return "contact";
-    default: return "?";
-  }
 }
 
 int ulb_available(char* why, size_t why_sz) {

@@ -3,7 +3,8 @@
  * This file builds the btMultiBody (carriers, chain, drive motor, colliders and
  * per-link Coulomb rows in contact mode), steps it with the paper's environment
  * forces, keeps the energy ledger from Bullet's own impulses and velocities, and
- * runs the same protocols as core's ul_run. See ul/bullet.h for the model; the
+ * runs its protocols through core's ul_run_stepper (the twin is a ulStepper, so it
+ * measures exactly like the native model). See ul/bullet.h for the model; the
  * traps of Debian's Bullet 3.24 it avoids are listed in dependency-notes.md
  * (float64 build, forces piling up across substeps, link damping 0.04, Bullet's
  * own anisotropic friction on multibody links, one link carrying all the weight),
@@ -78,6 +79,10 @@ ulStatus backend_error(char* err, size_t err_sz) {
 constexpr double kHuge = 1e30;           /* "unbounded" impulse / velocity limits */
 constexpr double kSphereFraction = 0.1;  /* contact sphere radius / link length */
 constexpr int kGroupGround = 1, kGroupLinks = 2;
+/* Energy-balance gap (relative, ul_sample_check) beyond which a run is lost: the twin's
+ * ledger is first order in dt (residual ~3e-6 at the default step), so a gap of 5% of
+ * the energy scale only comes from an unstable step. */
+constexpr double kBalanceTol = 0.05;
 
 /* ---- per-link anisotropic Coulomb rows (contact mode) ---------------------------- */
 
@@ -265,16 +270,6 @@ struct ulbWorld {
 };
 
 namespace {
-
-/* Characteristic energy of one cycle (the same scale core uses for its checks), J. */
-double energy_scale(const ulParams& p, int n) {
-  const double v = p.length * p.omega * p.amplitude;
-  double f_scale = 0.0, k_max = 0.0;
-  if (p.env != UL_ENV_VISCOUS) f_scale += p.mu_n * p.mass * p.gravity;
-  if (p.env != UL_ENV_DRY) f_scale += p.c_n * p.length * std::fabs(v);
-  for (int j = 0; j < n - 1; ++j) k_max = std::fmax(k_max, std::fmax(p.stiffness[j], p.damping[j] * p.omega));
-  return f_scale * p.length * std::fabs(p.amplitude) + k_max * p.amplitude * p.amplitude + p.mass * v * v;
-}
 
 /* Absolute angles from Bullet's joint positions (native order), rad. */
 void angles(const ulbWorld* w, double* th) {
@@ -566,7 +561,7 @@ ulbWorld* make_world(const ulParams& p, const ulbOptions& o, const Spec& s, bool
   build(w.get());
   if (contact) settle(w.get());
   w->u0 = energy(w.get());
-  w->e_scale = energy_scale(p, s.n);
+  w->e_scale = ul_energy_scale(&p);
   return w.release();
 }
 
@@ -606,6 +601,8 @@ ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, ulb
   *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT);
   return UL_OK;
 }
+
+void sample(const ulbWorld* w, ulSample* out);
 
 /* One step of h seconds. Forces are computed in SI and handed to Bullet in body
  * units; the ledger adds every impulse times the midpoint generalised velocity. */
@@ -734,7 +731,10 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
   w->h_min = (w->steps == 1) ? h_si : std::fmin(w->h_min, h_si);
   w->h_max = std::fmax(w->h_max, h_si);
 
-  /* Blow-up detection. */
+  /* Blow-up detection, every step: non-finite Bullet state (which dof), then the shared
+     checks of every engine (ul_sample_check: finite ledger, runaway energy, energy
+     balance) at the runner's threshold, so that a diverging step is caught at once and
+     the message can name bullet.dt. */
   for (size_t i = 0; i < nd; ++i) {
     if (!std::isfinite(v[i])) {
       return ul_fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin: non-finite velocity (dof %zu) at t = %.9g s",
@@ -747,26 +747,16 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
                   "bullet twin: non-finite joint position (link %d) at t = %.9g s", L, w->t);
     }
   }
-  const double u = energy(w);
-  const double ed = w->diss_f + w->diss_d;
-  if (!std::isfinite(u) || !std::isfinite(w->work) || !std::isfinite(ed)) {
-    return ul_fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin: non-finite energy ledger at t = %.9g s", w->t);
+  ulSample smp;
+  sample(w, &smp);
+  smp.work += w->push_work; /* a probe's push does work too */
+  const ulStatus st = ul_sample_check(&w->p, &smp, w->u0, w->e_scale, kBalanceTol, "bullet twin", err,
+                                      err_sz);
+  if (st != UL_OK && err && err_sz > 0) {
+    const size_t len = std::strlen(err);
+    std::snprintf(err + len, err_sz - len, "; bullet.dt = %g s is probably too large for this body", h_si);
   }
-  if (u > 1e6 * (w->e_scale + std::fabs(w->work))) {
-    return ul_fail(UL_ERR_NUMERIC, err, err_sz,
-                "bullet twin: runaway energy at t = %.9g s: U = %.3g J (scale %.3g J); bullet.dt = %g s "
-                "is probably too large for this body",
-                w->t, u, w->e_scale, h_si);
-  }
-  const double gap = std::fabs(w->work + w->push_work - ed - (u - w->u0));
-  const double scale = std::fabs(w->work) + std::fabs(ed) + std::fabs(u) + std::fabs(w->u0) + w->e_scale;
-  if (gap > 0.05 * scale) {
-    return ul_fail(UL_ERR_NUMERIC, err, err_sz,
-                "bullet twin: energy balance lost at t = %.9g s: W - Ed - dU = %.3g J against a scale "
-                "of %.3g J (unstable step; bullet.dt = %g s)",
-                w->t, w->work + w->push_work - ed - (u - w->u0), scale, h_si);
-  }
-  return UL_OK;
+  return st;
 }
 
 }  // namespace
@@ -834,57 +824,25 @@ void info_of(const ulbWorld* w, ulbInfo* out) {
   out->steps = w->steps;
 }
 
-/* The protocol loop of core's ul_run, with the twin in place of the native sim. */
-struct Runner {
-  const ulParams* p = nullptr;
-  ulbWorld* w = nullptr;
-  ulTrajectory* traj = nullptr;
-  double sample_dt = 0;
-  long next_k = 0;
-  ulProgressFn progress = nullptr;
-  void* user = nullptr;
-  double t_final = 0, last_report = 0;
-};
-
-ulStatus push_sample(Runner& r) {
-  if (!r.traj) return UL_OK;
-  ulSample smp;
-  sample(r.w, &smp);
-  return ul_trajectory_push(r.traj, &smp);
+/* The twin as a ulStepper: core's protocol runner (ul_run_stepper) drives it exactly as
+ * it drives the native model. */
+ulStatus stepper_advance(void* self, double t_target, char* err, size_t err_sz) {
+  try {
+    return advance_to(static_cast<ulbWorld*>(self), t_target, err, err_sz);
+  } catch (...) {
+    return backend_error(err, err_sz);
+  }
 }
 
-ulStatus advance(Runner& r, double t_target, char* err, size_t err_sz) {
-  ulStatus st;
-  const double snap = 1e-9 * r.sample_dt;
-  if (r.traj) {
-    for (;;) {
-      const double ts = static_cast<double>(r.next_k) * r.sample_dt;
-      if (ts > t_target + snap) break;
-      const double to = (std::fabs(ts - t_target) <= snap) ? t_target : ts;
-      if ((st = advance_to(r.w, to, err, err_sz)) != UL_OK) return st;
-      if ((st = push_sample(r)) != UL_OK) return ul_fail(st, err, err_sz, "out of memory storing the trajectory");
-      r.next_k++;
-    }
-  }
-  if ((st = advance_to(r.w, t_target, err, err_sz)) != UL_OK) return st;
-  if (r.progress && t_target - r.last_report >= 2.0 * UL_PI / r.p->omega) {
-    r.progress(t_target, r.t_final, r.user);
-    r.last_report = t_target;
-  }
-  return UL_OK;
-}
+void stepper_sample(const void* self, ulSample* out) { sample(static_cast<const ulbWorld*>(self), out); }
 
-ulStatus advance_chunked(Runner& r, double t_target, char* err, size_t err_sz) {
-  const double period = 2.0 * UL_PI / r.p->omega;
-  ulStatus st;
-  while (r.w->t + period < t_target) {
-    if ((st = advance(r, r.w->t + period, err, err_sz)) != UL_OK) return st;
-  }
-  return advance(r, t_target, err, err_sz);
-}
-
-bool settled(double prev, double cur, double tol, double floor) {
-  return std::fabs(cur - prev) <= tol * std::fmax(std::fabs(cur), floor);
+void stepper_stats(const void* self, ulRunStats* out) {
+  const ulbWorld* w = static_cast<const ulbWorld*>(self);
+  std::memset(out, 0, sizeof *out);
+  out->steps = w->steps;
+  out->fevals = w->steps;
+  out->h_min = w->h_min;
+  out->h_max = w->h_max;
 }
 
 ulStatus run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgressFn progress, void* user,
@@ -896,71 +854,9 @@ ulStatus run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgr
   ulStatus st = world_make(p, o, 1, &made, err, err_sz);
   std::unique_ptr<ulbWorld> w(made);
   if (st != UL_OK) return st;
-  Runner r;
-  r.p = p;
-  r.w = w.get();
-  r.traj = traj;
-  r.progress = progress;
-  r.user = user;
-  const double period = 2.0 * UL_PI / p->omega;
-  r.sample_dt = (p->sample_dt > 0.0) ? p->sample_dt : period / 64.0;
-  if (traj) {
-    ul_trajectory_init(traj, p->nlink);
-    if ((st = push_sample(r)) != UL_OK) return ul_fail(st, err, err_sz, "out of memory storing the trajectory");
-    r.next_k = 1;
-  }
-  if (p->protocol == UL_PROTOCOL_WINDOW) {
-    r.t_final = p->t_end;
-    if ((st = advance_chunked(r, p->t_start, err, err_sz)) != UL_OK) return st;
-    sample(w.get(), &out->start);
-    if ((st = advance_chunked(r, p->t_end, err, err_sz)) != UL_OK) return st;
-    sample(w.get(), &out->end);
-  } else {
-    const double hx = std::cos(p->phase), hy = std::sin(p->phase);
-    const double v_floor = 1e-6 * p->length / period;
-    ulSample prev, cur;
-    sample(w.get(), &prev);
-    cur = prev;
-    double v_prev = 0.0, p_prev = 0.0;
-    int calm = 0, k = 0;
-    r.t_final = 20.0 * period;
-    for (k = 1; k <= p->max_cycles - p->periodic_cycles; ++k) {
-      if ((st = advance(r, k * period, err, err_sz)) != UL_OK) return st;
-      sample(w.get(), &cur);
-      const double v = ((cur.com[0] - prev.com[0]) * hx + (cur.com[1] - prev.com[1]) * hy) / period;
-      const double pw =
-          (cur.diss_friction + cur.diss_damping - prev.diss_friction - prev.diss_damping) / period;
-      if (k > 1 && settled(v_prev, v, p->periodic_tol, v_floor) && settled(p_prev, pw, p->periodic_tol, 0.0)) {
-        calm++;
-      } else {
-        calm = 0;
-      }
-      v_prev = v;
-      p_prev = pw;
-      prev = cur;
-      if (calm >= 2) break;
-      if (r.t_final < (k + p->periodic_cycles + 2) * period) r.t_final = 2.0 * r.t_final;
-    }
-    if (calm < 2) {
-      return ul_fail(UL_ERR_NUMERIC, err, err_sz,
-                  "bullet twin, periodic protocol: per-cycle speed and power did not settle to "
-                  "run.periodic_tol = %g within run.max_cycles = %d cycles (last speed %.6g m/s, power "
-                  "%.6g W)",
-                  p->periodic_tol, p->max_cycles, v_prev, p_prev);
-    }
-    out->settled = 1;
-    out->start = cur;
-    r.t_final = (k + p->periodic_cycles) * period;
-    if ((st = advance(r, (k + p->periodic_cycles) * period, err, err_sz)) != UL_OK) return st;
-    sample(w.get(), &out->end);
-    out->cycles_run = k + p->periodic_cycles;
-  }
-  st = ul_metrics_compute(p, &out->start, &out->end, &out->metrics, err, err_sz);
-  out->stats.steps = w->steps;
-  out->stats.fevals = w->steps;
-  out->stats.h_min = w->h_min;
-  out->stats.h_max = w->h_max;
-  if (progress) progress(r.t_final, r.t_final, user);
+  const ulStepper stepper = {w.get(), "bullet twin", kBalanceTol, stepper_advance, stepper_sample,
+                             stepper_stats};
+  st = ul_run_stepper(p, &stepper, traj, progress, user, out, err, err_sz);
   if (info) {
     info_of(w.get(), info);
     info->wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -1023,29 +919,11 @@ void state_of(const ulbWorld* w, double* q, double* qd) {
 
 extern "C" {
 
-ulbOptions ulb_options_default(void) {
-  ulbOptions o;
-  std::memset(&o, 0, sizeof o);
-  o.dt = 0.0;
-  o.friction = ULB_FRICTION_APPLIED;
-  o.solver_iterations = 100;
-  o.test_scale_mu_n = 1.0;
-  return o;
-}
-
 double ulb_dt_default(const ulParams* p) {
   try {
     return p ? default_dt(*p) : ULB_DT_DEFAULT;
   } catch (...) {
     return ULB_DT_DEFAULT;
-  }
-}
-
-const char* ulb_friction_name(ulbFriction f) {
-  switch (f) {
-    case ULB_FRICTION_APPLIED: return "applied";
-    case ULB_FRICTION_CONTACT: return "contact";
-    default: return "?";
   }
 }
 

@@ -1,31 +1,49 @@
-# undulab: the command-line program. One source file per subcommand; add new ones
-# to UL_CLI_SOURCES (and one line to kCommands in main.c), and the libraries they
-# need to target_link_libraries below.
-set(UL_CLI_SOURCES
-  main.c
-  cli_util.c
-  cmd_run.c
-  cmd_bench.c
-  cmd_render.c
-  cmd_compare.c
-  compare_engines.c)
-
-add_executable(undulab ${UL_CLI_SOURCES})
-target_include_directories(undulab PRIVATE .)
-# clock_gettime, isatty, fileno (progress line on stderr)
-target_compile_definitions(undulab PRIVATE _POSIX_C_SOURCE=200809L
-  UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
-target_link_libraries(undulab PRIVATE ul_scene ul_core)
-# undulab render: the renderer, the Bullet twin (--engine bullet|both run on a thread)
+# undulab: the command-line program. One source file per subcommand: parse (one
+# table-driven parser, cli_util.c), call a library, print. The commands that run the
+# native engine (run, bench, compare, sweep) are linked into `undulab` and load no heavy
+# library; render and figure are command modules (undulab-render.so, undulab-figure.so
+# in lib/) that main.c opens on demand, as the engine registry opens engine modules and
+# the sweep command the MPI module (README "Start-up and modules"). A new subcommand:
+# a cmd_NAME.c, one line in kCommands (main.c), one line below.
 find_package(Threads REQUIRED)
-target_link_libraries(undulab PRIVATE ul_render ul_bullet Threads::Threads)
-# undulab sweep / figure: parameter grids (threads; MPI and PLplot when found)
-target_sources(undulab PRIVATE cmd_sweep.c cmd_figure.c)
-target_link_libraries(undulab PRIVATE ul_sweep)
-foreach(_opt ul_mpi ul_plplot)
-  if(TARGET ${_opt})
-    target_link_libraries(undulab PRIVATE ${_opt})
+
+# helpers shared by the program and its command modules
+add_library(ul_cli_util STATIC cli_util.c sweep_file.c)
+target_include_directories(ul_cli_util PUBLIC .)
+# clock_gettime, isatty, fileno (progress line on stderr)
+target_compile_definitions(ul_cli_util PUBLIC _POSIX_C_SOURCE=200809L
+  UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
+target_link_libraries(ul_cli_util PUBLIC ul_sweep ul_compare ul_scene ul_engine ul_core)
+target_include_directories(ul_cli_util PRIVATE ${CMAKE_SOURCE_DIR}/src/sweep/include)
+if(TARGET ul_mpi)
+  target_compile_definitions(ul_cli_util PRIVATE "UL_MODULE_MPI=\"$<TARGET_FILE_NAME:ul_mpi>\"")
+endif()
+
+# the command modules
+add_library(undulab_render MODULE cmd_render.c)
+target_link_libraries(undulab_render PRIVATE ul_cli_util ul_render Threads::Threads m)
+add_library(undulab_figure MODULE cmd_figure.c)
+target_link_libraries(undulab_figure PRIVATE ul_cli_util ul_figure)
+foreach(_m undulab_render undulab_figure)
+  string(REPLACE "_" "-" _file ${_m})
+  set_target_properties(${_m} PROPERTIES PREFIX "" OUTPUT_NAME ${_file})
+  # the static libraries linked in stay private to the module
+  target_link_options(${_m} PRIVATE "LINKER:--exclude-libs,ALL")
+endforeach()
+
+# the program
+add_executable(undulab main.c cmd_run.c cmd_bench.c cmd_compare.c cmd_sweep.c)
+target_link_libraries(undulab PRIVATE ul_cli_util)
+target_compile_definitions(undulab PRIVATE
+  "UL_MODULE_RENDER=\"$<TARGET_FILE_NAME:undulab_render>\""
+  "UL_MODULE_FIGURE=\"$<TARGET_FILE_NAME:undulab_figure>\"")
+# building the program builds what it opens
+add_dependencies(undulab undulab_render undulab_figure)
+foreach(_m ul_bullet ul_mpi)
+  if(TARGET ${_m})
+    get_target_property(_type ${_m} TYPE)
+    if(NOT _type STREQUAL "STATIC_LIBRARY")
+      add_dependencies(undulab ${_m})
+    endif()
   endif()
 endforeach()
-# undulab compare: the comparison module
-target_link_libraries(undulab PRIVATE ul_compare)

@@ -1,5 +1,9 @@
 /* undulab command-line program: shared declarations of the subcommands.
- * Only this folder decides exit codes (UL_EXIT_*); libraries return ulStatus. */
+ * Only this folder decides exit codes (UL_EXIT_*); libraries return ulStatus.
+ *
+ * Commands that run the native engine (run, bench, compare, sweep) are linked into
+ * `undulab`; the heavy ones (render, figure) are command modules, shared objects that
+ * main.c opens with dlopen when they are asked for (ul_cli_command). */
 #ifndef UL_CLI_H
 #define UL_CLI_H
 
@@ -15,12 +19,19 @@ enum {
 /* Maps a library status to the program's exit code. */
 int ul_cli_exit_code(ulStatus s);
 
-/* Subcommands: argv[0] is the subcommand name. Each prints its own --help. */
+/* Subcommands linked into undulab: argv[0] is the subcommand name. Each prints its own
+ * --help. */
 int ul_cmd_run(int argc, char** argv);
 int ul_cmd_bench(int argc, char** argv);
-int ul_cmd_render(int argc, char** argv);
 int ul_cmd_compare(int argc, char** argv);
 int ul_cmd_sweep(int argc, char** argv);
-int ul_cmd_figure(int argc, char** argv);
+
+/* Runs subcommand argv[0] by name, whether linked in or a command module (main.c).
+ * A command module that cannot be opened: message, UL_EXIT_NUMERIC. */
+int ul_cli_command(int argc, char** argv);
+
+/* The entry point every command module exports (UL_CLI_MODULE_SYMBOL). */
+typedef int (*ulCliCommandFn)(int argc, char** argv);
+#define UL_CLI_MODULE_SYMBOL "undulab_command"
 
 #endif

@@ -1,11 +1,14 @@
 /* undulab command-line program: helpers shared by the subcommands (see cli_util.h). */
 #include "cli_util.h"
 #include "ul/compare.h" /* ulc_json_string */
+#include "ul/metrics.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
@@ -21,9 +24,25 @@ void ul_cli_error(const char* cmd, const char* fmt, ...) {
   va_end(ap);
 }
 
-/* ---- arguments -------------------------------------------------------------------------- */
+int ul_cli_exit_code(ulStatus s) {
+  switch (s) {
+    case UL_OK: return UL_EXIT_OK;
+    case UL_ERR_ARG: case UL_ERR_IO: case UL_ERR_PARSE: case UL_ERR_RANGE: return UL_EXIT_USAGE;
+    default: return UL_EXIT_NUMERIC;
+  }
+}
 
-int ul_cli_option_value(const char* cmd, int argc, char** argv, int* i, const char* name,
+double ul_cli_wall(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- options -------------------------------------------------------------------------- */
+
+/* Matches option `name` at argv[*i], as "--name VALUE" or "--name=VALUE". 1 (value set,
+ * *i past it), 0 (another argument), -1 (no value; message printed). */
+static int option_value(const char* cmd, int argc, char** argv, int* i, const char* name,
                         const char** value) {
   const char* arg = argv[*i];
   size_t n = strlen(name);
@@ -46,19 +65,81 @@ int ul_cli_option_value(const char* cmd, int argc, char** argv, int* i, const ch
   return 1;
 }
 
-int ul_cli_scene_option(const char* cmd, ulCliSceneArgs* a, int argc, char** argv, int* i) {
-  const char* v = NULL;
-  int rc = ul_cli_option_value(cmd, argc, argv, i, "--set", &v);
-  if (rc <= 0) return rc;
-  if (a->nsets >= UL_CLI_MAX_SETS) {
-    ul_cli_error(cmd, "more than %d --set overrides", UL_CLI_MAX_SETS);
-    return -1;
+int ul_cli_parse(const char* cmd, int argc, char** argv, const ulCliOpt* opts, int nopts,
+                 ulCliPositionalFn positional, void* user) {
+  int options_done = 0;
+  for (int i = 1; i < argc; ++i) {
+    const char* arg = argv[i];
+    if (options_done || arg[0] != '-' || arg[1] == '\0') {
+      if (!positional) {
+        ul_cli_error(cmd, "unknown argument '%s' (try 'undulab %s --help')", arg, cmd);
+        return UL_EXIT_USAGE;
+      }
+      if (positional(cmd, arg, user) < 0) return UL_EXIT_USAGE;
+      continue;
+    }
+    if (strcmp(arg, "--") == 0) {
+      options_done = 1;
+      continue;
+    }
+    if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) return UL_CLI_HELP;
+    int matched = 0;
+    for (int k = 0; k < nopts && !matched; ++k) {
+      const ulCliOpt* o = &opts[k];
+      if (o->kind == UL_OPT_FLAG) {
+        if (strcmp(arg, o->name) == 0) {
+          *(int*)o->target = 1;
+          matched = 1;
+        }
+        continue;
+      }
+      const char* v = NULL;
+      int rc = option_value(cmd, argc, argv, &i, o->name, &v);
+      if (rc < 0) return UL_EXIT_USAGE;
+      if (rc == 0) continue;
+      matched = 1;
+      if (o->kind == UL_OPT_TEXT) {
+        *(const char**)o->target = v;
+      } else if (o->kind == UL_OPT_SET) {
+        ulCliSceneArgs* a = o->target;
+        if (a->nsets >= UL_CLI_MAX_SETS) {
+          ul_cli_error(cmd, "more than %d --set overrides", UL_CLI_MAX_SETS);
+          return UL_EXIT_USAGE;
+        }
+        a->sets[a->nsets++] = v;
+      } else if (o->fn(cmd, o->name, v, o->target) < 0) {
+        return UL_EXIT_USAGE;
+      }
+    }
+    if (!matched) {
+      ul_cli_error(cmd, "unknown option '%s' (try 'undulab %s --help')", arg, cmd);
+      return UL_EXIT_USAGE;
+    }
   }
-  a->sets[a->nsets++] = v;
-  return 1;
+  return UL_EXIT_OK;
 }
 
-int ul_cli_scene_path(const char* cmd, ulCliSceneArgs* a, const char* arg) {
+int ul_cli_parse_double(const char* s, double* out) {
+  char* end = NULL;
+  double v = strtod(s, &end);
+  if (end == s || *end != '\0' || !isfinite(v)) return -1;
+  *out = v;
+  return 0;
+}
+
+int ul_cli_parse_long(const char* s, long lo, long hi, long* out) {
+  char* end = NULL;
+  errno = 0;
+  long v = strtol(s, &end, 10);
+  if (end == s || *end != '\0' || errno != 0 || v < lo || v > hi) return -1;
+  *out = v;
+  return 0;
+}
+
+/* ---- scenes --------------------------------------------------------------------------------- */
+
+int ul_cli_scene_path(const char* cmd, const char* arg, void* user) {
+  ulCliSceneArgs* a = user;
   if (a->path) {
     ul_cli_error(cmd, "two scene files given ('%s' and '%s'); give one", a->path, arg);
     return -1;
@@ -67,17 +148,53 @@ int ul_cli_scene_path(const char* cmd, ulCliSceneArgs* a, const char* arg) {
   return 0;
 }
 
-int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out) {
+int ul_cli_scene_load(const char* cmd, const ulCliSceneArgs* a, ulsScene* out) {
   char err[1024];
   err[0] = '\0';
   ulStatus st = uls_scene_load(a->path, out, err, sizeof err);
   for (int i = 0; st == UL_OK && i < a->nsets; ++i) st = uls_scene_set(out, a->sets[i], err, sizeof err);
-  if (st == UL_OK) st = uls_scene_finish(out, err, sizeof err);
   if (st != UL_OK) {
     ul_cli_error(cmd, "%s", err[0] ? err : ul_status_str(st));
     return ul_cli_exit_code(st);
   }
   return UL_EXIT_OK;
+}
+
+int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out) {
+  int code = ul_cli_scene_load(cmd, a, out);
+  if (code != UL_EXIT_OK) return code;
+  char err[1024];
+  err[0] = '\0';
+  ulStatus st = uls_scene_finish(out, err, sizeof err);
+  if (st != UL_OK) {
+    ul_cli_error(cmd, "%s", err[0] ? err : ul_status_str(st));
+    return ul_cli_exit_code(st);
+  }
+  return UL_EXIT_OK;
+}
+
+/* ---- engines ----------------------------------------------------------------------------------- */
+
+const uleEngine* ul_cli_engine(const char* cmd, const char* spec, char* variant, size_t variant_sz,
+                               int* code) {
+  char err[1024] = "", buf[ULE_VALUE_MAX];
+  const uleEngine* e = NULL;
+  if (!variant) {
+    variant = buf;
+    variant_sz = sizeof buf;
+  }
+  if (ule_spec_parse(spec, &e, variant, variant_sz, err, sizeof err) != UL_OK) {
+    ul_cli_error(cmd, "%s", err);
+    *code = UL_EXIT_USAGE;
+    return NULL;
+  }
+  if (!ule_engine_available(e, err, sizeof err)) {
+    ul_cli_error(cmd, "engine '%s' is not available: %s", spec, err);
+    *code = UL_EXIT_NUMERIC;
+    return NULL;
+  }
+  *code = UL_EXIT_OK;
+  return e;
 }
 
 /* ---- JSON ---------------------------------------------------------------------------------- */
@@ -89,8 +206,7 @@ static void json_key(FILE* f, int* first, const char* key) {
   fputs(": ", f);
 }
 
-static void json_num(FILE* f, int* first, const char* key, double v) {
-  json_key(f, first, key);
+static void json_value(FILE* f, double v) {
   if (isfinite(v)) {
     fprintf(f, "%.17g", v);
   } else {
@@ -98,13 +214,7 @@ static void json_num(FILE* f, int* first, const char* key, double v) {
   }
 }
 
-static void json_long(FILE* f, int* first, const char* key, long v) {
-  json_key(f, first, key);
-  fprintf(f, "%ld", v);
-}
-
-static void json_str(FILE* f, int* first, const char* key, const char* v) {
-  json_key(f, first, key);
+static void json_text(FILE* f, const char* v) {
   if (v) {
     ulc_json_string(f, v);
   } else {
@@ -112,161 +222,140 @@ static void json_str(FILE* f, int* first, const char* key, const char* v) {
   }
 }
 
-/* One row per key: the --help text. Keep in the order ul_cli_result_json prints. */
-typedef struct JsonDoc {
-  const char* key;
-  const char* unit;
-  const char* what;
-} JsonDoc;
+/* A row of the metrics table is written for this run: the run JSON's keys, the
+ * stick/slip ones only for dry and hybrid runs of an engine that keeps that ledger. */
+static int written(const ulMetricDef* m, const uleEngine* e, const ulParams* p) {
+  if (!(m->flags & UL_METRIC_RUN)) return 0;
+  if (m->flags & UL_METRIC_STICK_SLIP) return e->stick_slip && p->env != UL_ENV_VISCOUS;
+  return 1;
+}
 
-static const JsonDoc kJsonDoc[] = {
-    {"engine", "", "engine that ran (--engine)"},
-    {"scene", "", "scene file, null for the built-in default"},
-    {"title", "", "[scene] title"},
-    {"env", "", "environment: dry, viscous or hybrid"},
-    {"links", "", "number of links N"},
-    {"protocol", "", "measuring protocol: window or periodic"},
-    {"integrator", "", "rodas4 or dopri5"},
-    {"rtol", "1", "relative tolerance of the integrator"},
-    {"atol", "1", "absolute tolerance (scaled units)"},
-    {"t_start", "s", "start of the measuring window"},
-    {"t_end", "s", "end of the measuring window"},
-    {"duration", "s", "t_end - t_start"},
-    {"cycles", "1", "gait cycles in the window"},
-    {"distance", "m", "centre-of-mass displacement D along the heading (signed)"},
-    {"lateral", "m", "centre-of-mass displacement across the heading"},
-    {"speed", "m/s", "D / duration (signed)"},
-    {"work", "J", "actuator work W over the window (eq 2.12)"},
-    {"dissipated", "J", "Ed = diss_friction + diss_damping (eq 2.11)"},
-    {"diss_friction", "J", "dissipated by the environment"},
-    {"diss_damping", "J", "dissipated by joint damping"},
-    {"delta_u", "J", "change of kinetic + elastic energy (eq 2.15)"},
-    {"residual", "1", "|W - Ed - delta_u| / |W| (eq 2.14)"},
-    {"cot", "J/(kg m)", "cost of transport Ed / (M D), signed like D"},
-    {"cot_min", "J/(kg m)", "COT of the straight body towed at the same speed (eqs 2.19-2.20)"},
-    {"efficiency", "1", "cot_min / cot (eq 2.16)"},
-    {"power", "W", "Ed / duration (mean dissipated power)"},
-    {"energy_per_cycle", "J", "Ed / cycles"},
-    {"mode", "", "undulation (D > 0) or reversed (D < 0, polychaete-like)"},
-    {"steps", "", "accepted integrator steps"},
-    {"rejected", "", "rejected integrator steps"},
-    {"fevals", "", "right-hand-side evaluations"},
-    {"jacobians", "", "Jacobian evaluations (rodas4)"},
-    {"h_min", "s", "smallest accepted step"},
-    {"h_max", "s", "largest accepted step"},
-    {"cycles_run", "", "periodic protocol: cycles integrated (window: 0)"},
-    {"settled", "", "periodic protocol: true if the criterion was met (window: null)"},
-    {"expect", "SI", "object: the scene's [expect] values, metric -> value"},
-};
+static void help_row(FILE* f, const char* key, const char* unit, const char* doc) {
+  char u[24] = "";
+  if (unit && unit[0]) snprintf(u, sizeof u, "[%s]", unit);
+  fprintf(f, "  %-17s %-10s %s\n", key, u, doc);
+}
 
 void ul_cli_result_json_help(FILE* f) {
-  for (size_t i = 0; i < sizeof kJsonDoc / sizeof kJsonDoc[0]; ++i) {
-    char unit[24] = "";
-    if (kJsonDoc[i].unit[0]) snprintf(unit, sizeof unit, "[%s]", kJsonDoc[i].unit);
-    fprintf(f, "  %-17s %-10s %s\n", kJsonDoc[i].key, unit, kJsonDoc[i].what);
+  int stick_header = 0;
+  for (int i = 0; i < ul_metric_count(); ++i) {
+    const ulMetricDef* m = ul_metric_at(i);
+    if (!(m->flags & UL_METRIC_RUN)) continue;
+    if ((m->flags & UL_METRIC_STICK_SLIP) && !stick_header) {
+      char names[256] = "";
+      size_t n = 0;
+      for (int k = 0; k < ule_engine_count(); ++k) {
+        if (!ule_engine_at(k)->stick_slip || n >= sizeof names) continue;
+        int w = snprintf(names + n, sizeof names - n, "%s%s", n ? ", " : "", ule_engine_at(k)->name);
+        if (w > 0) n += (size_t)w;
+      }
+      fprintf(f, "  with a dry or hybrid environment and an engine with a stick/slip ledger\n"
+                 "  (%s), also:\n", names);
+      stick_header = 1;
+    }
+    help_row(f, m->name, m->unit, m->doc);
+  }
+  for (int k = 0; k < ule_engine_count(); ++k) {
+    const uleEngine* e = ule_engine_at(k);
+    if (e->n_extras == 0) continue;
+    if (e->extras_note && e->extras_note[0]) {
+      fprintf(f, "  with --engine %s, also (%s):\n", e->name, e->extras_note);
+    } else {
+      fprintf(f, "  with --engine %s, also:\n", e->name);
+    }
+    for (int x = 0; x < e->n_extras; ++x) help_row(f, e->extras[x].name, e->extras[x].unit, e->extras[x].doc);
   }
 }
 
-void ul_cli_result_json(FILE* f, const char* engine, const ulsScene* sc, const ulResult* r) {
+void ul_cli_result_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
+                        const uleInfo* info) {
   const ulParams* p = &sc->params;
-  const ulMetrics* m = &r->metrics;
   int first = 1;
-  json_str(f, &first, "engine", engine);
-  json_str(f, &first, "scene", sc->path[0] ? sc->path : NULL);
-  json_str(f, &first, "title", sc->title);
-  json_str(f, &first, "env", ul_env_name(p->env));
-  json_long(f, &first, "links", p->nlink);
-  json_str(f, &first, "protocol", ul_protocol_name(p->protocol));
-  json_str(f, &first, "integrator", ul_integrator_name(p->integrator));
-  json_num(f, &first, "rtol", p->rtol);
-  json_num(f, &first, "atol", p->atol);
-  json_num(f, &first, "t_start", m->t0);
-  json_num(f, &first, "t_end", m->t1);
-  json_num(f, &first, "duration", m->duration);
-  json_num(f, &first, "cycles", m->cycles);
-  json_num(f, &first, "distance", m->distance);
-  json_num(f, &first, "lateral", m->lateral);
-  json_num(f, &first, "speed", m->speed);
-  json_num(f, &first, "work", m->work);
-  json_num(f, &first, "dissipated", m->dissipated);
-  json_num(f, &first, "diss_friction", m->diss_friction);
-  json_num(f, &first, "diss_damping", m->diss_damping);
-  json_num(f, &first, "delta_u", m->delta_u);
-  json_num(f, &first, "residual", m->residual);
-  json_num(f, &first, "cot", m->cot);
-  json_num(f, &first, "cot_min", m->cot_min);
-  json_num(f, &first, "efficiency", m->efficiency);
-  json_num(f, &first, "power", m->power);
-  json_num(f, &first, "energy_per_cycle", m->energy_per_cycle);
-  json_str(f, &first, "mode", ul_mode_name(m->mode));
-  json_long(f, &first, "steps", r->stats.steps);
-  json_long(f, &first, "rejected", r->stats.rejected);
-  json_long(f, &first, "fevals", r->stats.fevals);
-  json_long(f, &first, "jacobians", r->stats.jacobians);
-  json_num(f, &first, "h_min", r->stats.h_min);
-  json_num(f, &first, "h_max", r->stats.h_max);
-  json_long(f, &first, "cycles_run", r->cycles_run);
-  json_key(f, &first, "settled");
-  if (p->protocol == UL_PROTOCOL_PERIODIC) {
-    fputs(r->settled ? "true" : "false", f);
-  } else {
-    fputs("null", f);
-  }
-  json_key(f, &first, "expect");
-  if (sc->n_expect == 0) {
-    fputs("{}", f);
-  } else {
-    int efirst = 1;
-    for (int i = 0; i < sc->n_expect; ++i) {
-      fputs(efirst ? "{" : ", ", f);
-      efirst = 0;
-      ulc_json_string(f, sc->expect[i].name);
-      fprintf(f, ": %.17g", sc->expect[i].value);
+  for (int i = 0; i < ul_metric_count(); ++i) {
+    const ulMetricDef* m = ul_metric_at(i);
+    if (!written(m, e, p)) continue;
+    json_key(f, &first, m->name);
+    switch (m->type) {
+      case UL_METRIC_REAL: json_value(f, ul_metric_real(m, p, r)); break;
+      case UL_METRIC_INT:
+      case UL_METRIC_LONG: fprintf(f, "%ld", ul_metric_long(m, p, r)); break;
+      case UL_METRIC_NAME: json_text(f, ul_metric_text(m, p, r)); break;
+      case UL_METRIC_FLAG: {
+        const int v = ul_metric_flag(m, p, r);
+        fputs(v < 0 ? "null" : (v ? "true" : "false"), f);
+        break;
+      }
+      case UL_METRIC_PAIRS:
+        fputc('[', f);
+        for (int k = 0; k < p->nlink; ++k) {
+          fputs(k ? ", [" : "[", f);
+          json_value(f, ul_metric_pair(m, r, k, 0));
+          fputs(", ", f);
+          json_value(f, ul_metric_pair(m, r, k, 1));
+          fputc(']', f);
+        }
+        fputc(']', f);
+        break;
+      default: /* the writer's context */
+        if (strcmp(m->name, "engine") == 0) {
+          json_text(f, e->name);
+        } else if (strcmp(m->name, "scene") == 0) {
+          json_text(f, sc->path[0] ? sc->path : NULL);
+        } else if (strcmp(m->name, "title") == 0) {
+          json_text(f, sc->title);
+        } else if (strcmp(m->name, "expect") == 0) {
+          fputc('{', f);
+          for (int k = 0; k < sc->n_expect; ++k) {
+            if (k) fputs(", ", f);
+            ulc_json_string(f, sc->expect[k].name);
+            fprintf(f, ": %.17g", sc->expect[k].value);
+          }
+          fputc('}', f);
+        } else {
+          fputs("null", f);
+        }
+        break;
     }
-    fputs("}", f);
+  }
+  for (int x = 0; info && x < e->n_extras && x < ULE_MAX_EXTRAS; ++x) {
+    json_key(f, &first, e->extras[x].name);
+    if (e->extras[x].type == ULE_KEY_NUMBER) {
+      json_value(f, info->number[x]);
+    } else {
+      json_text(f, info->text[x]);
+    }
   }
   fputs("\n}\n", f);
 }
 
 /* ---- table -------------------------------------------------------------------------------- */
 
-/* Value of an [expect] metric in a result; 0 if the name is not one. */
-static int metric_value(const ulMetrics* m, const char* name, double* out) {
-  static const struct {
-    const char* name;
-    size_t off;
-  } kMap[] = {
-      {"speed", offsetof(ulMetrics, speed)},       {"distance", offsetof(ulMetrics, distance)},
-      {"duration", offsetof(ulMetrics, duration)}, {"cot", offsetof(ulMetrics, cot)},
-      {"cot_min", offsetof(ulMetrics, cot_min)},   {"power", offsetof(ulMetrics, power)},
-      {"energy_per_cycle", offsetof(ulMetrics, energy_per_cycle)},
-      {"efficiency", offsetof(ulMetrics, efficiency)},
-      {"dissipated", offsetof(ulMetrics, dissipated)},
-      {"work", offsetof(ulMetrics, work)},         {"delta_u", offsetof(ulMetrics, delta_u)},
-      {"residual", offsetof(ulMetrics, residual)},
-  };
-  for (size_t i = 0; i < sizeof kMap / sizeof kMap[0]; ++i) {
-    if (strcmp(kMap[i].name, name) == 0) {
-      memcpy(out, (const char*)m + kMap[i].off, sizeof *out);
-      return 1;
-    }
+static const char* shown_unit(const ulMetricDef* m) { return strcmp(m->unit, "1") ? m->unit : ""; }
+
+/* What follows a table line's value: notes for a few rows, the precision of the value. */
+static int table_note(const ulMetricDef* m, const ulResult* r, char* note, size_t sz) {
+  const ulMetrics* mt = &r->metrics;
+  note[0] = '\0';
+  if (strcmp(m->name, "distance") == 0) {
+    snprintf(note, sz, "(%s)", ul_mode_name(mt->mode));
+  } else if (strcmp(m->name, "dissipated") == 0) {
+    snprintf(note, sz, "(friction %.6g J, damping %.6g J)", mt->diss_friction, mt->diss_damping);
+  } else if (strcmp(m->name, "residual") == 0) {
+    snprintf(note, sz, "|W - Ed - dU| / |W|");
+    return 3;
+  } else if (strcmp(m->name, "steps") == 0) {
+    snprintf(note, sz, "(%ld rejected, %ld f-evals)", r->stats.rejected, r->stats.fevals);
   }
-  return 0;
+  return 6;
 }
 
-static const char* metric_unit(const char* name) {
-  for (size_t i = 0; i < sizeof kJsonDoc / sizeof kJsonDoc[0]; ++i) {
-    if (strcmp(kJsonDoc[i].key, name) == 0) return strcmp(kJsonDoc[i].unit, "1") ? kJsonDoc[i].unit : "";
-  }
-  return "";
-}
-
-void ul_cli_result_table(FILE* f, const char* engine, const ulsScene* sc, const ulResult* r) {
+void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
+                         const uleInfo* info) {
   const ulParams* p = &sc->params;
   const ulMetrics* m = &r->metrics;
   fprintf(f, "scene        %s%s%s%s\n", sc->path[0] ? sc->path : "(built-in default)",
           sc->title[0] ? "  \"" : "", sc->title, sc->title[0] ? "\"" : "");
-  fprintf(f, "engine       %s (%s, rtol %g, atol %g)\n", engine, ul_integrator_name(p->integrator),
+  fprintf(f, "engine       %s (%s, rtol %g, atol %g)\n", e->name, ul_integrator_name(p->integrator),
           p->rtol, p->atol);
   fprintf(f, "body         N = %d, L = %g m, M = %g kg\n", p->nlink, p->length, p->mass);
   if (p->env == UL_ENV_DRY) {
@@ -286,36 +375,41 @@ void ul_cli_result_table(FILE* f, const char* engine, const ulsScene* sc, const 
   }
   fputc('\n', f);
   fputc('\n', f);
-  fprintf(f, "  %-18s %14.6g m     (%s)\n", "distance", m->distance, ul_mode_name(m->mode));
-  fprintf(f, "  %-18s %14.6g m\n", "lateral", m->lateral);
-  fprintf(f, "  %-18s %14.6g m/s\n", "speed", m->speed);
-  fprintf(f, "  %-18s %14.6g J\n", "work", m->work);
-  fprintf(f, "  %-18s %14.6g J     (friction %.6g J, damping %.6g J)\n", "dissipated",
-          m->dissipated, m->diss_friction, m->diss_damping);
-  fprintf(f, "  %-18s %14.6g J\n", "delta_u", m->delta_u);
-  fprintf(f, "  %-18s %14.3g       |W - Ed - dU| / |W|\n", "residual", m->residual);
-  fprintf(f, "  %-18s %14.6g J/(kg m)\n", "cot", m->cot);
-  fprintf(f, "  %-18s %14.6g J/(kg m)\n", "cot_min", m->cot_min);
-  fprintf(f, "  %-18s %14.6g\n", "efficiency", m->efficiency);
-  fprintf(f, "  %-18s %14.6g W\n", "power", m->power);
-  fprintf(f, "  %-18s %14.6g J\n", "energy_per_cycle", m->energy_per_cycle);
-  fprintf(f, "  %-18s %14ld       (%ld rejected, %ld f-evals)\n", "steps", r->stats.steps,
-          r->stats.rejected, r->stats.fevals);
+  /* the table lines of the metrics table */
+  for (int i = 0; i < ul_metric_count(); ++i) {
+    const ulMetricDef* md = ul_metric_at(i);
+    if (!(md->flags & UL_METRIC_TABLE)) continue;
+    char note[160];
+    const int prec = table_note(md, r, note, sizeof note);
+    if (md->type == UL_METRIC_REAL) {
+      fprintf(f, "  %-18s %14.*g", md->name, prec, ul_metric_real(md, p, r));
+    } else {
+      fprintf(f, "  %-18s %14ld", md->name, ul_metric_long(md, p, r));
+    }
+    if (note[0]) {
+      fprintf(f, " %-5s %s\n", shown_unit(md), note);
+    } else if (shown_unit(md)[0]) {
+      fprintf(f, " %s\n", shown_unit(md));
+    } else {
+      fputc('\n', f);
+    }
+  }
   if (sc->n_expect > 0) {
     fprintf(f, "\nexpected ([expect] of the scene):\n");
     for (int i = 0; i < sc->n_expect; ++i) {
-      const ulsEntry* e = &sc->expect[i];
-      double got = 0;
-      if (!metric_value(m, e->name, &got)) continue;
-      const char* unit = metric_unit(e->name);
-      if (e->value != 0) {
-        fprintf(f, "  %-18s %14.6g %-8s got %.6g (%+.1f%%)\n", e->name, e->value, unit, got,
-                100.0 * (got - e->value) / fabs(e->value));
+      const ulsEntry* ex = &sc->expect[i];
+      const ulMetricDef* md = ul_metric_find(ex->name);
+      if (!md || !(md->flags & UL_METRIC_EXPECT)) continue;
+      const double got = ul_metric_real(md, p, r);
+      if (ex->value != 0) {
+        fprintf(f, "  %-18s %14.6g %-8s got %.6g (%+.1f%%)\n", ex->name, ex->value, shown_unit(md),
+                got, 100.0 * (got - ex->value) / fabs(ex->value));
       } else {
-        fprintf(f, "  %-18s %14.6g %-8s got %.6g\n", e->name, e->value, unit, got);
+        fprintf(f, "  %-18s %14.6g %-8s got %.6g\n", ex->name, ex->value, shown_unit(md), got);
       }
     }
   }
+  if (info && info->line[0]) fprintf(f, "%-12s %s\n", e->name, info->line);
 }
 
 /* ---- trajectory CSV ------------------------------------------------------------------------ */
@@ -345,23 +439,17 @@ ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* t
 
 /* ---- progress ------------------------------------------------------------------------------ */
 
-static double wall_now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 void ul_cli_progress_init(ulCliProgress* pr, const char* label, int enabled) {
   memset(pr, 0, sizeof *pr);
   pr->label = label;
   pr->enabled = enabled && isatty(fileno(stderr));
-  if (pr->enabled) pr->wall_start = pr->wall_last = wall_now();
+  if (pr->enabled) pr->wall_start = pr->wall_last = ul_cli_wall();
 }
 
 void ul_cli_progress(double t, double t_final, void* user) {
   ulCliProgress* pr = (ulCliProgress*)user;
   if (!pr || !pr->enabled) return;
-  double now = wall_now();
+  double now = ul_cli_wall();
   if (now - pr->wall_start < 1.0 || now - pr->wall_last < 0.2) return;
   pr->wall_last = now;
   double pct = t_final > 0 ? 100.0 * t / t_final : 0.0;

@@ -1,12 +1,15 @@
 /* undulab command-line program: helpers shared by the subcommands.
  *
+ * - options: one table-driven parser for every subcommand (ul_cli_parse), with
+ *   values in both forms "--name VALUE" and "--name=VALUE", "--" ending the options;
  * - scene arguments: [SCENE] [--set section.key=value]..., loaded, overridden and
  *   finished in one call that prints the error and returns the exit code;
- * - option values in both forms "--name VALUE" and "--name=VALUE";
  * - a ulResult as one JSON object (bit-deterministic, %.17g, no wall clock) or as a
- *   readable table with units;
+ *   readable table with units, both from the metrics table (ul/metrics.h) plus the
+ *   engine's extra keys (ul/engine.h);
  * - a trajectory as CSV;
- * - a progress line on stderr for runs that take more than about a second.
+ * - a progress line on stderr for runs that take more than about a second;
+ * - the monotonic wall clock.
  * Messages go to stderr as "undulab CMD: ...", results to stdout or files.
  */
 #ifndef UL_CLI_UTIL_H
@@ -15,9 +18,11 @@
 #include <stdio.h>
 
 #include "ul/core.h"
+#include "ul/engine.h"
 #include "ul/scene.h"
 
 #define UL_CLI_MAX_SETS 256 /* --set overrides per command line */
+#define UL_CLI_HELP (-1)    /* ul_cli_parse: --help or -h was given */
 
 /* Prints "undulab CMD: message\n" on stderr. */
 void ul_cli_error(const char* cmd, const char* fmt, ...)
@@ -26,6 +31,44 @@ void ul_cli_error(const char* cmd, const char* fmt, ...)
 #endif
     ;
 
+/* Monotonic wall clock, s. */
+double ul_cli_wall(void);
+
+/* ---- options -------------------------------------------------------------------------- */
+
+typedef enum ulCliOptKind {
+  UL_OPT_FLAG = 0, /* --name: *(int*)target = 1 */
+  UL_OPT_TEXT,     /* --name VALUE: *(const char**)target = VALUE (points into argv) */
+  UL_OPT_SET,      /* --set section.key=value: appended to (ulCliSceneArgs*)target */
+  UL_OPT_CALL      /* --name VALUE: fn checks and stores VALUE */
+} ulCliOptKind;
+
+/* One option of a subcommand. */
+typedef struct ulCliOpt {
+  const char* name;    /* "--json" */
+  ulCliOptKind kind;
+  void* target;
+  /* UL_OPT_CALL: stores value into target; returns 0, or -1 after printing why */
+  int (*fn)(const char* cmd, const char* opt, const char* value, void* target);
+} ulCliOpt;
+
+/* A non-option argument; returns 0, or -1 after printing why. */
+typedef int (*ulCliPositionalFn)(const char* cmd, const char* arg, void* user);
+
+/* Parses argv[1..argc-1] against opts[0..nopts-1] in order: options start with '-'
+ * (a lone "-" is an argument), "--" ends them, -h and --help stop the parse. Returns
+ * UL_EXIT_OK, UL_CLI_HELP, or UL_EXIT_USAGE after printing the problem ("unknown option
+ * '--x' (try 'undulab CMD --help')", "option --name needs a value", the fn's message).
+ * positional NULL: any argument is "unknown argument". */
+int ul_cli_parse(const char* cmd, int argc, char** argv, const ulCliOpt* opts, int nopts,
+                 ulCliPositionalFn positional, void* user);
+
+/* Number parsers for UL_OPT_CALL functions: the whole string, finite. 0 ok, -1 not. */
+int ul_cli_parse_double(const char* s, double* out);
+int ul_cli_parse_long(const char* s, long lo, long hi, long* out);
+
+/* ---- scenes ------------------------------------------------------------------------------- */
+
 /* The scene a subcommand runs: a file (or the built-in default) plus --set overrides. */
 typedef struct ulCliSceneArgs {
   const char* path;                  /* scene file; NULL = the built-in default. Points into argv. */
@@ -33,43 +76,53 @@ typedef struct ulCliSceneArgs {
   int nsets;
 } ulCliSceneArgs;
 
-/* Matches the option `name` ("--trajectory") at argv[*i], in either form
- * "--name VALUE" or "--name=VALUE". Returns 1 (value set, *i advanced past a separate
- * value), 0 (argv[*i] is another argument), or -1 (the value is missing; message printed). */
-int ul_cli_option_value(const char* cmd, int argc, char** argv, int* i, const char* name,
-                        const char** value);
+/* ulCliPositionalFn taking the argument as the scene path (user: ulCliSceneArgs*);
+ * -1 (message printed) if a scene was given already. */
+int ul_cli_scene_path(const char* cmd, const char* arg, void* user);
 
-/* Takes argv[*i] if it is --set (either form) into a->sets. Returns 1 taken, 0 not
- * --set, -1 error printed (missing value, too many overrides). */
-int ul_cli_scene_option(const char* cmd, ulCliSceneArgs* a, int argc, char** argv, int* i);
+/* Loads a->path (NULL: the built-in default) and applies a->sets in order, not finished.
+ * Returns UL_EXIT_OK, or prints the loader's message and returns the exit code of its
+ * status (UL_EXIT_USAGE for bad input). */
+int ul_cli_scene_load(const char* cmd, const ulCliSceneArgs* a, ulsScene* out);
 
-/* Takes a positional argument as the scene path. Returns 0, or -1 (message printed)
- * if a scene was given already. */
-int ul_cli_scene_path(const char* cmd, ulCliSceneArgs* a, const char* arg);
-
-/* Loads a->path (NULL: the built-in default), applies a->sets in order and finishes
- * the scene. Returns UL_EXIT_OK, or prints the loader's message and returns the exit
- * code of its status (UL_EXIT_USAGE for bad input). */
+/* ul_cli_scene_load, then uls_scene_finish. */
 int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out);
 
-/* One JSON object (with a trailing newline) describing a run: see ul_cli_result_json_help
- * for the keys. Numbers are printed with %.17g (non-finite as null); nothing depends on
- * the wall clock, so the same run gives the same bytes. */
-void ul_cli_result_json(FILE* f, const char* engine, const ulsScene* sc, const ulResult* r);
+/* ---- engines ------------------------------------------------------------------------------ */
 
-/* The keys of ul_cli_result_json with their SI units, for --help texts. */
+/* The engine of spec NAME (or NAME:VARIANT, variant copied out) that must be able to run:
+ * NULL after printing "unknown engine ..." (*code = UL_EXIT_USAGE) or why it is not
+ * available (*code = UL_EXIT_NUMERIC). Nullable: variant. */
+const uleEngine* ul_cli_engine(const char* cmd, const char* spec, char* variant, size_t variant_sz,
+                               int* code);
+
+/* ---- results ------------------------------------------------------------------------------ */
+
+/* One JSON object (with a trailing newline) describing a run of engine e: the keys of
+ * the metrics table in its order (ul_cli_result_json_help), then e's extra keys from
+ * info. Numbers are printed with %.17g (non-finite as null); nothing depends on the wall
+ * clock, so the same run gives the same bytes. */
+void ul_cli_result_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
+                        const uleInfo* info);
+
+/* The keys of ul_cli_result_json with their SI units, for --help texts: every key of the
+ * metrics table, then every engine's extra keys. */
 void ul_cli_result_json_help(FILE* f);
 
 /* The same result as a readable table with units, followed by the scene's [expect]
- * values and their relative deviations. */
-void ul_cli_result_table(FILE* f, const char* engine, const ulsScene* sc, const ulResult* r);
+ * values and their relative deviations, and the engine's own line (info->line). */
+void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
+                         const uleInfo* info);
 
 /* Writes a trajectory as CSV: a header line, then one row per sample with
  * t, u1, u2, com_x, com_y, theta_1..theta_N, x0, y0 .. xN, yN (joint points P_0..P_N),
- * work, diss_friction, diss_damping, energy (SI units, %.17g). UL_ERR_IO if a write
+ * work, diss_friction, diss_damping, energy (SI units, %.17g; the ledger columns are
+ * totals since t = 0, not the window metrics of the same names). UL_ERR_IO if a write
  * fails (the stream is flushed, not closed). Nullable: err. */
 ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, char* err,
                                size_t err_sz);
+
+/* ---- progress ------------------------------------------------------------------------------ */
 
 /* Progress on stderr: after about 1 s of wall time, a line "label: t = ... / ... s"
  * is redrawn at most 5 times a second (only if stderr is a terminal and enabled).

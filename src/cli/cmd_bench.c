@@ -1,8 +1,8 @@
 /* undulab bench: speed figures and the studies behind the defaults.
  *
  *   undulab bench [--repeat N] [--scenes DIR]   wall time per run and steps per second of
- *                                              the native engine (and the Bullet twin when
- *                                              built) on the base cases and the corn snake
+ *                                              every engine of the registry that is
+ *                                              available, on the base cases and the corn snake
  *   undulab bench --eps-study                   dry friction: metrics against the width of
  *                                              the regularised sgn (environment.friction_eps)
  *   undulab bench --window-study                how the measuring window moves the paper's
@@ -18,7 +18,7 @@
 
 #include "cli.h"
 #include "cli_util.h"
-#include "ul/bullet.h"
+#include "ul/engine.h"
 #include "ul/scene.h"
 
 #define CMD "bench"
@@ -26,12 +26,6 @@
 #ifndef UL_SCENES_DIR
 #define UL_SCENES_DIR "scenes"
 #endif
-
-static double wall_now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int load(const char* dir, const char* name, ulsScene* sc) {
   char path[1024], err[512];
@@ -59,8 +53,6 @@ static const char* const kBenchScenes[] = {"base_dry.ini", "base_viscous.ini", "
 #define NBENCH (int)(sizeof kBenchScenes / sizeof kBenchScenes[0])
 
 static int timings(const char* dir, int repeat) {
-  char why[256];
-  const int have_bullet = ulb_available(why, sizeof why);
   printf("%-18s %-8s %10s %10s %12s %12s %14s\n", "scene", "engine", "sim [s]", "wall [ms]",
          "steps", "steps/s", "wall/sim-s [ms]");
   for (int i = 0; i < NBENCH; ++i) {
@@ -68,36 +60,34 @@ static int timings(const char* dir, int repeat) {
     int code = load(dir, kBenchScenes[i], &sc);
     if (code) return code;
     const double sim = sc.params.t_end;
-    double best = INFINITY;
-    ulResult r;
-    for (int k = 0; k < repeat; ++k) {
-      const double t0 = wall_now();
-      if ((code = run_native(&sc.params, &r)) != 0) return code;
-      best = fmin(best, wall_now() - t0);
-    }
-    printf("%-18s %-8s %10.3g %10.2f %12ld %12.3g %14.3g\n", kBenchScenes[i], "native", sim,
-           1e3 * best, r.stats.steps, (double)r.stats.steps / best, 1e3 * best / sim);
-    if (have_bullet) {
-      ulbOptions o = ulb_options_default();
-      if (sc.bullet_dt > 0) o.dt = sc.bullet_dt;
-      ulbInfo info;
-      char err[512];
-      best = INFINITY;
+    for (int e = 0; e < ule_engine_count(); ++e) {
+      const uleEngine* eng = ule_engine_at(e);
+      if (!ule_engine_available(eng, NULL, 0)) continue;
+      double best = INFINITY;
+      ulResult r;
+      uleInfo info;
+      char err[512] = "";
       for (int k = 0; k < repeat; ++k) {
-        const double t0 = wall_now();
-        ulStatus st = ulb_run(&sc.params, &o, NULL, NULL, NULL, &r, &info, err, sizeof err);
+        const double t0 = ul_cli_wall();
+        ulStatus st = uls_scene_run(&sc, eng, NULL, NULL, NULL, NULL, NULL, &r, &info, err, sizeof err);
         if (st != UL_OK) {
-          ul_cli_error(CMD, "bullet: %s", err);
+          ul_cli_error(CMD, "%s%s%s", e ? eng->name : "", e ? ": " : "", err);
           return ul_cli_exit_code(st);
         }
-        best = fmin(best, wall_now() - t0);
+        best = fmin(best, ul_cli_wall() - t0);
       }
-      printf("%-18s %-8s %10.3g %10.2f %12ld %12.3g %14.3g\n", kBenchScenes[i], "bullet", sim,
-             1e3 * best, info.steps, (double)info.steps / best, 1e3 * best / sim);
+      const long steps = info.steps;
+      printf("%-18s %-8s %10.3g %10.2f %12ld %12.3g %14.3g\n", kBenchScenes[i], eng->name, sim,
+             1e3 * best, steps, (double)steps / best, 1e3 * best / sim);
     }
     fflush(stdout);
   }
-  if (!have_bullet) printf("(Bullet twin not timed: %s)\n", why);
+  for (int e = 0; e < ule_engine_count(); ++e) {
+    char why[512] = "";
+    if (!ule_engine_available(ule_engine_at(e), why, sizeof why)) {
+      printf("(%s not timed: %s)\n", ule_engine_at(e)->label, why);
+    }
+  }
   return UL_EXIT_OK;
 }
 
@@ -184,11 +174,11 @@ static int rtol_study(const char* dir) {
       ulParams p = sc.params;
       p.rtol = rtol[i];
       ulResult r;
-      const double t0 = wall_now();
+      const double t0 = ul_cli_wall();
       if ((code = run_native(&p, &r)) != 0) return code;
       printf("  %-8.0e %14.9g %14.9g %14.9g %10.2e %10ld %10.1f\n", rtol[i], r.metrics.speed,
              r.metrics.cot, r.metrics.power, r.metrics.residual, r.stats.steps,
-             1e3 * (wall_now() - t0));
+             1e3 * (ul_cli_wall() - t0));
     }
     fflush(stdout);
   }
@@ -201,8 +191,9 @@ static void usage(FILE* f) {
           "       undulab bench --eps-study | --window-study | --rtol-study [--scenes DIR]\n"
           "\n"
           "Without a study: wall time per run (best of N, default 3), steps, steps per second\n"
-          "and wall time per simulated second of the native engine, and of the Bullet twin\n"
-          "when it is built, on scenes/base_dry.ini, base_viscous.ini and corn_snake.ini.\n"
+          "and wall time per simulated second of every engine that is available (native and\n"
+          "the others of `undulab run --help`), on scenes/base_dry.ini, base_viscous.ini and\n"
+          "corn_snake.ini.\n"
           "--eps-study     speed, COT and power of the dry scenes against friction_eps\n"
           "--window-study  the section 3 cases over windows [0, T] and the periodic protocol\n"
           "--rtol-study    metrics, energy-balance residual and cost against run.rtol\n"
@@ -211,42 +202,38 @@ static void usage(FILE* f) {
           UL_SCENES_DIR);
 }
 
+static int take_repeat(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  long n = 0;
+  if (ul_cli_parse_long(v, 1, 1000, &n) != 0) {
+    ul_cli_error(cmd, "--repeat must be an integer in [1, 1000] (got '%s')", v);
+    return -1;
+  }
+  *(int*)target = (int)n;
+  return 0;
+}
+
 int ul_cmd_bench(int argc, char** argv) {
   const char* dir = UL_SCENES_DIR;
-  int repeat = 3, study = 0;
-  for (int i = 1; i < argc; ++i) {
-    const char* v = NULL;
-    int got;
-    if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-      usage(stdout);
-      return UL_EXIT_OK;
-    } else if (strcmp(argv[i], "--eps-study") == 0) {
-      study = 1;
-    } else if (strcmp(argv[i], "--window-study") == 0) {
-      study = 2;
-    } else if (strcmp(argv[i], "--rtol-study") == 0) {
-      study = 3;
-    } else if ((got = ul_cli_option_value(CMD, argc, argv, &i, "--scenes", &v)) != 0) {
-      if (got < 0) return UL_EXIT_USAGE;
-      dir = v;
-    } else if ((got = ul_cli_option_value(CMD, argc, argv, &i, "--repeat", &v)) != 0) {
-      if (got < 0) return UL_EXIT_USAGE;
-      char* end = NULL;
-      const long n = strtol(v, &end, 10);
-      if (!end || *end || n < 1 || n > 1000) {
-        ul_cli_error(CMD, "--repeat must be an integer in [1, 1000] (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-      repeat = (int)n;
-    } else {
-      ul_cli_error(CMD, "unknown argument '%s' (try 'undulab bench --help')", argv[i]);
-      return UL_EXIT_USAGE;
-    }
+  int repeat = 3, eps = 0, window = 0, rtol = 0;
+  const ulCliOpt opts[] = {
+      {"--eps-study", UL_OPT_FLAG, &eps, NULL},
+      {"--window-study", UL_OPT_FLAG, &window, NULL},
+      {"--rtol-study", UL_OPT_FLAG, &rtol, NULL},
+      {"--scenes", UL_OPT_TEXT, &dir, NULL},
+      {"--repeat", UL_OPT_CALL, &repeat, take_repeat},
+  };
+  int code = ul_cli_parse(CMD, argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), NULL, NULL);
+  if (code == UL_CLI_HELP) {
+    usage(stdout);
+    return UL_EXIT_OK;
   }
-  switch (study) {
-    case 1: return eps_study(dir);
-    case 2: return window_study(dir);
-    case 3: return rtol_study(dir);
-    default: return timings(dir, repeat);
+  if (code != UL_EXIT_OK) return code;
+  /* the last study named wins, as before */
+  for (int i = argc - 1; i > 0; --i) {
+    if (strcmp(argv[i], "--eps-study") == 0) return eps_study(dir);
+    if (strcmp(argv[i], "--window-study") == 0) return window_study(dir);
+    if (strcmp(argv[i], "--rtol-study") == 0) return rtol_study(dir);
   }
+  return timings(dir, repeat);
 }

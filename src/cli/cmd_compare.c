@@ -16,8 +16,6 @@
 
 #include "cli.h"
 #include "cli_util.h"
-#include "compare_engines.h"
-#include "ul/bullet.h"
 #include "ul/compare.h"
 #include "ul/core.h"
 #include "ul/scene.h"
@@ -27,6 +25,25 @@
 #define MAX_TOLS 64
 
 static void usage(FILE* f) {
+  char names[512], fixed[256] = "", example[160] = "";
+  ule_engine_names(1, names, sizeof names);
+  for (int i = 0; i < ule_engine_count() && !example[0]; ++i) {
+    const uleEngine* e = ule_engine_at(i);
+    for (int k = 0; e->variant_key && k < e->n_keys; ++k) {
+      const uleKey* key = &e->keys[k];
+      if (strcmp(key->name, e->variant_key) == 0 && key->choices && key->choices[0] && key->choices[1]) {
+        snprintf(example, sizeof example, "%s:%s = %s.%s = %s", e->name, key->choices[1], e->name,
+                 key->name, key->choices[1]);
+      }
+    }
+  }
+  for (int i = 0, n = 0; i < ule_engine_count(); ++i) {
+    const uleEngine* e = ule_engine_at(i);
+    if (!e->step_key) continue;
+    n += snprintf(fixed + n, sizeof fixed - (size_t)n, "%s%s (%s.%s)", n ? ", " : "", e->name,
+                  e->name, e->step_key);
+    if (n >= (int)sizeof fixed) break;
+  }
   fprintf(f,
           "usage: undulab compare [SCENE...] [--engines LIST] [--set section.key=value]...\n"
           "                       [--tolerance metric=rel]... [--format table|json|csv|markdown]\n"
@@ -50,24 +67,24 @@ static void usage(FILE* f) {
           "             cycle, |d lag| / 2 pi). [tolerance] amplitude / phase_lag cover all joints.\n"
           "\n"
           "options:\n"
-          "  --engines LIST          comma-separated, reference first (default native,bullet):\n"
+          "  --engines LIST          comma-separated, reference first (default %s,%s):\n"
           "                          %s\n"
-          "                          bullet uses the scene's bullet.friction (applied unless\n"
-          "                          the scene says contact)\n"
+          "                          NAME uses the scene's [NAME] section; NAME:VALUE sets the\n"
+          "                          engine's variant key (%s)\n"
           "  --set section.key=value override one scene key in every scene (repeatable)\n"
           "  --tolerance metric=rel  set or override a relative tolerance (repeatable); it\n"
           "                          applies to every non-reference engine\n"
           "  --format FMT            table (default), markdown, csv, json (json: everything,\n"
           "                          including the scene as run and the software versions)\n"
           "  --report FILE           write the report in FMT to FILE; stdout gets the table\n"
-          "  --dt-study              also run each Bullet engine at dt/2, dt/4 (dt = bullet.dt\n"
-          "                          or the twin's default) and classify each metric's\n"
+          "  --dt-study              also run each fixed-step engine (%s) at dt/2,\n"
+          "                          dt/4 (dt = its step key or its default) and classify each metric's\n"
           "                          discrepancy: numerical (shrinks with dt; observed order,\n"
           "                          Richardson-extrapolated value) or model (levels off)\n"
           "  --dt-levels N           number of steps in the dt study, 3..%d (default 3)\n"
           "  --quiet                 no progress lines on stderr (shown only on a terminal)\n"
-          "  --test-scale-mu-n X     TESTS ONLY: the Bullet engines use mu_n * X (shows that a\n"
-          "                          tolerance gate can fail)\n"
+          "  --test-scale-mu-n X     TESTS ONLY: every engine but the reference uses mu_n * X\n"
+          "                          (shows that a tolerance gate can fail)\n"
           "  -h, --help              this text\n"
           "\n"
           "json: {\"undulab\": version, \"reports\": [one object per scene: scene, title,\n"
@@ -87,11 +104,12 @@ static void usage(FILE* f) {
           "  1  at least one tolerance is exceeded (flagged FAIL)\n"
           "  2  bad usage or bad input; nothing runs\n"
           "  3  an engine failed or is not available\n",
-          ul_cli_engine_names(), ULC_MAX_DT);
+          ule_engine_at(0)->name, ule_engine_count() > 1 ? ule_engine_at(1)->name : "", names,
+          example[0] ? example : "none", fixed, ULC_MAX_DT);
 }
 
 /* Splits LIST at commas into slots. Returns the number of engines, or -1 (message printed). */
-static int parse_engines(const char* list, double scale, ulCliEngineSlot* slots) {
+static int parse_engines(const char* list, double scale, ulcEngineSlot* slots) {
   int n = 0;
   const char* s = list;
   while (1) {
@@ -108,8 +126,9 @@ static int parse_engines(const char* list, double scale, ulCliEngineSlot* slots)
       ul_cli_error(CMD, "--engines '%s': at most %d engines", list, ULC_MAX_ENGINES);
       return -1;
     }
-    if (!ul_cli_engine_make(name, scale, &slots[n])) {
-      ul_cli_error(CMD, "unknown engine '%s' (available: %s)", name, ul_cli_engine_names());
+    char err[1024] = "";
+    if (ulc_engine_make(name, scale, &slots[n], err, sizeof err) != UL_OK) {
+      ul_cli_error(CMD, "%s", err);
       return -1;
     }
     for (int i = 0; i < n; ++i) {
@@ -125,106 +144,103 @@ static int parse_engines(const char* list, double scale, ulCliEngineSlot* slots)
   return n;
 }
 
-int ul_cmd_compare(int argc, char** argv) {
+typedef struct Paths {
   const char* paths[MAX_SCENES];
-  int n_paths = 0;
+  int n;
+} Paths;
+
+static int take_path(const char* cmd, const char* arg, void* user) {
+  Paths* p = user;
+  if (p->n >= MAX_SCENES) {
+    ul_cli_error(cmd, "more than %d scenes", MAX_SCENES);
+    return -1;
+  }
+  p->paths[p->n++] = arg;
+  return 0;
+}
+
+typedef struct Tols {
+  ulcTolerance tols[MAX_TOLS];
+  int n;
+} Tols;
+
+static int take_tolerance(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  Tols* t = target;
+  if (t->n >= MAX_TOLS) {
+    ul_cli_error(cmd, "more than %d --tolerance options", MAX_TOLS);
+    return -1;
+  }
+  char err[1024] = "";
+  if (ulc_tolerance_parse(v, &t->tols[t->n], err, sizeof err) != UL_OK) {
+    ul_cli_error(cmd, "--tolerance %s", err);
+    return -1;
+  }
+  t->n++;
+  return 0;
+}
+
+static int take_levels(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  long lv = 0;
+  if (ul_cli_parse_long(v, 3, ULC_MAX_DT, &lv) != 0) {
+    ul_cli_error(cmd, "--dt-levels '%s': must be an integer 3..%d", v, ULC_MAX_DT);
+    return -1;
+  }
+  *(int*)target = (int)lv;
+  return 0;
+}
+
+static int take_scale(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  double x = 0;
+  if (ul_cli_parse_double(v, &x) != 0 || !(x > 0.0)) {
+    ul_cli_error(cmd, "--test-scale-mu-n '%s': must be a number > 0", v);
+    return -1;
+  }
+  *(double*)target = x;
+  return 0;
+}
+
+int ul_cmd_compare(int argc, char** argv) {
+  Paths ps;
+  ps.n = 0;
   ulCliSceneArgs sa;
   memset(&sa, 0, sizeof sa);
-  ulcTolerance tols[MAX_TOLS];
-  int n_tols = 0;
-  const char* engines_arg = "native,bullet";
+  Tols tl;
+  tl.n = 0;
+  char default_engines[2 * ULE_NAME_MAX + 2];
+  snprintf(default_engines, sizeof default_engines, "%s%s%s", ule_engine_at(0)->name,
+           ule_engine_count() > 1 ? "," : "", ule_engine_count() > 1 ? ule_engine_at(1)->name : "");
+  const char* engines_arg = default_engines;
   const char* format_arg = "table";
   const char* report_path = NULL;
-  int dt_study = 0, dt_levels = 3, quiet = 0, options_done = 0;
+  int dt_study = 0, dt_levels = 3, quiet = 0;
   double scale = 1.0;
-
-  for (int i = 1; i < argc; ++i) {
-    const char* arg = argv[i];
-    const char* v = NULL;
-    int rc = 0;
-    if (!options_done && arg[0] == '-' && arg[1] != '\0') {
-      if (strcmp(arg, "--") == 0) {
-        options_done = 1;
-        continue;
-      }
-      if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-        usage(stdout);
-        return UL_EXIT_OK;
-      }
-      if (strcmp(arg, "--dt-study") == 0) {
-        dt_study = 1;
-        continue;
-      }
-      if (strcmp(arg, "--quiet") == 0) {
-        quiet = 1;
-        continue;
-      }
-      if ((rc = ul_cli_scene_option(CMD, &sa, argc, argv, &i)) != 0) {
-        if (rc < 0) return UL_EXIT_USAGE;
-        continue;
-      }
-      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--engines", &v)) != 0) {
-        if (rc < 0) return UL_EXIT_USAGE;
-        engines_arg = v;
-        continue;
-      }
-      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--format", &v)) != 0) {
-        if (rc < 0) return UL_EXIT_USAGE;
-        format_arg = v;
-        continue;
-      }
-      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--report", &v)) != 0) {
-        if (rc < 0) return UL_EXIT_USAGE;
-        report_path = v;
-        continue;
-      }
-      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--tolerance", &v)) != 0) {
-        if (rc < 0) return UL_EXIT_USAGE;
-        if (n_tols >= MAX_TOLS) {
-          ul_cli_error(CMD, "more than %d --tolerance options", MAX_TOLS);
-          return UL_EXIT_USAGE;
-        }
-        char err[512] = "";
-        if (ulc_tolerance_parse(v, &tols[n_tols], err, sizeof err) != UL_OK) {
-          ul_cli_error(CMD, "--tolerance %s", err);
-          return UL_EXIT_USAGE;
-        }
-        ++n_tols;
-        continue;
-      }
-      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--dt-levels", &v)) != 0) {
-        if (rc < 0) return UL_EXIT_USAGE;
-        char* end = NULL;
-        long lv = strtol(v, &end, 10);
-        if (*end != '\0' || lv < 3 || lv > ULC_MAX_DT) {
-          ul_cli_error(CMD, "--dt-levels '%s': must be an integer 3..%d", v, ULC_MAX_DT);
-          return UL_EXIT_USAGE;
-        }
-        dt_levels = (int)lv;
-        continue;
-      }
-      if ((rc = ul_cli_option_value(CMD, argc, argv, &i, "--test-scale-mu-n", &v)) != 0) {
-        if (rc < 0) return UL_EXIT_USAGE;
-        char* end = NULL;
-        scale = strtod(v, &end);
-        if (*end != '\0' || !isfinite(scale) || !(scale > 0.0)) {
-          ul_cli_error(CMD, "--test-scale-mu-n '%s': must be a number > 0", v);
-          return UL_EXIT_USAGE;
-        }
-        continue;
-      }
-      ul_cli_error(CMD, "unknown option '%s' (try 'undulab compare --help')", arg);
-      return UL_EXIT_USAGE;
-    }
-    if (n_paths >= MAX_SCENES) {
-      ul_cli_error(CMD, "more than %d scenes", MAX_SCENES);
-      return UL_EXIT_USAGE;
-    }
-    paths[n_paths++] = arg;
+  const ulCliOpt opts[] = {
+      {"--dt-study", UL_OPT_FLAG, &dt_study, NULL},
+      {"--quiet", UL_OPT_FLAG, &quiet, NULL},
+      {"--set", UL_OPT_SET, &sa, NULL},
+      {"--engines", UL_OPT_TEXT, &engines_arg, NULL},
+      {"--format", UL_OPT_TEXT, &format_arg, NULL},
+      {"--report", UL_OPT_TEXT, &report_path, NULL},
+      {"--tolerance", UL_OPT_CALL, &tl, take_tolerance},
+      {"--dt-levels", UL_OPT_CALL, &dt_levels, take_levels},
+      {"--test-scale-mu-n", UL_OPT_CALL, &scale, take_scale},
+  };
+  int rc = ul_cli_parse(CMD, argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), take_path, &ps);
+  if (rc == UL_CLI_HELP) {
+    usage(stdout);
+    return UL_EXIT_OK;
   }
+  if (rc != UL_EXIT_OK) return rc;
+  const char* const* paths = ps.paths;
+  const int n_paths = ps.n;
+  const ulcTolerance* tols = tl.tols;
+  const int n_tols = tl.n;
 
   /* engines and format */
-  ulCliEngineSlot slots[ULC_MAX_ENGINES];
+  ulcEngineSlot slots[ULC_MAX_ENGINES];
   const int n_eng = parse_engines(engines_arg, scale, slots);
   if (n_eng < 0) return UL_EXIT_USAGE;
   ulcFormat fmt;
@@ -258,8 +274,8 @@ int ul_cmd_compare(int argc, char** argv) {
     }
   }
   for (int i = 0; i < n_eng; ++i) {
-    char why[256] = "";
-    if (ul_cli_engine_needs_bullet(slots[i].name) && !ulb_available(why, sizeof why)) {
+    char why[512] = "";
+    if (!ule_engine_available(slots[i].e, why, sizeof why)) {
       ul_cli_error(CMD, "engine '%s' is not available: %s", slots[i].name, why);
       code = UL_EXIT_NUMERIC;
       goto done;

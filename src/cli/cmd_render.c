@@ -9,8 +9,12 @@
  * when complete; after a failure or an interrupt the frames written so far, the
  * unfinished video and a frames directory the command created are removed.
  *
+ * A command module (undulab-render.so): OSMesa, LLVM and FFmpeg load only for this
+ * command. The engines come from the registry (ul/engine.h); the benchmark is the
+ * render library's (ulr_bench).
+ *
  * Exit codes: 0 ok, 2 bad usage or input (nothing runs or is written), 3 numeric
- * failure of a run, a missing back end (OSMesa, Bullet) or a failed write.
+ * failure of a run, a missing back end (OSMesa, an engine's module) or a failed write.
  */
 #include <errno.h>
 #include <libgen.h>
@@ -26,20 +30,19 @@
 
 #include "cli.h"
 #include "cli_util.h"
-#include "ul/bullet.h"
 #include "ul/core.h"
+#include "ul/engine.h"
 #include "ul/render.h"
 #include "ul/scene.h"
 
 #define CMD "render"
+#define ULC_SPEC_MAX 48 /* an engine spec, NAME or NAME:VARIANT */
 
 /* ---- options ------------------------------------------------------------------------------ */
 
-typedef enum Engines { ENG_NATIVE = 0, ENG_BULLET, ENG_BOTH } Engines;
-
 typedef struct Opts {
   ulCliSceneArgs sa;
-  Engines engines;
+  const char* engines;     /* --engine: NAME, NAME,NAME (the second overlaid) or both */
   const char* frames_dir;  /* --frames */
   const char* video;       /* --video */
   const char* strobe;      /* --strobe */
@@ -61,10 +64,12 @@ static int ncpus(void) {
 }
 
 static void usage(FILE* f) {
+  char names[512];
+  ule_engine_names(0, names, sizeof names);
   fprintf(f,
           "usage: undulab render [SCENE] [--set section.key=value]...\n"
           "                      [--frames DIR] [--video FILE.mp4] [--strobe FILE.png]\n"
-          "                      [--engine native|bullet|both] [--size WxH] [--fps N]\n"
+          "                      [--engine E] [--size WxH] [--fps N]\n"
           "                      [--from T0] [--to T1] [--camera follow|fixed]\n"
           "                      [--poses N] [--trail S] [--threads N] [--quiet]\n"
           "       undulab render --bench [SCENE] [--set ...] [--size WxH] [--threads N]\n"
@@ -90,9 +95,9 @@ static void usage(FILE* f) {
           "\n"
           "options:\n"
           "  --set section.key=value  override one scene key (repeatable), as for 'run'\n"
-          "  --engine E          native (default), bullet (the Bullet twin), or both: the\n"
-          "                      Bullet body is overlaid on the native one as a translucent\n"
-          "                      blue ghost, run in parallel with it\n"
+          "  --engine E          an engine (%s; default %s), two of them A,B (the\n"
+          "                      second body is overlaid on the first as a translucent\n"
+          "                      blue ghost, run in parallel with it), or both (= %s,%s)\n"
           "  --size WxH          image size in pixels, %d..%d per side (default 1280x720)\n"
           "  --fps N             frames per second of simulated time, 1..240 (default 30);\n"
           "                      the run is sampled every 1/N s and every sample in the\n"
@@ -117,9 +122,11 @@ static void usage(FILE* f) {
           "  0  ok (a line per file written goes to stdout)\n"
           "  2  bad usage or input: unknown option, bad size, fps or window, an output whose\n"
           "     directory does not exist or is not writable, a bad scene; nothing is written\n"
-          "  3  numeric failure of a run, a back end missing from this build (OSMesa, the\n"
-          "     Bullet twin), a failed write or an interrupt; partial outputs are removed\n",
-          ULR_MIN_SIZE, ULR_MAX_SIZE, ncpus());
+          "  3  numeric failure of a run, a back end missing from this build (OSMesa, an\n"
+          "     engine), a failed write or an interrupt; partial outputs are removed\n",
+          names, ule_engine_at(0)->name, ule_engine_at(0)->name,
+          ule_engine_count() > 1 ? ule_engine_at(1)->name : ule_engine_at(0)->name, ULR_MIN_SIZE,
+          ULR_MAX_SIZE, ncpus());
 }
 
 /* Whole-string number parsers; 0 on success. */
@@ -160,128 +167,150 @@ static int parse_size(const char* s, int* w, int* h) {
   return 0;
 }
 
-/* Returns UL_EXIT_OK, or UL_EXIT_USAGE after printing the problem; -1 for --help. */
+/* The engines of --engine: NAME, A,B or both. Returns the number (1 or 2) and the specs,
+ * or 0 if it is not one of those. */
+static int engine_specs(const char* v, char specs[2][ULC_SPEC_MAX]) {
+  if (strcmp(v, "both") == 0) {
+    if (ule_engine_count() < 2) return 0;
+    snprintf(specs[0], ULC_SPEC_MAX, "%s", ule_engine_at(0)->name);
+    snprintf(specs[1], ULC_SPEC_MAX, "%s", ule_engine_at(1)->name);
+    return 2;
+  }
+  const char* comma = strchr(v, ',');
+  int n = 0;
+  for (const char* s = v; n < 2; s = comma + 1, comma = strchr(s, ',')) {
+    size_t len = comma ? (size_t)(comma - s) : strlen(s);
+    if (len == 0 || len >= ULC_SPEC_MAX) return 0;
+    memcpy(specs[n], s, len);
+    specs[n][len] = '\0';
+    const uleEngine* e = NULL;
+    if (ule_spec_parse(specs[n], &e, NULL, 0, NULL, 0) != UL_OK) return 0;
+    ++n;
+    if (!comma) return n;
+  }
+  return 0;
+}
+
+static int take_engine(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  char specs[2][ULC_SPEC_MAX];
+  if (engine_specs(v, specs) == 0) {
+    char names[512];
+    ule_engine_names(0, names, sizeof names);
+    ul_cli_error(cmd, "--engine must be an engine (%s), two of them A,B, or both (got '%s')",
+                 names, v);
+    return -1;
+  }
+  ((Opts*)target)->engines = v;
+  return 0;
+}
+
+static int take_size(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  Opts* o = target;
+  if (parse_size(v, &o->width, &o->height) != 0) {
+    ul_cli_error(cmd, "--size must be WIDTHxHEIGHT in pixels, e.g. 1280x720 (got '%s')", v);
+    return -1;
+  }
+  char err[256];
+  if (ulr_size_check(o->width, o->height, err, sizeof err) != UL_OK) {
+    ul_cli_error(cmd, "--size %s: %s", v, err);
+    return -1;
+  }
+  return 0;
+}
+
+/* --fps, --poses, --threads: an integer in a range */
+static int take_int(const char* cmd, const char* opt, const char* v, void* target) {
+  Opts* o = target;
+  int* out = &o->threads;
+  long lo = 1, hi = 64;
+  if (strcmp(opt, "--fps") == 0) {
+    out = &o->fps;
+    hi = 240;
+  } else if (strcmp(opt, "--poses") == 0) {
+    out = &o->poses;
+    lo = 2;
+    hi = 256;
+  }
+  if (parse_int(v, lo, hi, out) != 0) {
+    ul_cli_error(cmd, "%s must be an integer %ld..%ld (got '%s')", opt, lo, hi, v);
+    return -1;
+  }
+  return 0;
+}
+
+/* --from, --to, --trail: a time */
+static int take_time(const char* cmd, const char* opt, const char* v, void* target) {
+  Opts* o = target;
+  double x = 0;
+  if (strcmp(opt, "--from") == 0) {
+    if (parse_double(v, &x) != 0 || x < 0.0) {
+      ul_cli_error(cmd, "--from must be a time >= 0 s (got '%s')", v);
+      return -1;
+    }
+    o->from = x;
+    o->have_from = 1;
+  } else if (strcmp(opt, "--to") == 0) {
+    if (parse_double(v, &x) != 0 || !(x > 0.0)) {
+      ul_cli_error(cmd, "--to must be a time > 0 s (got '%s')", v);
+      return -1;
+    }
+    o->to = x;
+    o->have_to = 1;
+  } else {
+    if (parse_double(v, &x) != 0 || x < 0.0) {
+      ul_cli_error(cmd, "--trail must be a duration >= 0 s (got '%s')", v);
+      return -1;
+    }
+    o->trail = x;
+  }
+  return 0;
+}
+
+static int take_camera(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  Opts* o = target;
+  if (strcmp(v, "follow") == 0) {
+    o->camera_fixed = 0;
+  } else if (strcmp(v, "fixed") == 0) {
+    o->camera_fixed = 1;
+  } else {
+    ul_cli_error(cmd, "--camera must be follow or fixed (got '%s')", v);
+    return -1;
+  }
+  return 0;
+}
+
+/* Returns UL_EXIT_OK, UL_CLI_HELP, or UL_EXIT_USAGE after printing the problem. */
 static int parse_args(int argc, char** argv, Opts* o) {
   memset(o, 0, sizeof *o);
-  o->engines = ENG_NATIVE;
+  o->engines = ule_engine_at(0)->name;
   o->width = 1280;
   o->height = 720;
   o->fps = 30;
   o->poses = 12;
   o->threads = ncpus();
-  int options_done = 0;
-  for (int i = 1; i < argc; ++i) {
-    const char* arg = argv[i];
-    const char* v = NULL;
-    int rc = 0;
-    if (options_done || arg[0] != '-' || arg[1] == '\0') {
-      if (ul_cli_scene_path(CMD, &o->sa, arg) < 0) return UL_EXIT_USAGE;
-      continue;
-    }
-    if (strcmp(arg, "--") == 0) {
-      options_done = 1;
-      continue;
-    }
-    if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) return -1;
-    if (strcmp(arg, "--quiet") == 0) {
-      o->quiet = 1;
-      continue;
-    }
-    if (strcmp(arg, "--bench") == 0) {
-      o->bench = 1;
-      continue;
-    }
-    if ((rc = ul_cli_scene_option(CMD, &o->sa, argc, argv, &i)) != 0) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      continue;
-    }
-#define VALUE(name) ((rc = ul_cli_option_value(CMD, argc, argv, &i, name, &v)) != 0)
-    if (VALUE("--frames")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      o->frames_dir = v;
-    } else if (VALUE("--video")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      o->video = v;
-    } else if (VALUE("--strobe")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      o->strobe = v;
-    } else if (VALUE("--engine")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (strcmp(v, "native") == 0) {
-        o->engines = ENG_NATIVE;
-      } else if (strcmp(v, "bullet") == 0) {
-        o->engines = ENG_BULLET;
-      } else if (strcmp(v, "both") == 0) {
-        o->engines = ENG_BOTH;
-      } else {
-        ul_cli_error(CMD, "--engine must be native, bullet or both (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-    } else if (VALUE("--size")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (parse_size(v, &o->width, &o->height) != 0) {
-        ul_cli_error(CMD, "--size must be WIDTHxHEIGHT in pixels, e.g. 1280x720 (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-      char err[256];
-      if (ulr_size_check(o->width, o->height, err, sizeof err) != UL_OK) {
-        ul_cli_error(CMD, "--size %s: %s", v, err);
-        return UL_EXIT_USAGE;
-      }
-    } else if (VALUE("--fps")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (parse_int(v, 1, 240, &o->fps) != 0) {
-        ul_cli_error(CMD, "--fps must be an integer 1..240 (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-    } else if (VALUE("--from")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (parse_double(v, &o->from) != 0 || o->from < 0.0) {
-        ul_cli_error(CMD, "--from must be a time >= 0 s (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-      o->have_from = 1;
-    } else if (VALUE("--to")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (parse_double(v, &o->to) != 0 || !(o->to > 0.0)) {
-        ul_cli_error(CMD, "--to must be a time > 0 s (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-      o->have_to = 1;
-    } else if (VALUE("--camera")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (strcmp(v, "follow") == 0) {
-        o->camera_fixed = 0;
-      } else if (strcmp(v, "fixed") == 0) {
-        o->camera_fixed = 1;
-      } else {
-        ul_cli_error(CMD, "--camera must be follow or fixed (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-    } else if (VALUE("--poses")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (parse_int(v, 2, 256, &o->poses) != 0) {
-        ul_cli_error(CMD, "--poses must be an integer 2..256 (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-    } else if (VALUE("--trail")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (parse_double(v, &o->trail) != 0 || o->trail < 0.0) {
-        ul_cli_error(CMD, "--trail must be a duration >= 0 s (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-    } else if (VALUE("--threads")) {
-      if (rc < 0) return UL_EXIT_USAGE;
-      if (parse_int(v, 1, 64, &o->threads) != 0) {
-        ul_cli_error(CMD, "--threads must be an integer 1..64 (got '%s')", v);
-        return UL_EXIT_USAGE;
-      }
-    } else {
-      ul_cli_error(CMD, "unknown option '%s' (try 'undulab render --help')", arg);
-      return UL_EXIT_USAGE;
-    }
-#undef VALUE
-  }
+  const ulCliOpt opts[] = {
+      {"--quiet", UL_OPT_FLAG, &o->quiet, NULL},
+      {"--bench", UL_OPT_FLAG, &o->bench, NULL},
+      {"--set", UL_OPT_SET, &o->sa, NULL},
+      {"--frames", UL_OPT_TEXT, &o->frames_dir, NULL},
+      {"--video", UL_OPT_TEXT, &o->video, NULL},
+      {"--strobe", UL_OPT_TEXT, &o->strobe, NULL},
+      {"--engine", UL_OPT_CALL, o, take_engine},
+      {"--size", UL_OPT_CALL, o, take_size},
+      {"--fps", UL_OPT_CALL, o, take_int},
+      {"--from", UL_OPT_CALL, o, take_time},
+      {"--to", UL_OPT_CALL, o, take_time},
+      {"--camera", UL_OPT_CALL, o, take_camera},
+      {"--poses", UL_OPT_CALL, o, take_int},
+      {"--trail", UL_OPT_CALL, o, take_time},
+      {"--threads", UL_OPT_CALL, o, take_int},
+  };
+  int code = ul_cli_parse(CMD, argc, argv, opts, (int)(sizeof opts / sizeof opts[0]),
+                          ul_cli_scene_path, &o->sa);
+  if (code != UL_EXIT_OK) return code;
   if (o->have_from && o->have_to && o->to < o->from) {
     ul_cli_error(CMD, "--to (%g s) must not be earlier than --from (%g s)", o->to, o->from);
     return UL_EXIT_USAGE;
@@ -359,8 +388,9 @@ static int has_suffix(const char* s, const char* suffix) {
 /* ---- engines ------------------------------------------------------------------------------------ */
 
 typedef struct EngineRun {
-  const char* name;       /* "native" / "bullet" */
-  int bullet;
+  char name[ULC_SPEC_MAX]; /* the spec, "native", "bullet" */
+  const uleEngine* e;
+  char variant[ULE_VALUE_MAX];
   const ulsScene* sc;
   ulParams params;        /* the scene's params with the render's sampling and window */
   ulTrajectory traj;
@@ -370,25 +400,12 @@ typedef struct EngineRun {
   ulCliProgress* progress; /* Nullable */
 } EngineRun;
 
-static ulbOptions bullet_options(const ulsScene* sc) {
-  ulbOptions o = ulb_options_default();
-  if (sc->bullet_dt > 0.0) o.dt = sc->bullet_dt;
-  o.friction = (sc->bullet_friction == ULS_BULLET_CONTACT) ? ULB_FRICTION_CONTACT
-                                                            : ULB_FRICTION_APPLIED;
-  return o;
-}
-
 static void* engine_thread(void* arg) {
   EngineRun* r = arg;
   memset(&r->result, 0, sizeof r->result);
-  if (r->bullet) {
-    ulbOptions o = bullet_options(r->sc);
-    r->status = ulb_run(&r->params, &o, &r->traj, r->progress ? ul_cli_progress : NULL,
-                        r->progress, &r->result, NULL, r->err, sizeof r->err);
-  } else {
-    r->status = ul_run(&r->params, &r->traj, r->progress ? ul_cli_progress : NULL, r->progress,
-                       &r->result, r->err, sizeof r->err);
-  }
+  r->status = uls_scene_run(r->sc, r->e, r->variant, &r->params, &r->traj,
+                            r->progress ? ul_cli_progress : NULL, r->progress, &r->result, NULL,
+                            r->err, sizeof r->err);
   return NULL;
 }
 
@@ -397,7 +414,7 @@ static void* engine_thread(void* arg) {
 static int run_engines(EngineRun* runs, int n, int quiet) {
   ulCliProgress progress;
   ul_cli_progress_init(&progress, "undulab render: simulating", !quiet);
-  /* the Bullet twin is the slower one: it reports progress */
+  /* the overlaid engine (a twin) is the slower one: it reports progress */
   runs[n - 1].progress = &progress;
   pthread_t th;
   int threaded = 0;
@@ -431,12 +448,6 @@ static int run_engines(EngineRun* runs, int n, int quiet) {
 
 /* ---- progress of the drawing ------------------------------------------------------------------ */
 
-static double wall_now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 typedef struct Meter {
   int enabled, tty, shown;
   double start, last;
@@ -446,12 +457,12 @@ static void meter_init(Meter* m, int enabled) {
   memset(m, 0, sizeof *m);
   m->enabled = enabled;
   m->tty = isatty(fileno(stderr));
-  m->start = m->last = wall_now();
+  m->start = m->last = ul_cli_wall();
 }
 
 static void meter_update(Meter* m, const char* what, long done, long total) {
   if (!m->enabled) return;
-  double now = wall_now(), el = now - m->start;
+  double now = ul_cli_wall(), el = now - m->start;
   if (el < 1.0 || now - m->last < (m->tty ? 0.2 : 10.0)) return;
   m->last = now;
   double rate = done / el, eta = rate > 0 ? (total - done) / rate : 0.0;
@@ -714,18 +725,11 @@ static int setup_runs(const Opts* o, const ulsScene* sc, EngineRun* runs, double
     ul_cli_error(CMD, "%s", err);
     return -1;
   }
-  int n = 0;
-  if (o->engines != ENG_BULLET) {
-    runs[n].name = "native";
-    runs[n].bullet = 0;
-    n++;
-  }
-  if (o->engines != ENG_NATIVE) {
-    runs[n].name = "bullet";
-    runs[n].bullet = 1;
-    n++;
-  }
+  char specs[2][ULC_SPEC_MAX];
+  const int n = engine_specs(o->engines, specs);
   for (int i = 0; i < n; ++i) {
+    memcpy(runs[i].name, specs[i], sizeof runs[i].name); /* both ULC_SPEC_MAX, NUL-terminated */
+    ule_spec_parse(specs[i], &runs[i].e, runs[i].variant, sizeof runs[i].variant, NULL, 0);
     runs[i].sc = sc;
     runs[i].params = p;
     runs[i].status = UL_OK;
@@ -739,13 +743,20 @@ static int setup_runs(const Opts* o, const ulsScene* sc, EngineRun* runs, double
 static void setup_style(const Opts* o, const ulsScene* sc, Render* r, char* caption, size_t n) {
   r->style = ulr_style_default();
   r->style.trail_time = o->trail;
-  if (o->engines == ENG_BULLET) {
+  char specs[2][ULC_SPEC_MAX];
+  const int ne = engine_specs(o->engines, specs);
+  const uleEngine* e[2] = {NULL, NULL};
+  for (int i = 0; i < ne; ++i) ule_spec_parse(specs[i], &e[i], NULL, 0, NULL, 0);
+  if (ne == 1 && ule_engine_index(e[0]) != 0) {
+    /* a twin alone is drawn in the colour it has as a ghost */
     memcpy(r->style.body, r->style.ghost, sizeof r->style.body);
   }
   const char* title = sc->title[0] ? sc->title : (sc->path[0] ? sc->path : "default scene");
-  const char* eng = o->engines == ENG_NATIVE ? "native"
-                    : o->engines == ENG_BULLET ? "Bullet twin" : "native vs Bullet twin";
-  snprintf(caption, n, "%s - %s", title, eng);
+  if (ne == 2) {
+    snprintf(caption, n, "%s - %s vs %s", title, e[0]->label, e[1]->label);
+  } else {
+    snprintf(caption, n, "%s - %s", title, e[0]->label);
+  }
   r->style.caption = caption;
 }
 
@@ -760,35 +771,25 @@ static int bench(const Opts* o) {
     return UL_EXIT_NUMERIC;
   }
   Opts bo = *o;
-  bo.engines = ENG_NATIVE;
+  bo.engines = ule_engine_at(0)->name;
   bo.have_to = 1;
   bo.to = 20.0;
   const int fps = 30;
   EngineRun run;
   memset(&run, 0, sizeof run);
   if (setup_runs(&bo, &sc, &run, 1.0 / fps) < 0) return UL_EXIT_USAGE;
-  double w0 = wall_now();
+  double w0 = ul_cli_wall();
   code = run_engines(&run, 1, o->quiet);
-  double t_sim = wall_now() - w0;
+  double t_sim = ul_cli_wall() - w0;
   if (code != UL_EXIT_OK) {
     ul_trajectory_destroy(&run.traj);
     return code;
   }
-
   Render r;
   memset(&r, 0, sizeof r);
   char caption[800];
   setup_style(&bo, &sc, &r, caption, sizeof caption);
-  r.bodies[0] = (ulrBody){&run.params, &run.traj, "native"};
-  r.nbodies = 1;
-  r.width = o->width;
-  r.height = o->height;
-  r.fps = fps;
-  r.i0 = 0;
-  r.i1 = run.traj.count - 1;
-  r.t0 = run.traj.samples[0].t;
-  r.t1 = run.traj.samples[r.i1].t;
-  r.trail_from = r.t0;
+  const ulrBody body = {&run.params, &run.traj, run.name};
 
   char tmpl[] = "/tmp/undulab-render-bench-XXXXXX";
   const char* tmpdir = mkdtemp(tmpl);
@@ -797,123 +798,45 @@ static int bench(const Opts* o) {
     ul_trajectory_destroy(&run.traj);
     return UL_EXIT_NUMERIC;
   }
+  ulrBench b;
   char err[1024] = "";
-  ulrContext* ctx = ulr_context_make(r.width, r.height, 1, err, sizeof err);
-  ulrImage im = {0, 0, NULL};
-  if (!ctx || ulr_image_init(&im, r.width, r.height) != UL_OK) {
-    ul_cli_error(CMD, "cannot render: %s", err);
-    code = UL_EXIT_NUMERIC;
-    goto done;
+  ulStatus st = ulr_bench(&body, &r.style, o->width, o->height, fps, o->threads, tmpdir, &b, err,
+                          sizeof err);
+  rmdir(tmpdir);
+  ul_trajectory_destroy(&run.traj);
+  if (st != UL_OK) {
+    ul_cli_error(CMD, "benchmark failed: %s", err);
+    return UL_EXIT_NUMERIC;
   }
-  long nframes = (long)run.traj.count;
-  long npng = nframes < 240 ? nframes : 240;
-
-  /* 1. drawing (and reading back) only */
-  ulrView v;
-  double t_draw = 0.0;
-  for (int pass = 0; pass < 2; ++pass) { /* pass 0 warms up */
-    long n = pass ? nframes : 10;
-    double a = wall_now();
-    for (long i = 0; i < n; ++i) {
-      double t = run.traj.samples[i].t;
-      view_at(&r, t, &v);
-      if (ulr_draw_frame(ctx, &v, &r.style, r.bodies, 1, r.t0, t, err, sizeof err) != UL_OK ||
-          ulr_context_read(ctx, &im, err, sizeof err) != UL_OK) {
-        ul_cli_error(CMD, "draw failed: %s", err);
-        code = UL_EXIT_NUMERIC;
-        goto done;
-      }
-    }
-    t_draw = wall_now() - a;
-  }
-  /* 2. drawing + PNG encoding on the drawing thread */
-  char path[4096];
-  double a = wall_now();
-  for (long i = 0; i < npng; ++i) {
-    double t = run.traj.samples[i].t;
-    view_at(&r, t, &v);
-    frame_path(path, sizeof path, tmpdir, i);
-    if (ulr_draw_frame(ctx, &v, &r.style, r.bodies, 1, r.t0, t, err, sizeof err) != UL_OK ||
-        ulr_context_read(ctx, &im, err, sizeof err) != UL_OK ||
-        ulr_png_save(path, &im, 3, err, sizeof err) != UL_OK) {
-      ul_cli_error(CMD, "PNG benchmark failed: %s", err);
-      code = UL_EXIT_NUMERIC;
-      goto done;
-    }
-  }
-  double t_png1 = wall_now() - a;
-  long png_bytes = 0;
-  for (long i = 0; i < npng; ++i) {
-    struct stat stt;
-    frame_path(path, sizeof path, tmpdir, i);
-    if (stat(path, &stt) == 0) png_bytes += (long)stt.st_size;
-    unlink(path);
-  }
-  /* 3. drawing + PNG encoding by the pool (what --frames does) */
-  {
-    Render rr = r;
-    rr.i1 = (size_t)npng - 1;
-    Outputs out;
-    memset(&out, 0, sizeof out);
-    long done_frames = 0;
-    a = wall_now();
-    code = render_sequence(&rr, tmpdir, NULL, o->threads, 1, &out, &done_frames);
-    out.created_dir = 0;
-    remove_outputs(&out);
-    if (code != UL_EXIT_OK) goto done;
-  }
-  double t_pool = wall_now() - a;
-  /* 4. the whole 20 s video */
-  double t_video = -1.0;
-  long video_bytes = 0;
-  if (ulr_have_video() && r.width % 2 == 0 && r.height % 2 == 0) {
-    snprintf(path, sizeof path, "%s/bench.mp4", tmpdir);
-    Outputs out;
-    memset(&out, 0, sizeof out);
-    long done_frames = 0;
-    a = wall_now();
-    code = render_sequence(&r, NULL, path, o->threads, 1, &out, &done_frames);
-    t_video = wall_now() - a;
-    struct stat stt;
-    if (stat(path, &stt) == 0) video_bytes = (long)stt.st_size;
-    unlink(path);
-    if (code != UL_EXIT_OK) goto done;
-  }
-
+  const long nframes = b.frames, npng = b.png_frames;
   printf("undulab render --bench: %s, %dx%d, %d PNG encoder thread%s, %d core%s online\n",
-         caption, r.width, r.height, o->threads, o->threads == 1 ? "" : "s", ncpus(),
+         caption, o->width, o->height, o->threads, o->threads == 1 ? "" : "s", ncpus(),
          ncpus() == 1 ? "" : "s");
   printf("  simulation, 20 s sampled at %d fps (%ld samples):  %8.2f s\n", fps, nframes, t_sim);
   printf("  draw + read back only (%ld frames):                 %8.1f frames/s\n", nframes,
-         nframes / t_draw);
+         nframes / b.draw);
   printf("  draw + PNG, encoded on the drawing thread (%ld):   %8.1f frames/s\n", npng,
-         npng / t_png1);
+         npng / b.png_inline);
   printf("  draw + PNG, %d encoder thread%s (%ld frames):        %8.1f frames/s  (%.0f kB/frame)\n",
-         o->threads, o->threads == 1 ? " " : "s", npng, npng / t_pool,
-         png_bytes / 1024.0 / (double)npng);
-  if (t_video >= 0.0) {
+         o->threads, o->threads == 1 ? " " : "s", npng, npng / b.png_pool,
+         b.png_bytes / 1024.0 / (double)npng);
+  if (b.video >= 0.0) {
     printf("  20 s video at %d fps (%ld frames, H.264 MP4):       %8.2f s  (%.1f frames/s, %.2f MB)\n",
-           fps, nframes, t_video, nframes / t_video, video_bytes / 1e6);
-    printf("  20 s video including the simulation:               %8.2f s\n", t_video + t_sim);
+           fps, nframes, b.video, nframes / b.video, b.video_bytes / 1e6);
+    printf("  20 s video including the simulation:               %8.2f s\n", b.video + t_sim);
   } else {
     printf("  video: not measured (%s)\n",
            ulr_have_video() ? "odd --size" : "built without FFmpeg");
   }
-
-done:
-  ulr_image_destroy(&im);
-  ulr_context_free(ctx);
-  rmdir(tmpdir);
-  ul_trajectory_destroy(&run.traj);
-  return code;
+  return UL_EXIT_OK;
 }
 
 /* ---- the command -------------------------------------------------------------------------------- */
 
-int ul_cmd_render(int argc, char** argv) {
+static int render_main(int argc, char** argv) {
   Opts o;
   int code = parse_args(argc, argv, &o);
-  if (code < 0) {
+  if (code == UL_CLI_HELP) {
     usage(stdout);
     return UL_EXIT_OK;
   }
@@ -953,12 +876,17 @@ int ul_cmd_render(int argc, char** argv) {
     ul_cli_error(CMD, "built without OSMesa: rendering is not available in this build");
     return UL_EXIT_NUMERIC;
   }
-  if (o.engines != ENG_NATIVE) {
-    char why[512] = "";
-    if (!ulb_available(why, sizeof why)) {
-      ul_cli_error(CMD, "--engine %s: Bullet twin not built (%s)",
-                   o.engines == ENG_BOTH ? "both" : "bullet", why);
-      return UL_EXIT_NUMERIC;
+  {
+    char specs[2][ULC_SPEC_MAX];
+    const int ne = engine_specs(o.engines, specs);
+    for (int i = 0; i < ne; ++i) {
+      char why[512] = "";
+      const uleEngine* e = NULL;
+      ule_spec_parse(specs[i], &e, NULL, 0, NULL, 0);
+      if (!ule_engine_available(e, why, sizeof why)) {
+        ul_cli_error(CMD, "--engine %s: %s not built (%s)", o.engines, e->label, why);
+        return UL_EXIT_NUMERIC;
+      }
     }
   }
 
@@ -1074,3 +1002,8 @@ done:
   for (int i = 0; i < nruns; ++i) ul_trajectory_destroy(&runs[i].traj);
   return code;
 }
+
+/* The command module's entry point (cli.h). */
+int undulab_command(int argc, char** argv);
+
+int undulab_command(int argc, char** argv) { return render_main(argc, argv); }

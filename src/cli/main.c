@@ -1,31 +1,47 @@
-/* undulab: entry point. Dispatches to the subcommands listed in kCommands. */
+/* undulab: entry point. Dispatches to the subcommands listed in kCommands: the ones
+ * linked in, or a command module opened on demand (render, figure: OSMesa, FFmpeg,
+ * PLplot stay out of every other command's process). */
 #include <stdio.h>
 #include <string.h>
 
 #include "cli.h"
+#include "ul/engine.h"
 
 typedef struct Command {
   const char* name;
-  int (*fn)(int argc, char** argv);
+  int (*fn)(int argc, char** argv); /* linked in, or NULL: */
+  const char* module;               /* the command module exporting UL_CLI_MODULE_SYMBOL */
   const char* summary;
 } Command;
 
 /* One line per subcommand; keep in the order shown by --help. */
 static const Command kCommands[] = {
-  {"run", ul_cmd_run, "run one scene with one engine and print speed, COT, power, energy balance"},
-  {"bench", ul_cmd_bench, "time the native engine (and others when built) on the reference scenes"},
-  {"render", ul_cmd_render, "draw a run off-screen: PNG frames, an MP4 video, a strobe figure"},
-  {"compare", ul_cmd_compare, "run engines on the same scene(s), report discrepancies, check tolerances"},
-  {"sweep", ul_cmd_sweep, "run a grid of scenes (any keys, threads, MPI) into one CSV"},
-  {"figure", ul_cmd_figure, "plot the paper's figures 4-9 (COT, efficiency vs length and mass)"},
+  {"run", ul_cmd_run, NULL, "run one scene with one engine and print speed, COT, power, energy balance"},
+  {"bench", ul_cmd_bench, NULL, "time the native engine (and others when built) on the reference scenes"},
+  {"render", NULL, UL_MODULE_RENDER, "draw a run off-screen: PNG frames, an MP4 video, a strobe figure"},
+  {"compare", ul_cmd_compare, NULL, "run engines on the same scene(s), report discrepancies, check tolerances"},
+  {"sweep", ul_cmd_sweep, NULL, "run a grid of scenes (any keys, threads, MPI) into one CSV"},
+  {"figure", NULL, UL_MODULE_FIGURE, "plot the paper's figures 4-9 (COT, efficiency vs length and mass)"},
 };
 
-int ul_cli_exit_code(ulStatus s) {
-  switch (s) {
-    case UL_OK: return UL_EXIT_OK;
-    case UL_ERR_ARG: case UL_ERR_IO: case UL_ERR_PARSE: case UL_ERR_RANGE: return UL_EXIT_USAGE;
-    default: return UL_EXIT_NUMERIC;
+int ul_cli_command(int argc, char** argv) {
+  for (size_t i = 0; i < sizeof kCommands / sizeof kCommands[0]; ++i) {
+    const Command* c = &kCommands[i];
+    if (strcmp(argv[0], c->name) != 0) continue;
+    if (c->fn) return c->fn(argc, argv);
+    char err[1024] = "";
+    void* h = ule_module_open(c->module, 0, err, sizeof err);
+    void* sym = h ? ule_module_symbol(h, c->module, UL_CLI_MODULE_SYMBOL, err, sizeof err) : NULL;
+    if (!sym) {
+      fprintf(stderr, "undulab %s: this command is not available: %s\n", c->name, err);
+      return UL_EXIT_NUMERIC;
+    }
+    ulCliCommandFn fn;
+    memcpy(&fn, &sym, sizeof fn); /* dlsym returns data pointers; POSIX allows this */
+    return fn(argc, argv);
   }
+  fprintf(stderr, "undulab: unknown command '%s' (try 'undulab --help')\n", argv[0]);
+  return UL_EXIT_USAGE;
 }
 
 static void usage(FILE* f) {
@@ -58,9 +74,5 @@ int main(int argc, char** argv) {
     printf("undulab 0.1.0\n");
     return UL_EXIT_OK;
   }
-  for (size_t i = 0; i < sizeof kCommands / sizeof kCommands[0]; ++i) {
-    if (strcmp(argv[1], kCommands[i].name) == 0) return kCommands[i].fn(argc - 1, argv + 1);
-  }
-  fprintf(stderr, "undulab: unknown command '%s' (try 'undulab --help')\n", argv[1]);
-  return UL_EXIT_USAGE;
+  return ul_cli_command(argc - 1, argv + 1);
 }

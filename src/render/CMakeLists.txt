@@ -1,15 +1,21 @@
 # ul_render: off-screen drawing (OSMesa), PNG files (libpng), MP4 video (FFmpeg).
 # Each back end is optional: a missing one (or UL_WITH_RENDER=OFF) leaves the
 # library in place with the affected calls returning UL_ERR_BACKEND, so the rest
-# of undulab builds and `undulab render` says what is missing.
-add_library(ul_render STATIC
+# of undulab builds and `undulab render` says what is missing. A shared library
+# (libul_render.so.0), used by the render command module: OSMesa/LLVM and FFmpeg load
+# only for `undulab render`.
+add_library(ul_render SHARED
   view.c
   font.c
   context.c
   draw.c
   png_io.c
   png_pool.c
-  video.c)
+  video.c
+  bench.c)
+set_target_properties(ul_render PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+# the static libraries linked in (core) stay private to the library
+target_link_options(ul_render PRIVATE "LINKER:--exclude-libs,ALL")
 target_include_directories(ul_render PUBLIC include PRIVATE .)
 target_compile_definitions(ul_render PRIVATE _XOPEN_SOURCE=700)
 find_package(Threads REQUIRED)

@@ -1,7 +1,9 @@
-# ul_scene: INI scene files -> ulsScene (libinih does the INI syntax).
+# ul_scene: INI scene files -> ulsScene (libinih does the INI syntax). Engine sections
+# are checked against the engine registry's key tables (ul_engine).
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 
 add_library(ul_scene STATIC
-  scene.c)
+  scene.c
+  scene_engines.c)
 target_include_directories(ul_scene PUBLIC include PRIVATE .)
-target_link_libraries(ul_scene PUBLIC ul_core PRIVATE PkgConfig::INIH)
+target_link_libraries(ul_scene PUBLIC ul_engine ul_core PRIVATE PkgConfig::INIH)

@@ -1,8 +1,11 @@
 /* Scene files: INI text (parsed by Debian's libinih) -> ulsScene.
  *
  * libinih splits the text into sections, keys and values; this file checks every
- * key against one table (kKeys, plus kMetrics for [expect] and [tolerance]) and
- * turns it into ulParams fields with SI units. A reader callback counts lines and
+ * key against one table (kKeys; the metrics table of ul/metrics.h for [expect] and
+ * [tolerance]; the engines' key tables of ul/engine.h for their sections, [bullet] ...)
+ * and turns it into ulParams fields with SI units. An engine's section is kept as
+ * checked text (ulsScene.engine); the engine's own parser reads it
+ * (uls_scene_engine_options), so this file knows no engine's options. A reader callback counts lines and
  * classifies each raw line (section header, key, indented continuation, comment)
  * before libinih sees it, so that every message names file:line, the key, the
  * value and the rule broken. Keys whose meaning depends on other keys (a list of
@@ -25,6 +28,8 @@
 
 #include <ini.h>
 
+#include "ul/metrics.h"
+
 /* ---- sections and keys --------------------------------------------------------- */
 
 typedef enum SectionId {
@@ -36,14 +41,14 @@ typedef enum SectionId {
   S_RUN,
   S_EXPECT,
   S_TOLERANCE,
-  S_BULLET,
   S_COUNT
 } SectionId;
 
 static const char* const kSections[S_COUNT] = {
-    "scene", "body", "environment", "gait", "initial", "run", "expect", "tolerance", "bullet"};
+    "scene", "body", "environment", "gait", "initial", "run", "expect", "tolerance"};
 
-#define SECTION_LIST "scene, body, environment, gait, initial, run, expect, tolerance, bullet"
+/* Engine sections come after the scene's own: section ids S_COUNT + registry index. */
+#define S_ENGINE(i) (S_COUNT + (i))
 
 typedef enum KeyId {
   K_TITLE = 0,
@@ -80,8 +85,6 @@ typedef enum KeyId {
   K_PERIODIC_TOL,
   K_PERIODIC_CYCLES,
   K_MAX_CYCLES,
-  K_BULLET_DT,
-  K_BULLET_FRICTION,
   K_COUNT
 } KeyId;
 
@@ -176,28 +179,7 @@ static const KeyDef kKeys[K_COUNT] = {
                            "must be an integer in [1, 1000000]"},
     [K_MAX_CYCLES] = {S_RUN, "max_cycles", KT_INT, G_NONE, 1, R_CC, 1, 100000000,
                       "must be an integer in [1, 100000000]"},
-    [K_BULLET_DT] = {S_BULLET, "dt", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0 s"},
-    [K_BULLET_FRICTION] = {S_BULLET, "friction", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
-                           "must be one of applied, contact"},
 };
-
-/* Metric names of [expect] and [tolerance]: the keys of `undulab run --json` that a
- * source can report, plus (tolerance only) the trajectory discrepancies of compare/.
- * Extend here; scenes/README.md lists them. */
-typedef struct MetricDef {
-  const char* name;
-  int in_expect; /* 1: allowed in [expect] and [tolerance]; 0: [tolerance] only */
-} MetricDef;
-
-static const MetricDef kMetrics[] = {
-    {"speed", 1},      {"distance", 1},         {"duration", 1},   {"cot", 1},
-    {"cot_min", 1},    {"power", 1},            {"energy_per_cycle", 1}, {"efficiency", 1},
-    {"dissipated", 1}, {"work", 1},             {"delta_u", 1},    {"residual", 1},
-    {"path_rms", 0},   {"head_rms", 0},         {"amplitude", 0},  {"phase_lag", 0},
-};
-#define N_METRICS ((int)(sizeof kMetrics / sizeof kMetrics[0]))
-
-static const char* const kBulletFrictionNames[ULS_BULLET_FRICTION_COUNT] = {"applied", "contact"};
 
 /* ---- parser state ------------------------------------------------------------------- */
 
@@ -216,6 +198,7 @@ typedef struct Parser {
   int in_section;        /* a valid [section] header has been seen */
   int key_in_section;    /* a key line followed the last header: indented lines continue it */
   int stop;              /* first error recorded: feed libinih no more lines */
+  int replace;           /* uls_scene_override: a key set before is replaced, never an error */
   /* result */
   ulStatus status;
   char* err;
@@ -254,11 +237,36 @@ static ulStatus fail_at(Parser* ps, ulStatus s, const char* fmt, ...) {
 
 /* ---- small helpers ------------------------------------------------------------------- */
 
+/* The registry engine of section id sec, or NULL for the scene's own sections. */
+static const uleEngine* section_engine(int sec) {
+  return sec >= S_COUNT ? ule_engine_at(sec - S_COUNT) : NULL;
+}
+
+static const char* section_name(int sec) {
+  return sec < S_COUNT ? kSections[sec] : section_engine(sec)->name;
+}
+
+/* Own sections, then the section of every engine with keys. */
 static int section_id(const char* s) {
   for (int i = 0; i < S_COUNT; ++i) {
     if (strcmp(s, kSections[i]) == 0) return i;
   }
+  const uleEngine* e = ule_engine_find(s);
+  if (e && e->n_keys > 0) return S_ENGINE(ule_engine_index(e));
   return -1;
+}
+
+/* "scene, body, ..., tolerance, bullet" for unknown-section messages. */
+static const char* section_list(char* out, size_t out_sz) {
+  size_t n = 0;
+  out[0] = '\0';
+  for (int i = 0; i < S_COUNT + ule_engine_count(); ++i) {
+    if (i >= S_COUNT && section_engine(i)->n_keys == 0) continue;
+    int w = snprintf(out + n, out_sz - n, "%s%s", n ? ", " : "", section_name(i));
+    if (w < 0 || (size_t)w >= out_sz - n) break;
+    n += (size_t)w;
+  }
+  return out;
 }
 
 static int key_id(int section, const char* name) {
@@ -268,31 +276,19 @@ static int key_id(int section, const char* name) {
   return -1;
 }
 
-static int metric_id(const char* name) {
-  for (int i = 0; i < N_METRICS; ++i) {
-    if (strcmp(kMetrics[i].name, name) == 0) return i;
-  }
-  return -1;
-}
-
 /* "body.links, length, mass, ..." for unknown-key messages. */
 static void section_keys(int section, char* out, size_t out_sz) {
   size_t n = 0;
   out[0] = '\0';
-  for (int k = 0; k < K_COUNT; ++k) {
-    if ((int)kKeys[k].section != section) continue;
-    int w = snprintf(out + n, out_sz - n, "%s%s", n ? ", " : "", kKeys[k].name);
+  const uleEngine* e = section_engine(section);
+  for (int k = 0; e && k < e->n_keys; ++k) {
+    int w = snprintf(out + n, out_sz - n, "%s%s", n ? ", " : "", e->keys[k].name);
     if (w < 0 || (size_t)w >= out_sz - n) break;
     n += (size_t)w;
   }
-}
-
-static void metric_list(int for_tolerance, char* out, size_t out_sz) {
-  size_t n = 0;
-  out[0] = '\0';
-  for (int i = 0; i < N_METRICS; ++i) {
-    if (!for_tolerance && !kMetrics[i].in_expect) continue;
-    int w = snprintf(out + n, out_sz - n, "%s%s", n ? ", " : "", kMetrics[i].name);
+  for (int k = 0; !e && k < K_COUNT; ++k) {
+    if ((int)kKeys[k].section != section) continue;
+    int w = snprintf(out + n, out_sz - n, "%s%s", n ? ", " : "", kKeys[k].name);
     if (w < 0 || (size_t)w >= out_sz - n) break;
     n += (size_t)w;
   }
@@ -362,7 +358,7 @@ static ulStatus claim_key(Parser* ps, int key) {
   int here = ps->line;
   char where[32];
   const KeyDef* kd = &kKeys[key];
-  if (lines[key] != 0 && same_source(lines[key], here)) {
+  if (lines[key] != 0 && same_source(lines[key], here) && !ps->replace) {
     describe_source(lines[key], where, sizeof where);
     if (is_set_override(ps)) {
       return fail_at(ps, UL_ERR_PARSE, "%s.%s: given twice with --set", kSections[kd->section],
@@ -374,7 +370,7 @@ static ulStatus claim_key(Parser* ps, int key) {
   if (kd->group != G_NONE) {
     for (int k = 0; k < K_COUNT; ++k) {
       if (k == key || kKeys[k].group != kd->group || lines[k] == 0) continue;
-      if (same_source(lines[k], here)) {
+      if (same_source(lines[k], here) && !ps->replace) {
         describe_source(lines[k], where, sizeof where);
         return fail_at(ps, UL_ERR_RANGE, "%s.%s contradicts %s.%s (%s): give only one of them",
                        kSections[kd->section], kd->name, kSections[kKeys[k].section],
@@ -409,7 +405,6 @@ static double* number_field(ulsScene* sc, int key) {
     case K_ATOL: return &p->atol;
     case K_SAMPLE_DT: return &p->sample_dt;
     case K_PERIODIC_TOL: return &p->periodic_tol;
-    case K_BULLET_DT: return &sc->bullet_dt;
     default: return NULL;
   }
 }
@@ -500,14 +495,6 @@ static ulStatus apply_enum(Parser* ps, int key, const char* value) {
       if (strcmp(value, "on") == 0 || strcmp(value, "off") == 0) {
         p->inertia = strcmp(value, "on") == 0;
         return UL_OK;
-      }
-      break;
-    case K_BULLET_FRICTION:
-      for (int i = 0; i < ULS_BULLET_FRICTION_COUNT; ++i) {
-        if (strcmp(value, kBulletFrictionNames[i]) == 0) {
-          ps->sc->bullet_friction = (ulsBulletFriction)i;
-          return UL_OK;
-        }
       }
       break;
     default: break;
@@ -622,10 +609,10 @@ static ulStatus apply_entry(Parser* ps, int section, const char* name, const cha
                    "remove the indentation",
                    sec, name, sec, name);
   }
-  int m = metric_id(name);
-  if (m < 0 || (!for_tol && !kMetrics[m].in_expect)) {
-    metric_list(for_tol, list, sizeof list);
-    if (m >= 0) {
+  const ulMetricDef* m = ul_metric_find(name);
+  if (!ul_metric_accepted(m, for_tol)) {
+    ul_metric_list(for_tol, list, sizeof list);
+    if (ul_metric_accepted(m, 1)) {
       return fail_at(ps, UL_ERR_PARSE,
                      "%s.%s = %s: %s compares two runs, so it belongs in [tolerance] only "
                      "(expect metrics: %s)",
@@ -655,7 +642,7 @@ static ulStatus apply_entry(Parser* ps, int section, const char* name, const cha
   int line = is_set_override(ps) ? 0 : ps->line;
   for (int i = 0; i < *n; ++i) {
     if (strcmp(entries[i].name, name) != 0) continue;
-    if ((entries[i].line > 0) == (line > 0)) {
+    if ((entries[i].line > 0) == (line > 0) && !ps->replace) {
       if (line == 0) return fail_at(ps, UL_ERR_PARSE, "%s.%s: given twice with --set", sec, name);
       return fail_at(ps, UL_ERR_PARSE, "%s.%s: duplicate key (first set at line %d)", sec, name,
                      entries[i].line);
@@ -676,6 +663,74 @@ static ulStatus apply_entry(Parser* ps, int section, const char* name, const cha
   return UL_OK;
 }
 
+/* A key of an engine's section ([bullet] dt = ...): checked against the engine's key
+ * table with the same rules and messages as the scene's own keys, then kept as text. */
+static ulStatus apply_engine_key(Parser* ps, int sec, const char* name, const char* value,
+                                 int cont) {
+  const uleEngine* e = section_engine(sec);
+  const char* section = e->name;
+  const uleKey* k = NULL;
+  for (int i = 0; i < e->n_keys; ++i) {
+    if (strcmp(e->keys[i].name, name) == 0) k = &e->keys[i];
+  }
+  if (!k) {
+    char list[512];
+    section_keys(sec, list, sizeof list);
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)", section, name,
+                   section, list);
+  }
+  if (cont) {
+    return fail_at(ps, UL_ERR_PARSE,
+                   "%s.%s: this line is indented, so INI reads it as a continuation of %s.%s "
+                   "(only lists continue on indented lines); remove the indentation",
+                   section, name, section, name);
+  }
+  if (*value == '\0') return fail_at(ps, UL_ERR_PARSE, "%s.%s: empty value (%s)", section, name, k->rule);
+  ulsSection* sn = &ps->sc->engine[sec - S_COUNT];
+  uleOption* o = NULL;
+  for (int i = 0; i < sn->n; ++i) {
+    if (strcmp(sn->opt[i].key, name) == 0) o = &sn->opt[i];
+  }
+  if (o && same_source(o->line, ps->line) && !ps->replace) {
+    if (is_set_override(ps)) {
+      return fail_at(ps, UL_ERR_PARSE, "%s.%s: given twice with --set", section, name);
+    }
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: duplicate key (first set at line %d)", section, name,
+                   o->line);
+  }
+  if (k->type == ULE_KEY_NUMBER) {
+    double v = 0;
+    int rc = parse_double(value, &v);
+    if (rc == 1) {
+      return fail_at(ps, UL_ERR_PARSE, "%s.%s = %s: not a number%s", section, name, value,
+                     comment_hint(value));
+    }
+    if (rc == 2) {
+      return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: must be a finite number", section, name, value);
+    }
+    if (!(v > k->lo)) return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: %s", section, name, value, k->rule);
+  } else {
+    int ok = 0;
+    for (int c = 0; k->choices && k->choices[c]; ++c) ok |= strcmp(k->choices[c], value) == 0;
+    if (!ok) return fail_at(ps, UL_ERR_RANGE, "%s.%s = %s: %s", section, name, value, k->rule);
+  }
+  if (strlen(value) >= sizeof sn->opt[0].value) {
+    return fail_at(ps, UL_ERR_RANGE, "%s.%s: value longer than %d characters", section, name,
+                   (int)sizeof sn->opt[0].value - 1);
+  }
+  if (!o) {
+    if (sn->n >= ULS_SECTION_KEYS) {
+      return fail_at(ps, UL_ERR_RANGE, "%s.%s: more than %d keys in [%s]", section, name,
+                     ULS_SECTION_KEYS, section);
+    }
+    o = &sn->opt[sn->n++];
+  }
+  snprintf(o->key, sizeof o->key, "%s", name);
+  snprintf(o->value, sizeof o->value, "%s", value);
+  o->line = ps->line;
+  return UL_OK;
+}
+
 /* One key = value of the file (or of --set). cont: the line is an indented continuation. */
 static ulStatus apply(Parser* ps, const char* section, const char* name, const char* value,
                       int cont) {
@@ -685,10 +740,11 @@ static ulStatus apply(Parser* ps, const char* section, const char* name, const c
     if (*section == '\0') {
       return fail_at(ps, UL_ERR_PARSE, "%s = %s: key outside any [section]", name, value);
     }
-    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown section [%s] (sections: " SECTION_LIST ")",
-                   section, name, section);
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown section [%s] (sections: %s)", section, name,
+                   section, section_list(list, sizeof list));
   }
   if (sec == S_EXPECT || sec == S_TOLERANCE) return apply_entry(ps, sec, name, value, cont);
+  if (sec >= S_COUNT) return apply_engine_key(ps, sec, name, value, cont);
 
   int key = key_id(sec, name);
   if (key < 0) {
@@ -773,7 +829,9 @@ static void classify_line(Parser* ps, const char* raw) {
       return;
     }
     if (section_id(name) < 0) {
-      fail_at(ps, UL_ERR_PARSE, "unknown section [%s] (sections: " SECTION_LIST ")", name);
+      char list[512];
+      fail_at(ps, UL_ERR_PARSE, "unknown section [%s] (sections: %s)", name,
+              section_list(list, sizeof list));
       return;
     }
     ps->in_section = 1;
@@ -891,8 +949,6 @@ void uls_scene_default(ulsScene* out) {
   if (!out) return;
   memset(out, 0, sizeof *out);
   out->params = ul_params_default();
-  out->bullet_dt = 0.0;
-  out->bullet_friction = ULS_BULLET_APPLIED;
 }
 
 static ulStatus load_common(Parser* ps, const char* name, ulsScene* out) {
@@ -954,10 +1010,12 @@ static void trim_copy(char* dst, size_t dst_sz, const char* b, const char* e) {
   dst[n] = '\0';
 }
 
-ulStatus uls_scene_set(ulsScene* sc, const char* assignment, char* err, size_t err_sz) {
+static ulStatus set_key(ulsScene* sc, const char* assignment, int replace, char* err,
+                       size_t err_sz) {
   if (!sc || !assignment) return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_set: NULL argument");
   Parser ps;
   memset(&ps, 0, sizeof ps);
+  ps.replace = replace;
   ps.sc = sc;
   ps.name = NULL; /* messages say "--set" */
   ps.line = ULS_LINE_SET;
@@ -980,10 +1038,19 @@ ulStatus uls_scene_set(ulsScene* sc, const char* assignment, char* err, size_t e
   }
   trim_copy(value, sizeof value, eq + 1, eq + 1 + vlen);
   if (section_id(section) < 0) {
-    return fail_at(&ps, UL_ERR_PARSE,
-                   "'%s': unknown section [%s] (sections: " SECTION_LIST ")", assignment, section);
+    char list[512];
+    return fail_at(&ps, UL_ERR_PARSE, "'%s': unknown section [%s] (sections: %s)", assignment,
+                   section, section_list(list, sizeof list));
   }
   return apply(&ps, section, name, value, 0);
+}
+
+ulStatus uls_scene_set(ulsScene* sc, const char* assignment, char* err, size_t err_sz) {
+  return set_key(sc, assignment, 0, err, err_sz);
+}
+
+ulStatus uls_scene_override(ulsScene* sc, const char* assignment, char* err, size_t err_sz) {
+  return set_key(sc, assignment, 1, err, err_sz);
 }
 
 /* ---- public: cross-key rules and validation --------------------------------------------- */
@@ -1084,13 +1151,38 @@ ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
                    place, ul_env_name(p->env));
   }
 
-  /* the Bullet twin's contact treatment replaces dry friction; viscous has none */
-  if (sc->bullet_friction == ULS_BULLET_CONTACT && p->env == UL_ENV_VISCOUS) {
-    key_place(sc, K_BULLET_FRICTION, place, sizeof place);
-    return ul_fail(UL_ERR_RANGE, err, err_sz,
-                    "%sbullet.friction = contact: needs dry friction (environment.kind = dry or "
-                    "hybrid, not viscous)",
-                    place);
+  /* every engine's own rules on its section (contact friction needs a dry medium, ...);
+     the message names "section.key" first, which says where that key was set */
+  for (int i = 0; i < ule_engine_count(); ++i) {
+    unsigned char opts[ULE_OPTIONS_MAX];
+    char msg[512];
+    const uleEngine* e = ule_engine_at(i);
+    if (!e->options) continue;
+    st = uls_scene_engine_options(sc, e, NULL, opts, msg, sizeof msg);
+    if (st != UL_OK) {
+      const uleOption* o = NULL;
+      size_t m = strlen(e->name);
+      if (strncmp(msg, e->name, m) == 0 && msg[m] == '.') {
+        char key[ULE_KEY_MAX];
+        size_t n = 0;
+        while (n + 1 < sizeof key && (isalnum((unsigned char)msg[m + 1 + n]) || msg[m + 1 + n] == '_')) {
+          key[n] = msg[m + 1 + n];
+          ++n;
+        }
+        key[n] = '\0';
+        o = ule_option_find(sc->engine[i].opt, sc->engine[i].n, key);
+      }
+      if (o && o->line > 0) {
+        snprintf(place, sizeof place, "%s:%d: ", sc->path, o->line);
+      } else if (o) {
+        snprintf(place, sizeof place, "--set: ");
+      } else if (sc->path[0]) {
+        snprintf(place, sizeof place, "%s: ", sc->path);
+      } else {
+        place[0] = '\0';
+      }
+      return ul_fail(st, err, err_sz, "%s%s", place, msg);
+    }
   }
 
   /* everything else: the core's rules; the message names "section.key" first */
@@ -1151,6 +1243,8 @@ int uls_scene_key_line(const ulsScene* sc, const char* key) {
   if (!sc || !key) return 0;
   const char* dot = strchr(key, '.');
   if (!dot) return 0;
+  const uleOption* o = uls_scene_option(sc, key);
+  if (o) return o->line;
   for (int k = 0; k < K_COUNT; ++k) {
     const char* sec = kSections[kKeys[k].section];
     size_t m = strlen(sec);
@@ -1162,13 +1256,20 @@ int uls_scene_key_line(const ulsScene* sc, const char* key) {
 }
 
 int uls_metric_known(const char* name, int for_tolerance) {
-  if (!name) return 0;
-  int m = metric_id(name);
-  return m >= 0 && (for_tolerance || kMetrics[m].in_expect);
+  return ul_metric_accepted(ul_metric_find(name), for_tolerance);
 }
 
-const char* uls_bullet_friction_name(ulsBulletFriction f) {
-  return (f >= 0 && f < ULS_BULLET_FRICTION_COUNT) ? kBulletFrictionNames[f] : "?";
+const uleOption* uls_scene_option(const ulsScene* sc, const char* key) {
+  const char* dot = key ? strchr(key, '.') : NULL;
+  if (!sc || !dot) return NULL;
+  for (int i = 0; i < ule_engine_count(); ++i) {
+    const char* name = ule_engine_at(i)->name;
+    size_t m = strlen(name);
+    if ((size_t)(dot - key) == m && strncmp(key, name, m) == 0) {
+      return ule_option_find(sc->engine[i].opt, sc->engine[i].n, dot + 1);
+    }
+  }
+  return NULL;
 }
 
 /* ---- public: writing ------------------------------------------------------------------- */
@@ -1256,9 +1357,21 @@ ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
     }
   }
 
-  fputs("\n[bullet]\n", f);
-  if (sc->bullet_dt > 0) fprintf(f, "dt = %s\n", num(a, sc->bullet_dt));
-  fprintf(f, "friction = %s\n", uls_bullet_friction_name(sc->bullet_friction));
+  /* engine sections: every key that is set, or has a value to write when it is not */
+  for (int i = 0; i < ule_engine_count(); ++i) {
+    const uleEngine* e = ule_engine_at(i);
+    int header = 0;
+    for (int k = 0; k < e->n_keys; ++k) {
+      const uleKey* key = &e->keys[k];
+      const uleOption* o = ule_option_find(sc->engine[i].opt, sc->engine[i].n, key->name);
+      const char* v = o ? o->value : key->fallback;
+      if (!v) continue;
+      if (!header) fprintf(f, "\n[%s]\n", e->name);
+      header = 1;
+      if (o && key->type == ULE_KEY_NUMBER) v = num(a, strtod(o->value, NULL));
+      fprintf(f, "%s = %s\n", key->name, v);
+    }
+  }
 
   if (fflush(f) != 0 || ferror(f)) return UL_ERR_IO;
   return UL_OK;

@@ -12,7 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "ul/bullet.h"
+#include "ul/metrics.h"
 
 /* ---- small helpers ------------------------------------------------------------------ */
 
@@ -68,11 +68,8 @@ static int parse_count(const char* s, int* out) {
 }
 
 const char* ulw_engine_name(ulwEngine e) {
-  switch (e) {
-    case ULW_ENGINE_NATIVE: return "native";
-    case ULW_ENGINE_BULLET: return "bullet";
-    default: return "?";
-  }
+  const uleEngine* d = ule_engine_at(e);
+  return d ? d->name : "?";
 }
 
 /* ---- plans and axes ------------------------------------------------------------------ */
@@ -288,9 +285,10 @@ ulStatus ulw_plan_add_axis(ulwPlan* plan, const char* spec, int log_default, cha
 }
 
 ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err_sz) {
-  char buf[128];
+  char buf[128], names[256];
+  ule_engine_names(0, names, sizeof names);
   if (!list || strlen(list) >= sizeof buf) {
-    set_err(err, err_sz, "--engines: expected native, bullet or native,bullet");
+    set_err(err, err_sz, "--engines: expected a comma-separated list of %s", names);
     return UL_ERR_RANGE;
   }
   strcpy(buf, list);
@@ -299,14 +297,14 @@ ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err
   for (char* e = strtok_r(buf, ",", &save); e; e = strtok_r(NULL, ",", &save)) {
     e = trim(e);
     int found = 0;
-    for (int i = 0; i < ULW_ENGINE_COUNT; ++i) {
-      if (strcmp(e, ulw_engine_name((ulwEngine)i)) == 0) {
+    for (int i = 0; i < ule_engine_count(); ++i) {
+      if (strcmp(e, ulw_engine_name(i)) == 0) {
         mask |= 1u << i;
         found = 1;
       }
     }
     if (!found) {
-      set_err(err, err_sz, "--engines: unknown engine '%s' (available: native, bullet)", e);
+      set_err(err, err_sz, "--engines: unknown engine '%s' (available: %s)", e, names);
       return UL_ERR_RANGE;
     }
   }
@@ -314,10 +312,11 @@ ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err
     set_err(err, err_sz, "--engines: no engine given");
     return UL_ERR_RANGE;
   }
-  if (mask & (1u << ULW_ENGINE_BULLET)) {
-    char why[256] = "";
-    if (!ulb_available(why, sizeof why)) {
-      set_err(err, err_sz, "--engines bullet: the Bullet twin is not available: %s", why);
+  for (int i = 0; i < ule_engine_count(); ++i) {
+    char why[512] = "";
+    const uleEngine* d = ule_engine_at(i);
+    if ((mask & (1u << i)) && !ule_engine_available(d, why, sizeof why)) {
+      set_err(err, err_sz, "--engines %s: the %s is not available: %s", d->name, d->label, why);
       return UL_ERR_BACKEND;
     }
   }
@@ -430,23 +429,16 @@ ulStatus ulw_point_run(const ulwPlan* plan, size_t idx, ulwPoint* out) {
     return st;
   }
   out->status = UL_OK;
-  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+  for (int e = 0; e < ule_engine_count(); ++e) {
     if (!(plan->engines & (1u << e))) continue;
     ulwEngineResult* r = &out->eng[e];
     r->ran = 1;
     msg[0] = '\0';
-    if (e == ULW_ENGINE_NATIVE) {
-      r->status = ul_run(&sc->params, NULL, NULL, NULL, &r->result, msg, sizeof msg);
-    } else {
-      ulbOptions o = ulb_options_default();
-      o.dt = sc->bullet_dt;
-      o.friction = sc->bullet_friction == ULS_BULLET_CONTACT ? ULB_FRICTION_CONTACT
-                                                             : ULB_FRICTION_APPLIED;
-      r->status = ulb_run(&sc->params, &o, NULL, NULL, NULL, &r->result, NULL, msg, sizeof msg);
-    }
+    r->status = uls_scene_run(sc, ule_engine_at(e), NULL, NULL, NULL, NULL, NULL, &r->result,
+                              NULL, msg, sizeof msg);
     if (r->status != UL_OK) {
       if (out->status == UL_OK) out->status = r->status;
-      append_msg(out, ulw_engine_name((ulwEngine)e), msg[0] ? msg : ul_status_str(r->status));
+      append_msg(out, ulw_engine_name(e), msg[0] ? msg : ul_status_str(r->status));
     }
   }
   free(sc);
@@ -455,22 +447,14 @@ ulStatus ulw_point_run(const ulwPlan* plan, size_t idx, ulwPoint* out) {
 
 /* ---- CSV ---------------------------------------------------------------------------- */
 
-typedef struct MetricCol {
-  const char* name;
-  size_t offset; /* into ulMetrics */
-} MetricCol;
-
-#define MC(f) {#f, offsetof(ulMetrics, f)}
-static const MetricCol kMetricCols[] = {
-    MC(speed),  MC(distance),         MC(lateral), MC(duration),      MC(cycles),
-    MC(cot),    MC(cot_min),          MC(efficiency), MC(power),      MC(energy_per_cycle),
-    MC(work),   MC(dissipated),       MC(diss_friction), MC(diss_damping), MC(delta_u),
-    MC(residual),
-};
-#undef MC
-#define N_METRIC_COLS ((int)(sizeof kMetricCols / sizeof kMetricCols[0]))
-/* per engine: status, the metrics, mode, steps */
-#define ENGINE_COLS (N_METRIC_COLS + 3)
+/* Per engine: status, then the sweep columns of the metrics table (the metrics, mode,
+ * steps) in their order. */
+static int n_metric_cols(void) {
+  int n = 0;
+  while (ul_metric_nth(UL_ORDER_SWEEP, n + 1)) ++n;
+  return n;
+}
+#define ENGINE_COLS (1 + n_metric_cols())
 
 typedef struct Buf {
   char* p;
@@ -501,12 +485,13 @@ ulStatus ulw_csv_header(const ulwPlan* plan, char* buf, size_t sz) {
   bprintf(&b, "index");
   for (int i = 0; i < plan->naxes; ++i) bprintf(&b, ",%s", plan->axes[i].name);
   bprintf(&b, ",status");
-  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+  for (int e = 0; e < ule_engine_count(); ++e) {
     if (!(plan->engines & (1u << e))) continue;
-    const char* en = ulw_engine_name((ulwEngine)e);
+    const char* en = ulw_engine_name(e);
     bprintf(&b, ",%s.status", en);
-    for (int m = 0; m < N_METRIC_COLS; ++m) bprintf(&b, ",%s.%s", en, kMetricCols[m].name);
-    bprintf(&b, ",%s.mode,%s.steps", en, en);
+    for (int k = 1; ul_metric_nth(UL_ORDER_SWEEP, k); ++k) {
+      bprintf(&b, ",%s.%s", en, ul_metric_nth(UL_ORDER_SWEEP, k)->name);
+    }
   }
   bprintf(&b, ",message\n");
   return b.overflow ? UL_ERR_RANGE : UL_OK;
@@ -527,23 +512,22 @@ ulStatus ulw_csv_row(const ulwPlan* plan, const ulwPoint* pt, char* buf, size_t 
   bprintf(&b, "%zu", pt->index);
   for (int i = 0; i < plan->naxes; ++i) bprintf(&b, ",%s", plan->axes[i].values[vi[i]]);
   bprintf(&b, ",%s", pt->status == UL_OK ? "ok" : "failed");
-  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+  for (int e = 0; e < ule_engine_count(); ++e) {
     if (!(plan->engines & (1u << e))) continue;
     const ulwEngineResult* r = &pt->eng[e];
     int ok = r->ran && r->status == UL_OK;
     bprintf(&b, ",%s", ok ? "ok" : (r->ran ? "failed" : "skipped"));
-    for (int m = 0; m < N_METRIC_COLS; ++m) {
-      if (ok) {
-        const double* v = (const double*)((const char*)&r->result.metrics + kMetricCols[m].offset);
-        print_num(&b, *v);
-      } else {
+    for (int k = 1; ul_metric_nth(UL_ORDER_SWEEP, k); ++k) {
+      const ulMetricDef* m = ul_metric_nth(UL_ORDER_SWEEP, k);
+      if (!ok) {
         bprintf(&b, ",");
+      } else if (m->type == UL_METRIC_NAME) {
+        bprintf(&b, ",%s", ul_metric_text(m, &plan->base.params, &r->result));
+      } else if (m->type == UL_METRIC_REAL) {
+        print_num(&b, ul_metric_real(m, &plan->base.params, &r->result));
+      } else {
+        bprintf(&b, ",%ld", ul_metric_long(m, &plan->base.params, &r->result));
       }
-    }
-    if (ok) {
-      bprintf(&b, ",%s,%ld", ul_mode_name(r->result.metrics.mode), r->result.stats.steps);
-    } else {
-      bprintf(&b, ",,");
     }
   }
   /* message, quoted with "" doubled */
@@ -566,11 +550,9 @@ int ulw_csv_column(const ulwPlan* plan, ulwEngine e, const char* metric) {
     if (plan->engines & (1u << k)) col += ENGINE_COLS;
   }
   if (strcmp(metric, "status") == 0) return col;
-  for (int m = 0; m < N_METRIC_COLS; ++m) {
-    if (strcmp(metric, kMetricCols[m].name) == 0) return col + 1 + m;
+  for (int k = 1; ul_metric_nth(UL_ORDER_SWEEP, k); ++k) {
+    if (strcmp(metric, ul_metric_nth(UL_ORDER_SWEEP, k)->name) == 0) return col + k;
   }
-  if (strcmp(metric, "mode") == 0) return col + 1 + N_METRIC_COLS;
-  if (strcmp(metric, "steps") == 0) return col + 2 + N_METRIC_COLS;
   return -1;
 }
 
@@ -625,7 +607,7 @@ int ulw_csv_row_match(const ulwPlan* plan, const char* line, size_t* idx) {
   }
   /* a complete row has the message as its last field */
   int ncols = 1 + plan->naxes + 1 + 1;
-  for (int e = 0; e < ULW_ENGINE_COUNT; ++e) {
+  for (int e = 0; e < ule_engine_count(); ++e) {
     if (plan->engines & (1u << e)) ncols += ENGINE_COLS;
   }
   if (!ulw_csv_field(line, ncols - 1, f, sizeof f)) return 0;

@@ -67,10 +67,10 @@ static ulsScene load_scene(const char* name) {
   return sc;
 }
 
+/* The twin's options from the scene's [bullet] section: the registry's one conversion. */
 static ulbOptions scene_options(const ulsScene* sc) {
   ulbOptions o = ulb_options_default();
-  o.dt = sc->bullet_dt;
-  o.friction = (sc->bullet_friction == ULS_BULLET_CONTACT) ? ULB_FRICTION_CONTACT : ULB_FRICTION_APPLIED;
+  UL_CHECK(uls_scene_engine_options(sc, ule_engine_find("bullet"), NULL, &o, NULL, 0) == UL_OK);
   return o;
 }
 

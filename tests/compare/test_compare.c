@@ -114,7 +114,8 @@ typedef struct FakeStep {
 static ulStatus fake_step_run(const ulcEngine* e, const ulsScene* sc, ulTrajectory* traj,
                               ulResult* out, ulcEngineInfo* info, char* err, size_t err_sz) {
   const FakeStep* f = (const FakeStep*)e->user;
-  const double dt = sc->bullet_dt > 0 ? sc->bullet_dt : 1e-3;
+  const uleOption* o = uls_scene_option(sc, "bullet.dt");
+  const double dt = o ? strtod(o->value, NULL) : 1e-3;
   ulStatus st = ul_run(&sc->params, traj, NULL, NULL, out, err, err_sz);
   const double s = 1.0 + f->c1 * dt + f->c0;
   out->metrics.speed *= s;
@@ -165,7 +166,7 @@ static void test_perturbed_fails(void) {
              "power = 0.01\n",
              &sc);
   double scale = 1.5;
-  ulcEngine pert = {"perturbed", perturbed_run, &scale, 0};
+  ulcEngine pert = {"perturbed", perturbed_run, &scale, 0, NULL};
   const ulcEngine* e[2] = {ulc_engine_native(), &pert};
   ulcTolerance over = {"power", 10.0}; /* the option wins over the scene's 1% */
   ulcOptions o = ulc_options_default();
@@ -210,8 +211,8 @@ static void test_dt_study(void) {
   ulsScene sc;
   load_scene("[environment]\nkind = viscous\n[run]\nend = 1\n[bullet]\ndt = 1e-3\n", &sc);
   FakeStep numerical = {20.0, 0.0}, model = {20.0, 0.05};
-  ulcEngine en = {"numerical", fake_step_run, &numerical, 1};
-  ulcEngine em = {"model", fake_step_run, &model, 1};
+  ulcEngine en = {"numerical", fake_step_run, &numerical, 1, "bullet.dt"};
+  ulcEngine em = {"model", fake_step_run, &model, 1, "bullet.dt"};
   const ulcEngine* e[3] = {ulc_engine_native(), &en, &em};
   ulcOptions o = ulc_options_default();
   o.dt_levels = 4;

@@ -84,10 +84,16 @@ static int scenes_equal(const ulsScene* a, const ulsScene* b) {
     fprintf(stderr, "    [tolerance] differs\n");
     ok = 0;
   }
-  if (memcmp(&a->bullet_dt, &b->bullet_dt, sizeof(double)) != 0 ||
-      a->bullet_friction != b->bullet_friction) {
-    fprintf(stderr, "    [bullet] differs\n");
-    ok = 0;
+  /* engine sections ([bullet] ...): the options each engine reads from them */
+  for (int i = 0; i < ule_engine_count(); ++i) {
+    const uleEngine* e = ule_engine_at(i);
+    unsigned char oa[ULE_OPTIONS_MAX], ob[ULE_OPTIONS_MAX];
+    if (uls_scene_engine_options(a, e, NULL, oa, NULL, 0) != UL_OK ||
+        uls_scene_engine_options(b, e, NULL, ob, NULL, 0) != UL_OK ||
+        memcmp(oa, ob, e->options_size) != 0) {
+      fprintf(stderr, "    [%s] differs\n", e->name);
+      ok = 0;
+    }
   }
   return ok;
 }
@@ -107,7 +113,7 @@ static void test_default_is_core_default(void) {
   UL_CHECK(params_equal(&sc.params, &d));
   UL_CHECK(sc.path[0] == '\0' && sc.title[0] == '\0');
   UL_CHECK(sc.n_expect == 0 && sc.n_tolerance == 0);
-  UL_CHECK(sc.bullet_dt == 0.0 && sc.bullet_friction == ULS_BULLET_APPLIED);
+  UL_CHECK(!uls_scene_option(&sc, "bullet.dt") && !uls_scene_option(&sc, "bullet.friction"));
   /* NULL path: the built-in default, which finishes as is */
   ulsScene sc2;
   UL_CHECK(uls_scene_load(NULL, &sc2, g_err, sizeof g_err) == UL_OK);
@@ -251,7 +257,8 @@ static void test_set_overrides(void) {
   UL_CHECK(sc.n_expect == 3);
   e = uls_scene_tolerance(&sc, "path_rms");
   UL_CHECK(e && e->value == 0.02);
-  UL_CHECK(sc.bullet_dt == 0.001);
+  UL_CHECK(uls_scene_option(&sc, "bullet.dt") &&
+           strtod(uls_scene_option(&sc, "bullet.dt")->value, NULL) == 0.001);
 }
 
 static void test_set_errors(void) {
@@ -587,8 +594,9 @@ static void test_metric_names(void) {
   UL_CHECK(uls_metric_known("residual", 0));
   UL_CHECK(!uls_metric_known("path_rms", 0) && uls_metric_known("path_rms", 1));
   UL_CHECK(!uls_metric_known("sped", 1) && !uls_metric_known(NULL, 1));
-  UL_CHECK(strcmp(uls_bullet_friction_name(ULS_BULLET_CONTACT), "contact") == 0);
-  UL_CHECK(strcmp(uls_bullet_friction_name(ULS_BULLET_FRICTION_COUNT), "?") == 0);
+  const uleEngine* b = ule_engine_find("bullet");
+  UL_CHECK(b && b->n_keys == 2 && strcmp(b->keys[1].name, "friction") == 0);
+  UL_CHECK(b && strcmp(b->keys[1].choices[1], "contact") == 0 && b->keys[1].choices[2] == NULL);
 }
 
 int main(int argc, char** argv) {

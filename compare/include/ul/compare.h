@@ -27,9 +27,10 @@
  * [tolerance] keys: each scalar metric by name; head_rms, path_rms; amplitude and
  * phase_lag apply to every joint. A tolerance applies to every non-reference engine.
  *
- * Engines are reached through ulcEngine only (compare never sees a Bullet type): the
- * native model is ulc_engine_native(); other engines are adapters written by the
- * program that links them (src/cli/compare_engines.c for the Bullet twin).
+ * Engines are reached through ulcEngine only (compare never sees an engine's own
+ * types): ulc_engine_make turns any engine of the registry (ul/engine.h), "NAME" or
+ * "NAME:VARIANT", into one; ulc_engine_native() is the reference. Tests may write
+ * their own adapters. Scalar rows come from the metrics table (ul/metrics.h).
  *
  * The library never prints and never exits: functions return a ulStatus (with a message
  * in err), and the report writers write to a stream the caller owns. Outputs do not
@@ -78,12 +79,33 @@ struct ulcEngine {
   const char* name;    /* "native", "bullet", "bullet:contact"; shown in reports */
   ulcEngineRunFn run;
   void* user;          /* adapter data, owned by whoever made the engine; may be NULL */
-  int fixed_step;      /* 1: the engine steps at sc->bullet_dt (0 = its default), so a dt
-                          study can vary it; 0: adaptive (the dt study leaves it alone) */
+  int fixed_step;      /* 1: the engine steps at the scene key step_key (unset = its
+                          default), so a dt study can vary it; 0: adaptive (left alone) */
+  const char* step_key; /* fixed_step: "section.key" of the step ("bullet.dt") */
 };
 
-/* The native reduced model (ul_run). Static storage; never NULL. */
+/* The reference engine of the registry (the native reduced model). Static storage;
+ * never NULL. */
 const ulcEngine* ulc_engine_native(void);
+
+/* Storage of an engine of the registry as a ulcEngine. engine.name and engine.user
+ * point into the slot: keep it in place (do not copy it) while the engine is used. */
+typedef struct ulcEngineSlot {
+  ulcEngine engine;
+  const uleEngine* e;                   /* the registry's descriptor */
+  char name[ULC_NAME_MAX];              /* the spec, "bullet:contact" */
+  char variant[ULE_VALUE_MAX];          /* "contact" ("" none) */
+  char step_key[ULE_NAME_MAX + ULE_KEY_MAX]; /* "bullet.dt" for a fixed-step engine */
+  double test_scale_mu_n;               /* tests only: the engine runs with mu_n x this (1 none) */
+} ulcEngineSlot;
+
+/* Fills slot for the engine spec "NAME" or "NAME:VARIANT" of the registry (the variant
+ * sets the engine's variant key, e.g. bullet:contact = bullet with bullet.friction =
+ * contact). test_scale_mu_n != 1 perturbs mu_n of every engine but the reference (a
+ * tolerance gate must be able to fail); the settings line says so. UL_OK, or
+ * UL_ERR_RANGE "unknown engine ..." with the available names. Nullable: err. */
+ulStatus ulc_engine_make(const char* spec, double test_scale_mu_n, ulcEngineSlot* slot, char* err,
+                         size_t err_sz);
 
 /* ---- options ------------------------------------------------------------------------ */
 

@@ -37,9 +37,14 @@
  * and applied friction explicit. Contact mode uses Bullet's iterative constraint
  * solver (solver_iterations).
  *
- * The library never prints or exits. Every function catches C++ exceptions and
- * returns UL_ERR_BACKEND with the message in err. Built without Bullet, every
- * function fails with UL_ERR_BACKEND and "built without Bullet: ...".
+ * Protocols run through core's ul_run_stepper (the twin is a ulStepper), so windows,
+ * the periodic settle test, sampling and the blow-up checks are those of every engine.
+ *
+ * The library is a shared module (libul_bullet.so): the engine registry opens it only
+ * when the twin runs (its descriptor, bullet_engine.c, is plain C). It never prints or
+ * exits. Every function catches C++ exceptions and returns UL_ERR_BACKEND with the
+ * message in err. Built without Bullet, every function fails with UL_ERR_BACKEND and
+ * "built without Bullet: ...".
  */
 #ifndef UL_BULLET_H
 #define UL_BULLET_H
@@ -75,8 +80,12 @@ typedef struct ulbOptions {
 } ulbOptions;
 
 /* dt = 0 (the default step), applied friction, 100 solver iterations (stopping early
- * once converged), no perturbation. */
-ulbOptions ulb_options_default(void);
+ * once converged), no perturbation. Inline, so that the plain-C engine descriptor
+ * (bullet_engine.c) parses [bullet] keys without the Bullet module. */
+static inline ulbOptions ulb_options_default(void) {
+  ulbOptions o = {0.0, ULB_FRICTION_APPLIED, 100, 1.0};
+  return o;
+}
 
 /* The step used when ulbOptions.dt = 0: ULB_DT_DEFAULT, capped at 0.5 / w_fast where
  * w_fast = max_j (sqrt(k_j / J) + b_j / J) + c_n l / m (J = m l^2 / 12; the viscous term
@@ -85,7 +94,9 @@ ulbOptions ulb_options_default(void);
 double ulb_dt_default(const ulParams* p);
 
 /* "applied" / "contact" ("?" if out of range). */
-const char* ulb_friction_name(ulbFriction f);
+static inline const char* ulb_friction_name(ulbFriction f) {
+  return f == ULB_FRICTION_APPLIED ? "applied" : f == ULB_FRICTION_CONTACT ? "contact" : "?";
+}
 
 /* What the twin did, for reports. */
 typedef struct ulbInfo {

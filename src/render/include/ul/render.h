@@ -242,6 +242,29 @@ void ulr_video_free(ulrVideo* v);
 /* Frames accepted by ulr_video_write so far. */
 long ulr_video_frames(const ulrVideo* v);
 
+/* ---- benchmark ---------------------------------------------------------------------------------- */
+
+/* What ulr_bench measured (wall times, s). */
+typedef struct ulrBench {
+  long frames;        /* samples of the trajectory: frames of the draw-only pass and the video */
+  double draw;        /* draw + read back of every frame */
+  long png_frames;    /* frames of the PNG passes (at most 240) */
+  double png_inline;  /* draw + PNG encoding on the drawing thread */
+  double png_pool;    /* draw + PNG encoding on the encoder pool (what --frames does) */
+  long png_bytes;     /* bytes of the PNG files of the inline pass */
+  double video;       /* draw + H.264 encoding of every frame; -1 if not measured (no FFmpeg,
+                         odd size) */
+  long video_bytes;   /* bytes of the video */
+} ulrBench;
+
+/* Times the renderer on body's trajectory (every sample one frame, the following camera,
+ * trails from the first sample) at width x height in style: drawing alone, PNG encoding
+ * on the drawing thread and on a pool of `threads` encoders, and a video at fps. The files
+ * go to the directory dir (which must exist) and are removed. UL_OK, or the failing
+ * call's status and message. */
+ulStatus ulr_bench(const ulrBody* body, const ulrStyle* style, int width, int height, int fps,
+                   int threads, const char* dir, ulrBench* out, char* err, size_t err_sz);
+
 #ifdef __cplusplus
 }
 #endif

@@ -3,6 +3,12 @@
  * --set overrides is checked: unknown section or key, missing or unparsable value,
  * NaN/inf, out of range and contradictory keys are errors naming the file, the
  * line, the key, the value and the rule. scenes/README.md documents every key.
+ *
+ * Engine sections ([bullet] ...) belong to the engines of the registry (ul/engine.h):
+ * the loader checks their keys against each engine's key table at load time and keeps
+ * them as text; uls_scene_engine_options is the one place that turns a scene into an
+ * engine's options block, and uls_scene_run the one place that runs an engine on a
+ * scene. The scene knows no engine's options.
  */
 #ifndef UL_SCENE_H
 #define UL_SCENE_H
@@ -11,6 +17,7 @@
 #include <stdio.h>
 
 #include "ul/core.h"
+#include "ul/engine.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -20,13 +27,7 @@ extern "C" {
 #define ULS_NAME_MAX 48
 #define ULS_MAX_KEYS 48      /* capacity of ulsProvenance.line (the scene key table is smaller) */
 #define ULS_LINE_SET (-1)    /* ulsProvenance.line value of a key set by uls_scene_set (--set) */
-
-/* Friction treatment of the Bullet twin (scene key bullet.friction). */
-typedef enum ulsBulletFriction {
-  ULS_BULLET_APPLIED = 0, /* the paper's law applied as forces in a per-link callback */
-  ULS_BULLET_CONTACT,     /* ground contact + per-link Coulomb constraint rows (dry only) */
-  ULS_BULLET_FRICTION_COUNT
-} ulsBulletFriction;
+#define ULS_SECTION_KEYS 8   /* keys of one engine section */
 
 /* Where the keys of a scene came from, and list lengths that uls_scene_finish()
  * resolves against the final body.links. Bookkeeping of the loader: read it
@@ -39,6 +40,13 @@ typedef struct ulsProvenance {
   int n_damping;          /* body.damping values given, same rules */
   int n_theta;            /* initial.theta / theta_deg values given: 0 or exactly N-1 */
 } ulsProvenance;
+
+/* An engine's section as given: its keys in the order first set, each checked against
+ * the engine's key table (uleOption.line: > 0 file line, ULS_LINE_SET for --set). */
+typedef struct ulsSection {
+  uleOption opt[ULS_SECTION_KEYS];
+  int n;
+} ulsSection;
 
 /* A named number: [expect] speed = 0.027, [tolerance] cot = 0.01. */
 typedef struct ulsEntry {
@@ -55,8 +63,7 @@ typedef struct ulsScene {
   int n_expect;
   ulsEntry tolerance[ULS_MAX_ENTRIES]; /* [tolerance]: relative tolerance per metric */
   int n_tolerance;
-  double bullet_dt;                  /* [bullet] dt, s; 0 = the twin's default */
-  ulsBulletFriction bullet_friction; /* [bullet] friction */
+  ulsSection engine[ULE_MAX_ENGINES]; /* engine sections, by registry index (ule_engine_at) */
   ulsProvenance src;                 /* where each key came from (loader bookkeeping) */
 } ulsScene;
 
@@ -81,6 +88,10 @@ ulStatus uls_scene_parse_string(const char* text, const char* name, ulsScene* ou
  * of the file. Nullable: err. */
 ulStatus uls_scene_set(ulsScene* sc, const char* assignment, char* err, size_t err_sz);
 
+/* Like uls_scene_set, but replaces the key's value wherever it came from (also an
+ * earlier --set): for programs that derive scenes (a dt study halving bullet.dt). */
+ulStatus uls_scene_override(ulsScene* sc, const char* assignment, char* err, size_t err_sz);
+
 /* Resolves cross-key rules (amplitude vs amplitude_deg, frequency vs omega, ...)
  * and validates the result with ul_params_validate(). Must be called once after
  * loading and overriding, before running. Nullable: err. */
@@ -90,17 +101,32 @@ ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz);
 const ulsEntry* uls_scene_expect(const ulsScene* sc, const char* name);
 const ulsEntry* uls_scene_tolerance(const ulsScene* sc, const char* name);
 
+/* The key "engine.key" of an engine section as given ("bullet.dt"); NULL if it is not
+ * set (the engine's default applies) or not an engine key. */
+const uleOption* uls_scene_option(const ulsScene* sc, const char* key);
+
+/* The one conversion of a scene into an engine's options block: e's parser
+ * (uleEngine.options) over the scene's [e] section, with the spec variant (NAME:VALUE,
+ * NULL or "" for none) setting e's variant key. opts: e->options_size bytes. UL_OK or
+ * the parser's status and message. Nullable: variant, err. */
+ulStatus uls_scene_engine_options(const ulsScene* sc, const uleEngine* e, const char* variant,
+                                  void* opts, char* err, size_t err_sz);
+
+/* The one way to run an engine on a finished scene: its options from the scene
+ * (uls_scene_engine_options) and ule_run with p (NULL: sc->params; a caller may adjust
+ * sampling or the window in a copy). Nullable: variant, p, traj, progress, info, err. */
+ulStatus uls_scene_run(const ulsScene* sc, const uleEngine* e, const char* variant,
+                       const ulParams* p, ulTrajectory* traj, ulProgressFn progress, void* user,
+                       ulResult* out, uleInfo* info, char* err, size_t err_sz);
+
 /* Where "section.key" (e.g. "body.length") was set: > 0 line in sc->path,
  * ULS_LINE_SET for --set, 0 if not set (default) or not a scene key. [expect] and
  * [tolerance] entries carry their own ulsEntry.line. */
 int uls_scene_key_line(const ulsScene* sc, const char* key);
 
 /* 1 if name is a metric allowed in [expect] (for_tolerance = 0) or in [tolerance]
- * (for_tolerance = 1), else 0. The list is in src/scene/scene.c (kMetrics). */
+ * (for_tolerance = 1), else 0: the metrics table of ul/metrics.h. */
 int uls_metric_known(const char* name, int for_tolerance);
-
-/* Name of a Bullet friction treatment as in scene files ("applied", "contact"); "?" if out of range. */
-const char* uls_bullet_friction_name(ulsBulletFriction f);
 
 /* Writes the scene as an INI file that loads back to the same ulsScene (all keys,
  * explicit values, each the shortest %.15g-%.17g text that reads back to the same

@@ -40,13 +40,14 @@ extern "C" {
 #define ULW_MSG_MAX 320      /* failure message of one point */
 #define ULW_ROW_MAX 16384    /* longest CSV row (with newline and NUL) */
 
-typedef enum ulwEngine {
-  ULW_ENGINE_NATIVE = 0, /* ul_run, the reduced model of core/ */
-  ULW_ENGINE_BULLET,     /* ulb_run, the Bullet twin */
-  ULW_ENGINE_COUNT
-} ulwEngine;
+/* An engine of a sweep: its index in the engine registry (ul/engine.h), which runs it
+ * through the one scene -> engine path (uls_scene_run); the library links no engine of
+ * its own. */
+typedef int ulwEngine;
+#define ULW_ENGINE_NATIVE 0                /* registry engine 0: the reference (native) */
+#define ULW_ENGINE_COUNT ULE_MAX_ENGINES   /* capacity of ulwPoint.eng */
 
-/* "native", "bullet" ("?" if out of range). */
+/* The engine's name ("native", "bullet"; "?" if out of range). */
 const char* ulw_engine_name(ulwEngine e);
 
 /* One axis of the grid. */
@@ -65,7 +66,7 @@ typedef struct ulwPlan {
   ulsScene base;                 /* loaded + overridden, not finished */
   ulwAxis axes[ULW_MAX_AXES];
   int naxes;
-  unsigned engines;              /* bit (1u << ulwEngine) per engine to run */
+  unsigned engines;              /* bit (1u << registry index) per engine to run */
 } ulwPlan;
 
 /* Starts a plan on a copy of base (which must not have been finished), with the
@@ -84,8 +85,9 @@ void ulw_plan_destroy(ulwPlan* plan); /* frees the axes; NULL is a no-op */
 ulStatus ulw_plan_add_axis(ulwPlan* plan, const char* spec, int log_default, char* err,
                            size_t err_sz);
 
-/* Selects the engines from "native", "bullet", "native,bullet". UL_ERR_RANGE for an
- * unknown name, UL_ERR_BACKEND if Bullet is asked for but not built (message says why). */
+/* Selects the engines from a comma-separated list of registry names ("native",
+ * "native,bullet"). UL_ERR_RANGE for an unknown name, UL_ERR_BACKEND if an engine is not
+ * available (its module missing; the message says why). */
 ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err_sz);
 
 /* Number of grid points (product of the axis counts; 1 with no axes). */
@@ -126,7 +128,8 @@ ulStatus ulw_point_run(const ulwPlan* plan, size_t idx, ulwPoint* out);
 
 /* ---- CSV ----------------------------------------------------------------------------
  * Columns: index, one per axis (axis name), status ("ok" / "failed"), then for each
- * selected engine E (native first) E.status and the metrics E.speed [m/s],
+ * selected engine E (in registry order, native first) E.status and the sweep columns
+ * of the metrics table (ul/metrics.h, ulMetricDef.sweep): E.speed [m/s],
  * E.distance [m], E.lateral [m], E.duration [s], E.cycles [1], E.cot [J/(kg m)],
  * E.cot_min [J/(kg m)], E.efficiency [1], E.power [W], E.energy_per_cycle [J],
  * E.work [J], E.dissipated [J], E.diss_friction [J], E.diss_damping [J],

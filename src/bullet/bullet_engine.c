@@ -1,0 +1,74 @@
+/* The Bullet twin as an engine of the registry (ul/engine.h): its [bullet] scene keys,
+ * their parser into ulbOptions, its extra result keys, and where its code lives (the
+ * shared module libul_bullet.so, opened only when the twin runs). Plain C with no
+ * Bullet header: checking a scene or listing the engines never loads Bullet.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "ul/bullet.h"
+#include "ul/engine.h"
+
+static const char* const kFriction[ULB_FRICTION_COUNT + 1] = {"applied", "contact", NULL};
+
+/* [bullet] keys, in the order uls_scene_write writes them. */
+static const uleKey kKeys[] = {
+    {"dt", ULE_KEY_NUMBER, 0.0, NULL, "must be > 0 s", NULL, "s",
+     "time step of the twin (default: ULB_DT_DEFAULT, capped for fast bodies)"},
+    {"friction", ULE_KEY_ENUM, 0.0, kFriction, "must be one of applied, contact", "applied", "",
+     "friction treatment: applied (forces) or contact (Coulomb rows, dry media)"},
+};
+
+/* What `undulab run --engine bullet --json` adds to the native keys. */
+static const uleKey kExtras[] = {
+    {"dt", ULE_KEY_NUMBER, 0.0, NULL, NULL, NULL, "s",
+     "time step of the twin ([bullet] dt; 0 = its default)"},
+    {"tracking_error", ULE_KEY_NUMBER, 0.0, NULL, NULL, NULL, "rad",
+     "largest |theta_N - drive| at the end of a step"},
+    {"precision", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "Bullet's scalar type (double)"},
+    {"friction", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "applied or contact ([bullet] friction)"},
+};
+
+static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out, char* err,
+                        size_t err_sz) {
+  ulbOptions b = ulb_options_default();
+  b.dt = ule_option_number(o, n, "dt", 0.0);
+  b.friction = (ulbFriction)ule_option_choice(&kKeys[1], o, n, ULB_FRICTION_APPLIED);
+  /* the contact treatment replaces dry friction; a viscous medium has none */
+  if (b.friction == ULB_FRICTION_CONTACT && p->env == UL_ENV_VISCOUS) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "bullet.friction = contact: needs dry friction (environment.kind = dry or "
+                   "hybrid, not viscous)");
+  }
+  memcpy(out, &b, sizeof b);
+  return UL_OK;
+}
+
+#ifdef ULB_MISSING_REASON
+#define MISSING                                                                          \
+  "built without Bullet: " ULB_MISSING_REASON " (install libbullet-dev, which ships "    \
+  "bullet-float64.pc, and reconfigure with -DUL_WITH_BULLET=ON)"
+#define MODULE NULL
+#else
+#define MISSING NULL
+#define MODULE ULB_MODULE
+#endif
+
+const uleEngine ulb_engine = {
+    .name = "bullet",
+    .label = "Bullet twin",
+    .summary = "the Bullet btMultiBody twin of src/bullet/ ([bullet] dt, friction)",
+    .keys = kKeys,
+    .n_keys = (int)(sizeof kKeys / sizeof kKeys[0]),
+    .options_size = sizeof(ulbOptions),
+    .options = options,
+    .variant_key = "friction",
+    .step_key = "dt",
+    .extras = kExtras,
+    .n_extras = (int)(sizeof kExtras / sizeof kExtras[0]),
+    .extras_note = "steps, h_min, h_max: the twin's fixed steps",
+    .stick_slip = 0,
+    .module = MODULE,
+    .symbol = "ulb_engine_run",
+    .missing = MISSING,
+};

@@ -1,0 +1,35 @@
+/* The native reduced model (core/, ul_run) as an engine of the registry: no options,
+ * adaptive steps, and the stick/slip ledger of the dry friction law.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "ul/engine.h"
+
+#ifndef UL_VERSION
+#define UL_VERSION "unknown"
+#endif
+
+static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* traj,
+                           ulProgressFn progress, void* user, ulResult* out, uleInfo* info,
+                           char* err, size_t err_sz) {
+  (void)opts;
+  ulStatus st = ul_run(p, traj, progress, user, out, err, err_sz);
+  snprintf(info->version, sizeof info->version, "undulab core %s", UL_VERSION);
+  snprintf(info->precision, sizeof info->precision, "double");
+  snprintf(info->settings, sizeof info->settings, "%s, rtol %g, atol %g",
+           ul_integrator_name(p->integrator), p->rtol, p->atol);
+  if (st == UL_OK) info->steps = out->stats.steps;
+  return st;
+}
+
+const char ule_reference_name[] = "native";
+
+const uleEngine ule_engine_native = {
+    .name = ule_reference_name,
+    .label = "native",
+    .summary = "the reduced model of core/ (default)",
+    .extras_note = "",
+    .stick_slip = 1,
+    .run = native_run,
+};
