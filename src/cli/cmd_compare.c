@@ -40,8 +40,8 @@ static void usage(FILE* f) {
   for (int i = 0, n = 0; i < ule_engine_count(); ++i) {
     const uleEngine* e = ule_engine_at(i);
     if (!e->step_key) continue;
-    n += snprintf(fixed + n, sizeof fixed - (size_t)n, "%s%s (%s.%s)", n ? ", " : "", e->name,
-                  e->name, e->step_key);
+    n += snprintf(fixed + n, sizeof fixed - (size_t)n, "%s%s.%s", n ? ", " : "", e->name,
+                  e->step_key);
     if (n >= (int)sizeof fixed) break;
   }
   fprintf(f,
@@ -69,16 +69,17 @@ static void usage(FILE* f) {
           "options:\n"
           "  --engines LIST          comma-separated, reference first (default %s,%s):\n"
           "                          %s\n"
-          "                          NAME uses the scene's [NAME] section; NAME:VALUE sets the\n"
-          "                          engine's variant key (%s)\n"
+          "                          NAME uses the scene's [NAME] section; NAME:VALUE sets\n"
+          "                          the engine's variant key\n"
+          "                          (%s)\n"
           "  --set section.key=value override one scene key in every scene (repeatable)\n"
           "  --tolerance metric=rel  set or override a relative tolerance (repeatable); it\n"
           "                          applies to every non-reference engine\n"
           "  --format FMT            table (default), markdown, csv, json (json: everything,\n"
           "                          including the scene as run and the software versions)\n"
           "  --report FILE           write the report in FMT to FILE; stdout gets the table\n"
-          "  --dt-study              also run each fixed-step engine (%s) at dt/2,\n"
-          "                          dt/4 (dt = its step key or its default) and classify each metric's\n"
+          "  --dt-study              also run each fixed-step engine at dt/2, dt/4 (dt = its\n"
+          "                          step key, %s, or its default) and classify each metric's\n"
           "                          discrepancy: numerical (shrinks with dt; observed order,\n"
           "                          Richardson-extrapolated value) or model (levels off)\n"
           "  --dt-levels N           number of steps in the dt study, 3..%d (default 3)\n"

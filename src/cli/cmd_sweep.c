@@ -20,9 +20,11 @@
 #define CMD "sweep"
 
 static void usage(FILE* f) {
+  char names[256];
+  ule_engine_names(0, names, sizeof names);
   fprintf(f,
           "usage: undulab sweep [SCENE] --vary KEY=SPEC... [--set section.key=value]...\n"
-          "                     [--log] [--engines native,bullet] [--threads N]\n"
+          "                     [--log] [--engines LIST] [--threads N]\n"
           "                     [--out FILE.csv] [--resume] [--quiet] [--count]\n"
           "       mpirun -np K undulab sweep ...   (split the grid across K processes)\n"
           "\n"
@@ -39,8 +41,8 @@ static void usage(FILE* f) {
           "                           KEY is any scene key (scenes/README.md); repeatable\n"
           "  --set section.key=value  fixed override of the scene, as for `undulab run`\n"
           "  --log                    ranges without :lin/:log are log-spaced\n"
-          "  --engines LIST           comma-separated engines (default native; any of\n"
-          "                           `undulab run --help`), e.g. native,bullet\n"
+          "  --engines LIST           comma-separated engines, each run at every point\n"
+          "                           (default %s; any of: %s)\n"
           "  --threads N              worker threads (default: online processors; under\n"
           "                           MPI: 1 per process)\n"
           "  --out FILE.csv           write here (default: stdout)\n"
@@ -62,7 +64,8 @@ static void usage(FILE* f) {
           "a single byte of the output.\n"
           "\n"
           "exit codes: 0 the grid ran (see the summary for failed points), 2 bad usage or\n"
-          "input, 3 internal failure (I/O, memory)\n");
+          "input, 3 internal failure (I/O, memory), an engine or MPI not available\n",
+          ule_engine_at(0)->name, names);
 }
 
 typedef struct Varies {

@@ -49,7 +49,12 @@ static void usage(FILE* f) {
           "usage: undulab COMMAND [ARGS...]\n"
           "\n"
           "undulab runs the reduced model of lateral undulatory locomotion of Yaqoob, Porfiri\n"
-          "& Pugno (2025) natively and (where built) in a Bullet btMultiBody twin.\n"
+          "& Pugno (2025) natively and (where built) in other engines:");
+  for (int i = 1; i < ule_engine_count(); ++i) {
+    fprintf(f, "%s %s", i > 1 ? "," : "", ule_engine_at(i)->label);
+  }
+  fprintf(f,
+          ".\n"
           "\n"
           "commands:\n");
   for (size_t i = 0; i < sizeof kCommands / sizeof kCommands[0]; ++i) {
