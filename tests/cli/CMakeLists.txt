@@ -123,3 +123,17 @@ add_test(NAME cli.trajectory_csv
                  --set body.links=4 --set run.end=1 --trajectory ${CMAKE_CURRENT_BINARY_DIR}/traj4.csv)
 set_tests_properties(cli.deterministic_viscous cli.deterministic_dry cli.trajectory_csv
                      PROPERTIES LABELS "cli" TIMEOUT 120)
+
+# --- the stick/slip keys of dry runs (after every other key), not in viscous runs --------------
+add_test(NAME cli.json_stick_slip
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/json_keys.sh $<TARGET_FILE:json_check>
+                 "friction_law events stick_fraction expect speed"
+                 -- ${UNDULAB} run --json --quiet --set run.end=0.25)
+ul_cli_test(json_stick_slip_values 0 "" -o "^  \"friction_law\": \"(tanh|coulomb)\",$" -o "^  \"events\": [0-9]+,$"
+            -o "^  \"stick_fraction\": \\[(\\[[0-9.e-]+, [0-9.e-]+\\](, )?){3}\\]$"
+            -o "^  \"expect\": \\{\\},$"
+            run --json --quiet --set run.end=0.25)
+add_test(NAME cli.json_viscous_no_stick_slip
+         COMMAND sh -c "\"$0\" run \"$1\" --json --set run.end=0.5 > \"$2\" && ! grep -q -E 'friction_law|stick_fraction' \"$2\""
+                 ${UNDULAB} ${UL_SCENES}/base_viscous.ini ${CMAKE_CURRENT_BINARY_DIR}/viscous_keys.json)
+set_tests_properties(cli.json_stick_slip cli.json_viscous_no_stick_slip PROPERTIES LABELS "cli" TIMEOUT 60)

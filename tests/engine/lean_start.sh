@@ -1,0 +1,28 @@
+#!/bin/sh
+# lean_start.sh UNDULAB SCENES: the commands that run the native engine load none of
+# Bullet, OSMesa/LLVM, FFmpeg, PLplot, Cairo or MPI (the dynamic loader's list of the
+# libraries it opens, LD_DEBUG=libs). Exits 1 naming the command and the library.
+set -u
+U=$1
+S=$2
+heavy='libBullet|libLinearMath|libOSMesa|libLLVM|libgallium|libav(codec|format|util)|libswscale|libplplot|libcairo|libmpi|libopen-pal|libpng|undulab-render|undulab-figure|libul_(bullet|render|figure|mpi)'
+fail=0
+check() {
+  out=$(LD_DEBUG=libs "$@" 2>&1 >/dev/null | grep -E 'calling init: ' | sed 's/.*calling init: //')
+  bad=$(printf '%s\n' "$out" | grep -E "$heavy")
+  n=$(printf '%s\n' "$out" | grep -c .)
+  if [ -n "$bad" ]; then
+    echo "FAIL: $* loads: $bad"
+    fail=1
+  else
+    echo "ok: $* ($n libraries)"
+  fi
+}
+check "$U" run --set run.end=0.01 --quiet
+check "$U" --help
+check "$U" run --help
+check "$U" run --json --quiet --set run.end=0.01 "$S/base_viscous.ini"
+check "$U" sweep --set environment.kind=viscous --set run.end=0.1 --vary body.length=0.3,0.5 --quiet
+check "$U" compare "$S/base_viscous.ini" --engines native --set run.end=0.1
+check "$U" bench --help
+exit $fail
