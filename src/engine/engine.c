@@ -280,11 +280,11 @@ ulStatus ule_run(const uleEngine* e, const ulParams* p, const void* opts, ulTraj
   memset(out, 0, sizeof *out);
   uleRunFn fn = resolve(e, err, err_sz);
   if (!fn) return UL_ERR_BACKEND;
-  unsigned char defaults[ULE_OPTIONS_MAX];
+  uleOptionsBlock defaults;
   if (!opts && e->options_size > 0) {
-    ulStatus st = ule_engine_defaults(e, p, defaults, err, err_sz);
+    ulStatus st = ule_engine_defaults(e, p, &defaults, err, err_sz);
     if (st != UL_OK) return st;
-    opts = defaults;
+    opts = &defaults;
   }
   return fn(p, opts, traj, progress, user, out, info, err, err_sz);
 }

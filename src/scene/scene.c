@@ -1154,11 +1154,11 @@ ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
   /* every engine's own rules on its section (contact friction needs a dry medium, ...);
      the message names "section.key" first, which says where that key was set */
   for (int i = 0; i < ule_engine_count(); ++i) {
-    unsigned char opts[ULE_OPTIONS_MAX];
+    uleOptionsBlock opts;
     char msg[512];
     const uleEngine* e = ule_engine_at(i);
     if (!e->options) continue;
-    st = uls_scene_engine_options(sc, e, NULL, opts, msg, sizeof msg);
+    st = uls_scene_engine_options(sc, e, NULL, &opts, msg, sizeof msg);
     if (st != UL_OK) {
       const uleOption* o = NULL;
       size_t m = strlen(e->name);

@@ -31,10 +31,10 @@ ulStatus uls_scene_engine_options(const ulsScene* sc, const uleEngine* e, const 
 ulStatus uls_scene_run(const ulsScene* sc, const uleEngine* e, const char* variant,
                        const ulParams* p, ulTrajectory* traj, ulProgressFn progress, void* user,
                        ulResult* out, uleInfo* info, char* err, size_t err_sz) {
-  unsigned char opts[ULE_OPTIONS_MAX];
+  uleOptionsBlock opts;
   if (!sc || !e || !out) return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_run: NULL argument");
   memset(out, 0, sizeof *out);
-  ulStatus st = uls_scene_engine_options(sc, e, variant, opts, err, err_sz);
+  ulStatus st = uls_scene_engine_options(sc, e, variant, &opts, err, err_sz);
   if (st != UL_OK) return st;
-  return ule_run(e, p ? p : &sc->params, opts, traj, progress, user, out, info, err, err_sz);
+  return ule_run(e, p ? p : &sc->params, &opts, traj, progress, user, out, info, err, err_sz);
 }

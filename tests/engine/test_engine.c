@@ -50,9 +50,9 @@ static void test_descriptors(void) {
     }
     if (e->variant_key) UL_CHECK(key_of(e, e->variant_key) && key_of(e, e->variant_key)->type == ULE_KEY_ENUM);
     if (e->step_key) UL_CHECK(key_of(e, e->step_key) && key_of(e, e->step_key)->type == ULE_KEY_NUMBER);
-    unsigned char opts[ULE_OPTIONS_MAX];
+    uleOptionsBlock opts;
     char err[256] = "";
-    UL_CHECK(ule_engine_defaults(e, &p, opts, err, sizeof err) == UL_OK);
+    UL_CHECK(ule_engine_defaults(e, &p, &opts, err, sizeof err) == UL_OK);
   }
   UL_CHECK(ule_engine_find("warp") == NULL && ule_engine_find(NULL) == NULL);
 }
@@ -175,15 +175,15 @@ static void test_sections(void) {
   }
   /* a variant sets the variant key of the options, over the section */
   const uleKey* vk = key_of(b, b->variant_key);
-  unsigned char o1[ULE_OPTIONS_MAX], o2[ULE_OPTIONS_MAX];
+  uleOptionsBlock o1, o2;
   ulsScene dry;
   uls_scene_default(&dry);
   UL_CHECK(uls_scene_finish(&dry, err, sizeof err) == UL_OK);
-  UL_CHECK(uls_scene_engine_options(&dry, b, vk->choices[1], o1, err, sizeof err) == UL_OK);
+  UL_CHECK(uls_scene_engine_options(&dry, b, vk->choices[1], &o1, err, sizeof err) == UL_OK);
   snprintf(set, sizeof set, "%s.%s=%s", b->name, vk->name, vk->choices[1]);
   UL_CHECK(uls_scene_set(&dry, set, err, sizeof err) == UL_OK);
-  UL_CHECK(uls_scene_engine_options(&dry, b, NULL, o2, err, sizeof err) == UL_OK);
-  UL_CHECK(memcmp(o1, o2, b->options_size) == 0);
+  UL_CHECK(uls_scene_engine_options(&dry, b, NULL, &o2, err, sizeof err) == UL_OK);
+  UL_CHECK(memcmp(&o1, &o2, b->options_size) == 0);
   /* bad keys fail at load time with file:line:key */
   snprintf(text, sizeof text, "[%s]\nnosuch = 1\n", b->name);
   UL_CHECK(uls_scene_parse_string(text, "t.ini", &sc, err, sizeof err) == UL_ERR_PARSE);

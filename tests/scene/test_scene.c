@@ -87,10 +87,10 @@ static int scenes_equal(const ulsScene* a, const ulsScene* b) {
   /* engine sections ([bullet] ...): the options each engine reads from them */
   for (int i = 0; i < ule_engine_count(); ++i) {
     const uleEngine* e = ule_engine_at(i);
-    unsigned char oa[ULE_OPTIONS_MAX], ob[ULE_OPTIONS_MAX];
-    if (uls_scene_engine_options(a, e, NULL, oa, NULL, 0) != UL_OK ||
-        uls_scene_engine_options(b, e, NULL, ob, NULL, 0) != UL_OK ||
-        memcmp(oa, ob, e->options_size) != 0) {
+    uleOptionsBlock oa, ob;
+    if (uls_scene_engine_options(a, e, NULL, &oa, NULL, 0) != UL_OK ||
+        uls_scene_engine_options(b, e, NULL, &ob, NULL, 0) != UL_OK ||
+        memcmp(&oa, &ob, e->options_size) != 0) {
       fprintf(stderr, "    [%s] differs\n", e->name);
       ok = 0;
     }

@@ -37,6 +37,13 @@ extern "C" {
 #define ULE_MAX_EXTRAS 8     /* extra result keys of one engine */
 #define ULE_TEXT_MAX 32      /* a text extra value, with the NUL */
 
+/* Storage for any engine's options block, aligned for any type (engines cast it to
+ * their own options struct). */
+typedef union uleOptionsBlock {
+  max_align_t align_;
+  unsigned char bytes[ULE_OPTIONS_MAX];
+} uleOptionsBlock;
+
 /* ---- keys ------------------------------------------------------------------------- */
 
 typedef enum uleKeyType {

@@ -107,7 +107,8 @@ const uleOption* uls_scene_option(const ulsScene* sc, const char* key);
 
 /* The one conversion of a scene into an engine's options block: e's parser
  * (uleEngine.options) over the scene's [e] section, with the spec variant (NAME:VALUE,
- * NULL or "" for none) setting e's variant key. opts: e->options_size bytes. UL_OK or
+ * NULL or "" for none) setting e's variant key. opts: e->options_size bytes (a
+ * uleOptionsBlock holds any engine's). UL_OK or
  * the parser's status and message. Nullable: variant, err. */
 ulStatus uls_scene_engine_options(const ulsScene* sc, const uleEngine* e, const char* variant,
                                   void* opts, char* err, size_t err_sz);
