@@ -5,13 +5,14 @@
  * [tolerance]; the engines' key tables of ul/engine.h for their sections, [bullet] ...)
  * and turns it into ulParams fields with SI units. An engine's section is kept as
  * checked text (ulsScene.engine); the engine's own parser reads it
- * (uls_scene_engine_options), so this file knows no engine's options. A reader callback counts lines and
- * classifies each raw line (section header, key, indented continuation, comment)
- * before libinih sees it, so that every message names file:line, the key, the
- * value and the rule broken. Keys whose meaning depends on other keys (a list of
- * N-1 stiffness values against body.links, run.end against run.start) are resolved
- * in uls_scene_finish(), which then hands the result to ul_params_validate() and
- * maps its message back to the line of the key it names.
+ * (uls_scene_engine_options), so this file knows no engine's options. A reader
+ * callback counts lines and classifies each raw line (section header, key, indented
+ * continuation, comment) before libinih sees it, so that every message names
+ * file:line, the key, the value and the rule broken. Keys whose meaning depends on
+ * other keys (a list of N-1 stiffness values against body.links, run.end against
+ * run.start) are resolved in uls_scene_finish(), which then hands the result to
+ * ul_params_validate() and the engines' parsers, and maps their messages back to the
+ * line of the key they name.
  *
  * The loader never prints and never exits; it keeps no mutable globals (libinih's
  * run-time options are left at their defaults).
