@@ -3,59 +3,37 @@
 # test of the default suite (any compiler), which replays the saved findings and the
 # seed corpora through the same harness functions. See README.md.
 
-set(ULF_HARNESSES scene set vary tolerance resume figure)
+set(ULZ_HARNESSES scene set vary tolerance resume figure)
 if(TARGET ul_render)
-  list(APPEND ULF_HARNESSES png)
+  list(APPEND ULZ_HARNESSES png)
 endif()
 
 # The CLI links imported targets found in its own folder (Threads::Threads).
 find_package(Threads REQUIRED)
 
 # Shared helpers (memory streams, memfd files, scene equality and round trip).
-add_library(ulf_common STATIC fuzz_common.c)
-target_include_directories(ulf_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(ulz_common STATIC fuzz_common.c)
+target_include_directories(ulz_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # memfd_create, open_memstream, fmemopen, dprintf
-target_compile_definitions(ulf_common PUBLIC _GNU_SOURCE
+target_compile_definitions(ulz_common PUBLIC _GNU_SOURCE
   UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes" UL_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(ulf_common PUBLIC ul_scene ul_core)
+target_link_libraries(ulz_common PUBLIC ul_scene ul_core)
 
-# The figure-preset harness includes src/cli/cmd_figure.c (its reader is static); the
-# rest of the CLI, taken from the undulab target itself so that it follows the CLI's own
-# file list, provides what that file calls. `main` is renamed in these objects.
-get_target_property(_cli_srcs undulab SOURCES)
-get_target_property(_cli_dir undulab SOURCE_DIR)
-get_target_property(_cli_defs undulab COMPILE_DEFINITIONS)
-get_target_property(_cli_libs undulab LINK_LIBRARIES)
-set(_cli_abs "")
-foreach(_s IN LISTS _cli_srcs)
-  if(IS_ABSOLUTE "${_s}")
-    list(APPEND _cli_abs "${_s}")
-  else()
-    list(APPEND _cli_abs "${_cli_dir}/${_s}")
-  endif()
-endforeach()
-add_library(ulf_cli OBJECT ${_cli_abs})
-target_compile_definitions(ulf_cli PRIVATE main=ulf_undulab_main PUBLIC ${_cli_defs})
-# the renamed main has no prototype
-target_compile_options(ulf_cli PRIVATE $<$<COMPILE_LANGUAGE:C>:-Wno-missing-prototypes>)
-target_include_directories(ulf_cli PUBLIC ${_cli_dir})
-target_link_libraries(ulf_cli PUBLIC ${_cli_libs})
-
-# What each harness links besides ulf_common.
-set(ULF_LIBS_scene ul_scene)
-set(ULF_LIBS_set ul_scene)
-set(ULF_LIBS_vary ul_sweep)
-set(ULF_LIBS_tolerance ul_compare)
-set(ULF_LIBS_resume ul_sweep)
-set(ULF_LIBS_figure ulf_cli)
-set(ULF_LIBS_png ul_render)
+# What each harness links besides ulz_common.
+set(ULZ_LIBS_scene ul_scene)
+set(ULZ_LIBS_set ul_scene)
+set(ULZ_LIBS_vary ul_sweep)
+set(ULZ_LIBS_tolerance ul_compare)
+set(ULZ_LIBS_resume ul_sweep)
+set(ULZ_LIBS_figure ul_figure)
+set(ULZ_LIBS_png ul_render)
 
 if(UL_FUZZ)
   # One libFuzzer binary per harness: build-fuzz/fuzz_<name>.
-  foreach(_h IN LISTS ULF_HARNESSES)
+  foreach(_h IN LISTS ULZ_HARNESSES)
     add_executable(fuzz_${_h} fuzz_${_h}.c)
     target_compile_definitions(fuzz_${_h} PRIVATE UL_FUZZ_MAIN)
-    target_link_libraries(fuzz_${_h} PRIVATE ulf_common ${ULF_LIBS_${_h}})
+    target_link_libraries(fuzz_${_h} PRIVATE ulz_common ${ULZ_LIBS_${_h}})
     target_link_options(fuzz_${_h} PRIVATE -fsanitize=fuzzer)
     list(APPEND _fuzzers fuzz_${_h})
   endforeach()
@@ -65,16 +43,16 @@ endif()
 if(TARGET ul_test_support)
   # The regression test: the harness functions without libFuzzer, normal compiler.
   set(_srcs test_fuzz_regress.c)
-  set(_libs ulf_common ul_test_support)
-  foreach(_h IN LISTS ULF_HARNESSES)
+  set(_libs ulz_common ul_test_support)
+  foreach(_h IN LISTS ULZ_HARNESSES)
     list(APPEND _srcs fuzz_${_h}.c)
-    list(APPEND _libs ${ULF_LIBS_${_h}})
+    list(APPEND _libs ${ULZ_LIBS_${_h}})
   endforeach()
   list(REMOVE_DUPLICATES _libs)
   add_executable(test_fuzz_regress ${_srcs})
   target_link_libraries(test_fuzz_regress PRIVATE ${_libs})
   if(TARGET ul_render)
-    target_compile_definitions(test_fuzz_regress PRIVATE ULF_WITH_PNG)
+    target_compile_definitions(test_fuzz_regress PRIVATE ULZ_WITH_PNG)
   endif()
   # one ctest test per module, labelled fuzz + the module's label
   add_test(NAME fuzz.scene COMMAND test_fuzz_regress scene set)

@@ -13,30 +13,30 @@
 
 #include "ul/render.h"
 
-ulStatus ulf_png_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
+ulStatus ulz_png_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
   if (!ulr_have_png()) return UL_OK;
   char path[64];
-  int fd = ulf_memfd(data, size, path);
+  int fd = ulz_memfd(data, size, path);
   ulrImage im;
   memset(&im, 0, sizeof im);
   msg[0] = '\0';
   ulStatus st = ulr_png_load(path, &im, msg, msg_sz);
-  ulf_memfd_close(fd);
-  ULF_CHECK(st == UL_OK || st == UL_ERR_PARSE || st == UL_ERR_NOMEM,
+  ulz_memfd_close(fd);
+  ULZ_CHECK(st == UL_OK || st == UL_ERR_PARSE || st == UL_ERR_NOMEM,
             "ulr_png_load: unexpected status %s: %s", ul_status_str(st), msg);
   if (st == UL_OK) {
-    ULF_CHECK(im.width >= 1 && im.width <= ULR_MAX_SIZE && im.height >= 1 &&
+    ULZ_CHECK(im.width >= 1 && im.width <= ULR_MAX_SIZE && im.height >= 1 &&
                   im.height <= ULR_MAX_SIZE && im.data != NULL,
               "loaded %dx%d", im.width, im.height);
     /* touch the first and last pixel: the buffer holds the whole image */
     unsigned sum = ulr_image_at(&im, 0, 0)[0] + ulr_image_at(&im, im.width - 1, im.height - 1)[2];
     (void)sum;
   } else {
-    ULF_CHECK(strncmp(msg, path, strlen(path)) == 0, "message does not name the file: '%s'", msg);
-    ULF_CHECK(im.data == NULL && im.width == 0 && im.height == 0, "a failed load left an image");
+    ULZ_CHECK(strncmp(msg, path, strlen(path)) == 0, "message does not name the file: '%s'", msg);
+    ULZ_CHECK(im.data == NULL && im.width == 0 && im.height == 0, "a failed load left an image");
   }
   ulr_image_destroy(&im);
   return st;
 }
 
-ULF_DEFINE_FUZZER(ulf_png_one)
+ULZ_DEFINE_FUZZER(ulz_png_one)

@@ -39,12 +39,12 @@ static const ulwPlan* fixed_plan(int which) {
       ulw_plan_init(&plans[p], &base);
       for (int a = 0; a < 2 && kAxes[p][a]; ++a) {
         char err[512] = "";
-        ULF_CHECK(ulw_plan_add_axis(&plans[p], kAxes[p][a], 0, err, sizeof err) == UL_OK, "%s",
+        ULZ_CHECK(ulw_plan_add_axis(&plans[p], kAxes[p][a], 0, err, sizeof err) == UL_OK, "%s",
                   err);
       }
     }
     /* both engines without asking ulw_plan_engines (the twin may not be built) */
-    plans[3].engines = (1u << ULW_ENGINE_NATIVE) | (1u << ULW_ENGINE_BULLET);
+    plans[3].engines = (1u << ULW_ENGINE_NATIVE) | (1u << ule_engine_index(ule_engine_find("bullet")));
     made = 1;
   }
   return &plans[which];
@@ -56,8 +56,8 @@ static int field_in(const char* line, int col, char* out, size_t sz) {
   out[0] = 'x';
   out[sz] = '#';
   int got = ulw_csv_field(line, col, out, sz);
-  ULF_CHECK(out[sz] == '#', "ulw_csv_field wrote past a buffer of %zu", sz);
-  if (got && sz > 0) ULF_CHECK(memchr(out, '\0', sz) != NULL, "field %d not terminated", col);
+  ULZ_CHECK(out[sz] == '#', "ulw_csv_field wrote past a buffer of %zu", sz);
+  if (got && sz > 0) ULZ_CHECK(memchr(out, '\0', sz) != NULL, "field %d not terminated", col);
   return got;
 }
 
@@ -65,14 +65,14 @@ static int field_in(const char* line, int col, char* out, size_t sz) {
 static void check_fields(const char* line) {
   static const size_t kTiny[] = {0, 1, 7};
   char* out = malloc(ULW_ROW_MAX + 1);
-  ULF_CHECK(out != NULL, "out of memory");
+  ULZ_CHECK(out != NULL, "out of memory");
   int col = 0;
   while (col < 64 && field_in(line, col, out, ULW_ROW_MAX)) ++col;
   int cols[3] = {0, 1, col > 0 ? col - 1 : 0};
   for (int c = 0; c < 3; ++c) {
     for (size_t s = 0; s < sizeof kTiny / sizeof kTiny[0]; ++s) {
       int got = field_in(line, cols[c], out, kTiny[s]);
-      ULF_CHECK(got == (cols[c] < col), "ulw_csv_field(col %d) depends on the buffer size",
+      ULZ_CHECK(got == (cols[c] < col), "ulw_csv_field(col %d) depends on the buffer size",
                 cols[c]);
     }
   }
@@ -82,23 +82,23 @@ static void check_fields(const char* line) {
 /* Loads a file image; rows must have total entries. */
 static ulStatus load_image(const ulwPlan* plan, const void* bytes, size_t n, char** rows,
                            char* msg, size_t msg_sz, char path[64]) {
-  int fd = ulf_memfd(bytes, n, path);
+  int fd = ulz_memfd(bytes, n, path);
   ulStatus st = ulw_rows_load(plan, path, rows, msg, msg_sz);
-  ulf_memfd_close(fd);
+  ulz_memfd_close(fd);
   return st;
 }
 
-ulStatus ulf_resume_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
+ulStatus ulz_resume_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
   if (size == 0) return UL_OK;
   const ulwPlan* plan = fixed_plan(data[0] & 3);
   int raw = (data[0] & 0x80) != 0;
   char* header = malloc(ULW_ROW_MAX);
-  ULF_CHECK(header != NULL, "out of memory");
-  ULF_CHECK(ulw_csv_header(plan, header, ULW_ROW_MAX) == UL_OK, "header");
+  ULZ_CHECK(header != NULL, "out of memory");
+  ULZ_CHECK(ulw_csv_header(plan, header, ULW_ROW_MAX) == UL_OK, "header");
   size_t hlen = raw ? 0 : strlen(header);
   size_t n = hlen + size - 1;
   char* file = malloc(n + 1);
-  ULF_CHECK(file != NULL, "out of memory");
+  ULZ_CHECK(file != NULL, "out of memory");
   memcpy(file, header, hlen);
   memcpy(file + hlen, data + 1, size - 1);
   file[n] = '\0';
@@ -106,40 +106,40 @@ ulStatus ulf_resume_one(const uint8_t* data, size_t size, char* msg, size_t msg_
   size_t total = ulw_plan_total(plan);
   char** rows = calloc(total, sizeof *rows);
   char** again = calloc(total, sizeof *again);
-  ULF_CHECK(rows && again, "out of memory");
+  ULZ_CHECK(rows && again, "out of memory");
   char path[64];
   msg[0] = '\0';
   ulStatus st = load_image(plan, file, n, rows, msg, msg_sz, path);
-  ULF_CHECK(st == UL_OK || st == UL_ERR_PARSE, "ulw_rows_load: unexpected status %s: %s",
+  ULZ_CHECK(st == UL_OK || st == UL_ERR_PARSE, "ulw_rows_load: unexpected status %s: %s",
             ul_status_str(st), msg);
   if (st != UL_OK) {
-    ULF_CHECK(strncmp(msg, path, strlen(path)) == 0, "message does not name the file: '%s'", msg);
-    for (size_t i = 0; i < total; ++i) ULF_CHECK(rows[i] == NULL, "a failed load left row %zu", i);
+    ULZ_CHECK(strncmp(msg, path, strlen(path)) == 0, "message does not name the file: '%s'", msg);
+    for (size_t i = 0; i < total; ++i) ULZ_CHECK(rows[i] == NULL, "a failed load left row %zu", i);
   } else {
     /* the rows, and the file ulw_rows_write would write of them */
     size_t cap = strlen(header) + 1, len = 0;
     for (size_t i = 0; i < total; ++i) cap += rows[i] ? strlen(rows[i]) : 0;
     char* image = malloc(cap);
-    ULF_CHECK(image != NULL, "out of memory");
+    ULZ_CHECK(image != NULL, "out of memory");
     memcpy(image, header, strlen(header));
     len = strlen(header);
     for (size_t i = 0; i < total; ++i) {
       if (!rows[i]) continue;
       size_t rl = strlen(rows[i]);
-      ULF_CHECK(rl > 0 && rl < ULW_ROW_MAX && rows[i][rl - 1] == '\n' &&
+      ULZ_CHECK(rl > 0 && rl < ULW_ROW_MAX && rows[i][rl - 1] == '\n' &&
                     memchr(rows[i], '\n', rl) == rows[i] + rl - 1,
                 "row %zu is not one line: '%s'", i, rows[i]);
       size_t idx = (size_t)-1;
-      ULF_CHECK(ulw_csv_row_match(plan, rows[i], &idx) == 1 && idx == i,
+      ULZ_CHECK(ulw_csv_row_match(plan, rows[i], &idx) == 1 && idx == i,
                 "row %zu does not match its own index (%zu): '%s'", i, idx, rows[i]);
       memcpy(image + len, rows[i], rl);
       len += rl;
     }
     char msg2[1024] = "";
     ulStatus st2 = load_image(plan, image, len, again, msg2, sizeof msg2, path);
-    ULF_CHECK(st2 == UL_OK, "the rewritten file does not load: %s", msg2);
+    ULZ_CHECK(st2 == UL_OK, "the rewritten file does not load: %s", msg2);
     for (size_t i = 0; i < total; ++i) {
-      ULF_CHECK((rows[i] == NULL) == (again[i] == NULL) &&
+      ULZ_CHECK((rows[i] == NULL) == (again[i] == NULL) &&
                     (!rows[i] || strcmp(rows[i], again[i]) == 0),
                 "row %zu differs after a rewrite", i);
     }
@@ -167,4 +167,4 @@ ulStatus ulf_resume_one(const uint8_t* data, size_t size, char* msg, size_t msg_
   return st;
 }
 
-ULF_DEFINE_FUZZER(ulf_resume_one)
+ULZ_DEFINE_FUZZER(ulz_resume_one)

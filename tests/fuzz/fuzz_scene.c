@@ -15,7 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-ulStatus ulf_scene_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
+ulStatus ulz_scene_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
   char name[640] = "fuzz.ini";
   if (size >= 2 && data[0] == '#' && data[1] == '!') {
     size_t n = 0;
@@ -27,44 +27,44 @@ ulStatus ulf_scene_one(const uint8_t* data, size_t size, char* msg, size_t msg_s
   }
   ulsScene* a = malloc(sizeof *a);
   ulsScene* b = malloc(sizeof *b);
-  ULF_CHECK(a && b, "out of memory");
+  ULZ_CHECK(a && b, "out of memory");
 
   /* the string reader sees the text up to the first NUL */
-  char* text = ulf_strndup(data, size);
+  char* text = ulz_strndup(data, size);
   msg[0] = '\0';
   ulStatus st = uls_scene_parse_string(text, name, a, msg, msg_sz);
-  ULF_CHECK(ulf_input_status(st), "uls_scene_parse_string: unexpected status %s: %s",
+  ULZ_CHECK(ulz_input_status(st), "uls_scene_parse_string: unexpected status %s: %s",
             ul_status_str(st), msg);
   if (st != UL_OK) {
-    ULF_CHECK(strncmp(msg, name, strlen(name)) == 0 && msg[strlen(name)] == ':',
+    ULZ_CHECK(strncmp(msg, name, strlen(name)) == 0 && msg[strlen(name)] == ':',
               "message does not start with the file name: '%s'", msg);
   }
 
   /* the stream reader sees every byte */
   char msg2[2048] = "";
   ulfMem m;
-  ulStatus st2 = uls_scene_read(ulf_mem_open(&m, data, size), name, b, msg2, sizeof msg2);
-  ulf_mem_close(&m);
-  ULF_CHECK(ulf_input_status(st2), "uls_scene_read: unexpected status %s: %s",
+  ulStatus st2 = uls_scene_read(ulz_mem_open(&m, data, size), name, b, msg2, sizeof msg2);
+  ulz_mem_close(&m);
+  ULZ_CHECK(ulz_input_status(st2), "uls_scene_read: unexpected status %s: %s",
             ul_status_str(st2), msg2);
-  if (ulf_has_nul(data, size)) {
-    ULF_CHECK(st2 != UL_OK, "uls_scene_read accepted a NUL byte");
+  if (ulz_has_nul(data, size)) {
+    ULZ_CHECK(st2 != UL_OK, "uls_scene_read accepted a NUL byte");
   } else {
-    ULF_CHECK(st == st2, "string and stream readers disagree: %s (%s) vs %s (%s)",
+    ULZ_CHECK(st == st2, "string and stream readers disagree: %s (%s) vs %s (%s)",
               ul_status_str(st), msg, ul_status_str(st2), msg2);
-    ULF_CHECK(strcmp(msg, msg2) == 0, "string and stream messages differ: '%s' vs '%s'", msg,
+    ULZ_CHECK(strcmp(msg, msg2) == 0, "string and stream messages differ: '%s' vs '%s'", msg,
               msg2);
     if (st == UL_OK) {
-      ULF_CHECK(ulf_scenes_equal(a, b), "string and stream readers give different scenes");
+      ULZ_CHECK(ulz_scenes_equal(a, b), "string and stream readers give different scenes");
     }
   }
 
   if (st == UL_OK) {
     st = uls_scene_finish(a, msg, msg_sz);
-    ULF_CHECK(ulf_input_status(st), "uls_scene_finish: unexpected status %s: %s",
+    ULZ_CHECK(ulz_input_status(st), "uls_scene_finish: unexpected status %s: %s",
               ul_status_str(st), msg);
-    ULF_CHECK(st == UL_OK || msg[0] != '\0', "uls_scene_finish failed without a message");
-    if (st == UL_OK) ulf_scene_roundtrip(a);
+    ULZ_CHECK(st == UL_OK || msg[0] != '\0', "uls_scene_finish failed without a message");
+    if (st == UL_OK) ulz_scene_roundtrip(a);
   }
   free(text);
   free(b);
@@ -72,4 +72,4 @@ ulStatus ulf_scene_one(const uint8_t* data, size_t size, char* msg, size_t msg_s
   return st;
 }
 
-ULF_DEFINE_FUZZER(ulf_scene_one)
+ULZ_DEFINE_FUZZER(ulz_scene_one)

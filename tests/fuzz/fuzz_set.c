@@ -24,18 +24,18 @@ static const ulsScene* base_scene(unsigned i) {
     char path[1024], err[1024] = "";
     if (kBases[i]) snprintf(path, sizeof path, "%s/%s", UL_SCENES_DIR, kBases[i]);
     ulStatus st = uls_scene_load(kBases[i] ? path : NULL, &scenes[i], err, sizeof err);
-    ULF_CHECK(st == UL_OK, "base scene: %s", err);
+    ULZ_CHECK(st == UL_OK, "base scene: %s", err);
     loaded[i] = 1;
   }
   return &scenes[i];
 }
 
-ulStatus ulf_set_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
+ulStatus ulz_set_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz) {
   if (size == 0) return UL_OK;
   ulsScene* sc = malloc(sizeof *sc);
-  ULF_CHECK(sc != NULL, "out of memory");
+  ULZ_CHECK(sc != NULL, "out of memory");
   *sc = *base_scene(data[0] % N_BASES);
-  char* text = ulf_strndup(data + 1, size - 1);
+  char* text = ulz_strndup(data + 1, size - 1);
   /* lines (and NUL bytes, which an argv string cannot hold) separate the assignments */
   for (size_t i = 0; i + 1 < size; ++i) {
     if (text[i] == '\0') text[i] = '\n';
@@ -46,10 +46,10 @@ ulStatus ulf_set_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz)
   for (char* line = strtok_r(text, "\n", &save); line && st == UL_OK;
        line = strtok_r(NULL, "\n", &save)) {
     st = uls_scene_set(sc, line, msg, msg_sz);
-    ULF_CHECK(ulf_input_status(st), "uls_scene_set('%s'): unexpected status %s: %s", line,
+    ULZ_CHECK(ulz_input_status(st), "uls_scene_set('%s'): unexpected status %s: %s", line,
               ul_status_str(st), msg);
     if (st != UL_OK) {
-      ULF_CHECK(strncmp(msg, "--set: ", 7) == 0, "uls_scene_set('%s'): message '%s'", line, msg);
+      ULZ_CHECK(strncmp(msg, "--set: ", 7) == 0, "uls_scene_set('%s'): message '%s'", line, msg);
       break;
     }
     /* a scene key set by --set says so: uls_scene_key_line gives ULS_LINE_SET
@@ -68,21 +68,21 @@ ulStatus ulf_set_one(const uint8_t* data, size_t size, char* msg, size_t msg_sz)
     *k = '\0';
     if (strncmp(key, "expect.", 7) != 0 && strncmp(key, "tolerance.", 10) != 0 &&
         k < key + 200) {
-      ULF_CHECK(uls_scene_key_line(sc, key) == ULS_LINE_SET,
+      ULZ_CHECK(uls_scene_key_line(sc, key) == ULS_LINE_SET,
                 "uls_scene_set('%s') accepted, but uls_scene_key_line('%s') = %d", line, key,
                 uls_scene_key_line(sc, key));
     }
   }
   if (st == UL_OK) {
     st = uls_scene_finish(sc, msg, msg_sz);
-    ULF_CHECK(ulf_input_status(st), "uls_scene_finish: unexpected status %s: %s",
+    ULZ_CHECK(ulz_input_status(st), "uls_scene_finish: unexpected status %s: %s",
               ul_status_str(st), msg);
-    ULF_CHECK(st == UL_OK || msg[0] != '\0', "uls_scene_finish failed without a message");
-    if (st == UL_OK) ulf_scene_roundtrip(sc);
+    ULZ_CHECK(st == UL_OK || msg[0] != '\0', "uls_scene_finish failed without a message");
+    if (st == UL_OK) ulz_scene_roundtrip(sc);
   }
   free(text);
   free(sc);
   return st;
 }
 
-ULF_DEFINE_FUZZER(ulf_set_one)
+ULZ_DEFINE_FUZZER(ulz_set_one)

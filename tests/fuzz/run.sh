@@ -12,7 +12,7 @@
 # committed seeds tests/fuzz/corpus/<harness>/ plus the inputs earlier
 # runs kept in build-fuzz/fuzz-corpus/<harness>/ (new inputs go there, never into the
 # source tree). Fails (exit 1) on any crash, leak, timeout, out-of-memory or UBSan
-# report, or a broken harness rule (ULF_CHECK); the input is saved as
+# report, or a broken harness rule (ULZ_CHECK); the input is saved as
 # build-fuzz/fuzz-artifacts/<harness>/crash-* (or leak-*, timeout-*, oom-*) and the log
 # tail printed with the command that reproduces it. Logs: build-fuzz/fuzz-logs/.
 set -euo pipefail
@@ -89,7 +89,7 @@ for h in "${harnesses[@]}"; do
     echo "fuzz: $h: ok, ${runs:-?} inputs in $(( $(date +%s) - start )) s (${cov:-cov: ?})"
   else
     echo "fuzz: $h: FAILED (log $hlog)" >&2
-    grep -E '^(==[0-9]+==ERROR|SUMMARY|.*ULF_CHECK|.*runtime error)' "$hlog" | head -5 >&2 || true
+    grep -E '^(==[0-9]+==ERROR|SUMMARY|.*ULZ_CHECK|.*runtime error)' "$hlog" | head -5 >&2 || true
     tail -40 "$hlog" >&2
     art=$(ls -t "$artifacts"/ 2>/dev/null | head -1 || true)
     if [ -n "$art" ]; then

@@ -5,15 +5,15 @@
  *
  * For each named harness:
  *   1. every input listed for it in tests/fuzz/regress/MANIFEST goes through the harness
- *      function (the same code the libFuzzer binary runs, with all its ULF_CHECK rules);
+ *      function (the same code the libFuzzer binary runs, with all its ULZ_CHECK rules);
  *      the status must be the expected one and the message must hold the expected text,
  *      so a saved crash now fails cleanly with a status and a message;
  *   2. every file in tests/fuzz/regress/HARNESS/ must be listed in the MANIFEST;
  *   3. every seed of tests/fuzz/corpus/HARNESS/ goes through the harness (no expectation
  *      beyond the harness' own checks).
- * A broken rule aborts (ULF_CHECK), which ctest reports as a failure.
+ * A broken rule aborts (ULZ_CHECK), which ctest reports as a failure.
  *
- * ULF_VERBOSE=1 prints the status and message of every input.
+ * ULZ_VERBOSE=1 prints the status and message of every input.
  *
  * MANIFEST lines: "harness file status message", status one of ok, parse, range, nomem,
  * fail (any failure); message the rest of the line ("-": no check); '#' starts a comment.
@@ -32,10 +32,10 @@ typedef struct Harness {
 } Harness;
 
 static const Harness kHarnesses[] = {
-    {"scene", ulf_scene_one},   {"set", ulf_set_one},       {"vary", ulf_vary_one},
-    {"tolerance", ulf_tolerance_one}, {"resume", ulf_resume_one}, {"figure", ulf_figure_one},
-#ifdef ULF_WITH_PNG
-    {"png", ulf_png_one},
+    {"scene", ulz_scene_one},   {"set", ulz_set_one},       {"vary", ulz_vary_one},
+    {"tolerance", ulz_tolerance_one}, {"resume", ulz_resume_one}, {"figure", ulz_figure_one},
+#ifdef ULZ_WITH_PNG
+    {"png", ulz_png_one},
 #endif
 };
 #define N_HARNESSES ((int)(sizeof kHarnesses / sizeof kHarnesses[0]))
@@ -80,7 +80,7 @@ static int run_file(const Harness* h, const char* path, ulStatus* st, char* msg,
   msg[0] = '\0';
   *st = h->one(data, n, msg, msg_sz);
   free(data);
-  if (getenv("ULF_VERBOSE")) printf("    %s: %s: %s\n", path, ul_status_str(*st), msg);
+  if (getenv("ULZ_VERBOSE")) printf("    %s: %s: %s\n", path, ul_status_str(*st), msg);
   return 1;
 }
 
