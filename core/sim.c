@@ -513,12 +513,12 @@ static ulStatus event_values(ulSim* s, double t, const double* y, int with_stuck
   return UL_OK;
 }
 
-/* Illinois iteration for the root of component c's event function on the step's
+/* Illinois iteration for the root of component c's event function plus off on the step's
  * interpolant in [a, b] (g(a) > 0 >= g(b)); returns the end b of the final bracket, where
  * the event has happened. */
-static ulStatus event_root(ulSim* s, int c, double t0, double h, const double* y0, const double* f0,
-                           const double* y1, const double* f1, double a, double ga, double b,
-                           double gb, double* root) {
+static ulStatus event_root(ulSim* s, int c, double off, double t0, double h, const double* y0,
+                           const double* f0, const double* y1, const double* f1, double a,
+                           double ga, double b, double gb, double* root) {
   double yt[UL_MAX_Y], gv[NC_MAX];
   int side = 0;
   for (int it = 0; it < 60 && b - a > 1e-13; ++it) {
@@ -527,7 +527,7 @@ static ulStatus event_root(ulSim* s, int c, double t0, double h, const double* y
     ul_hermite(s->ny, h, y0, f0, y1, f1, m, yt);
     ulStatus st = event_values(s, t0 + m * h, yt, s->stuck[c], gv);
     if (st != UL_OK) return st;
-    const double gm = gv[c];
+    const double gm = gv[c] + off;
     if (gm > 0.0) {
       a = m;
       ga = gm;
@@ -595,17 +595,23 @@ static ulStatus event_find(void* ctx, double t0, double h, const double* y0, con
       return UL_OK;
     }
   }
-  /* the first sample interval where some component goes from > 0 to <= 0 */
+  /* the first sample interval where some component's event function goes from > 0 to
+     <= 0; for a slipping component also sigma v + v_tol: one that set off at rest but
+     turned the other way at once (its acceleration was zero when the mode was decided)
+     is decided again as soon as it moves against its sign by v_tol */
   for (int k = 0; k < EV_K; ++k) {
     double best = 2.0;
     for (int c = 0; c < nc; ++c) {
-      if (!(g[k][c] > 0.0 && g[k + 1][c] <= 0.0)) continue;
-      double root;
-      if ((st = event_root(s, c, t0, h, y0, f0, y1, f1, (double)k / EV_K, g[k][c],
-                           (double)(k + 1) / EV_K, g[k + 1][c], &root)) != UL_OK) {
-        return st;
+      for (int pass = 0; pass < (s->stuck[c] ? 1 : 2); ++pass) {
+        const double off = pass ? s->v_tol : 0.0;
+        if (!(g[k][c] + off > 0.0 && g[k + 1][c] + off <= 0.0)) continue;
+        double root;
+        if ((st = event_root(s, c, off, t0, h, y0, f0, y1, f1, (double)k / EV_K, g[k][c] + off,
+                             (double)(k + 1) / EV_K, g[k + 1][c] + off, &root)) != UL_OK) {
+          return st;
+        }
+        if (root < best) best = root;
       }
-      if (root < best) best = root;
     }
     if (best <= 1.0) {
       *theta = best;
@@ -911,7 +917,7 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   s->e_scale = ul_energy_scale(p);
   const double period = 2.0 * UL_PI / p->omega;
   const double v_scale = p->length * p->omega * fabs(p->amplitude);
-  s->v_tol = 10.0 * (p->rtol * v_scale + p->atol * l * p->omega);
+  s->v_tol = 2.0 * (p->rtol * v_scale + p->atol * l * p->omega);
 
   /* integrator: absolute tolerances in natural scales (link length, 1 rad, l omega, omega,
      the energy of one cycle); relative ones against the body's own scales: positions u
