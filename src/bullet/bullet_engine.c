@@ -44,6 +44,12 @@ static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out,
   return UL_OK;
 }
 
+/* applied friction is the regularised law as forces; contact rows hold true stiction */
+static ulFrictionLaw native_law(const void* opts) {
+  const ulbOptions* b = (const ulbOptions*)opts;
+  return b->friction == ULB_FRICTION_CONTACT ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
+}
+
 #ifdef ULB_MISSING_REASON
 #define MISSING                                                                          \
   "built without Bullet: " ULB_MISSING_REASON " (install libbullet-dev, which ships "    \
@@ -68,6 +74,7 @@ const uleEngine ulb_engine = {
     .n_extras = (int)(sizeof kExtras / sizeof kExtras[0]),
     .extras_note = "steps, h_min, h_max: the twin's fixed steps",
     .stick_slip = 0,
+    .native_law = native_law,
     .module = MODULE,
     .symbol = "ulb_engine_run",
     .missing = MISSING,

@@ -135,6 +135,11 @@ struct uleEngine {
   int n_extras;
   const char* extras_note;   /* one line for --help about its results ("" none) */
   int stick_slip;            /* 1: fills ulResult.events and stick_fraction (dry friction) */
+  /* The native model's dry-friction law that this engine, with options opts, is to be
+     compared with in dry and hybrid media: an engine that applies friction as explicit
+     forces uses the regularised law (UL_FRICTION_TANH, same width), one with true stiction
+     the exact law (UL_FRICTION_COULOMB). NULL: the scene's own law. */
+  ulFrictionLaw (*native_law)(const void* opts);
   /* running it */
   uleRunFn run;              /* linked in; NULL for an engine in a module */
   const char* module;        /* file name of its shared module (NULL: linked in) */
