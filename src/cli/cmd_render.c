@@ -50,6 +50,7 @@ typedef struct Opts {
   int camera_fixed;        /* --camera fixed */
   int poses;               /* --poses */
   double trail;            /* --trail (s), 0 = whole window */
+  int hud;                 /* --hud: 1 on, 0 off, -1 default (frames/video on, strobe off) */
   int threads;             /* --threads: PNG encoder threads */
   int quiet;
   int bench;
@@ -66,14 +67,14 @@ static void usage(FILE* f) {
           "                      [--frames DIR] [--video FILE.mp4] [--strobe FILE.png]\n"
           "                      [--engine native|bullet|both] [--size WxH] [--fps N]\n"
           "                      [--from T0] [--to T1] [--camera follow|fixed]\n"
-          "                      [--poses N] [--trail S] [--threads N] [--quiet]\n"
+          "                      [--poses N] [--trail S] [--hud on|off] [--threads N] [--quiet]\n"
           "       undulab render --bench [SCENE] [--set ...] [--size WxH] [--threads N]\n"
           "\n"
           "Runs one scene (an INI file, see scenes/README.md; without SCENE the built-in\n"
           "default, the paper's dry base case) and draws it off-screen (OSMesa, no display\n"
-          "needed): the body as shaded links with its joints, the driven end (link N) marked\n"
-          "red, a ground grid with a scale bar in m / cm / mm, the trail of the centre of\n"
-          "mass and of the driven end, and the time. At least one output is required.\n"
+          "needed): the body over its links, the driven end (link N) marked, a grid with\n"
+          "a scale bar in m / cm / mm, the trails of the centre of mass and of the driven\n"
+          "end, a legend and a readout. At least one output is required.\n"
           "\n"
           "outputs:\n"
           "  --frames DIR        one PNG per frame, DIR/frame_000000.png ... (DIR is created if\n"
@@ -83,7 +84,7 @@ static void usage(FILE* f) {
           "                      Built without FFmpeg, the command says so and writes the\n"
           "                      frames instead (to --frames DIR, or FILE_frames/)\n"
           "  --strobe FILE.png   one picture of --poses postures at evenly spaced times over\n"
-          "                      the window, coloured from pale blue (early) to orange (late),\n"
+          "                      the window, from pale (early) to dark orange (late),\n"
           "                      with a fixed camera; the strobe's window ends at the end of\n"
           "                      the window and starts at --from, or without --from two\n"
           "                      drive cycles earlier\n"
@@ -105,6 +106,8 @@ static void usage(FILE* f) {
           "  --poses N           postures in the strobe, 2..256 (default 12)\n"
           "  --trail S           trails cover the S seconds before each frame, reaching back\n"
           "                      before --from if need be (default: from the window start)\n"
+          "  --hud on|off        readout of speed, power, COT (and the twin's discrepancy);\n"
+          "                      default on in frames and videos; on adds it to the strobe\n"
           "  --threads N         PNG encoder threads, 1..64 (default: %d, the cores online)\n"
           "  --quiet             no progress on stderr (shown on a terminal after 1 s, or\n"
           "                      a line every 10 s when stderr is not a terminal)\n"
@@ -169,6 +172,7 @@ static int parse_args(int argc, char** argv, Opts* o) {
   o->fps = 30;
   o->poses = 12;
   o->threads = ncpus();
+  o->hud = -1;
   int options_done = 0;
   for (int i = 1; i < argc; ++i) {
     const char* arg = argv[i];
@@ -268,6 +272,14 @@ static int parse_args(int argc, char** argv, Opts* o) {
       if (rc < 0) return UL_EXIT_USAGE;
       if (parse_double(v, &o->trail) != 0 || o->trail < 0.0) {
         ul_cli_error(CMD, "--trail must be a duration >= 0 s (got '%s')", v);
+        return UL_EXIT_USAGE;
+      }
+    } else if (VALUE("--hud")) {
+      if (rc < 0) return UL_EXIT_USAGE;
+      if (strcmp(v, "on") == 0 || strcmp(v, "off") == 0) {
+        o->hud = strcmp(v, "on") == 0;
+      } else {
+        ul_cli_error(CMD, "--hud must be on or off (got '%s')", v);
         return UL_EXIT_USAGE;
       }
     } else if (VALUE("--threads")) {
@@ -739,13 +751,14 @@ static int setup_runs(const Opts* o, const ulsScene* sc, EngineRun* runs, double
 static void setup_style(const Opts* o, const ulsScene* sc, Render* r, char* caption, size_t n) {
   r->style = ulr_style_default();
   r->style.trail_time = o->trail;
+  if (o->hud >= 0) r->style.hud = r->style.strobe_readout = o->hud;
   if (o->engines == ENG_BULLET) {
     memcpy(r->style.body, r->style.ghost, sizeof r->style.body);
   }
   const char* title = sc->title[0] ? sc->title : (sc->path[0] ? sc->path : "default scene");
   const char* eng = o->engines == ENG_NATIVE ? "native"
                     : o->engines == ENG_BULLET ? "Bullet twin" : "native vs Bullet twin";
-  snprintf(caption, n, "%s - %s", title, eng);
+  snprintf(caption, n, "%s \xE2\x80\x94 %s", title, eng); /* em dash */
   r->style.caption = caption;
 }
 

@@ -1,12 +1,15 @@
-# ul_render: off-screen drawing (OSMesa), PNG files (libpng), MP4 video (FFmpeg).
-# Each back end is optional: a missing one (or UL_WITH_RENDER=OFF) leaves the
-# library in place with the affected calls returning UL_ERR_BACKEND, so the rest
-# of undulab builds and `undulab render` says what is missing.
+# ul_render: off-screen drawing (OSMesa), text (FreeType, fontconfig), PNG files
+# (libpng), MP4 video (FFmpeg). Each back end is optional: a missing one (or
+# UL_WITH_RENDER=OFF) leaves the library in place with the affected calls returning
+# UL_ERR_BACKEND, so the rest of undulab builds and `undulab render` says what is
+# missing. The font itself is Debian's fonts-dejavu-core, found at run time.
 add_library(ul_render STATIC
   view.c
+  hud.c
   font.c
   context.c
   draw.c
+  overlay.c
   png_io.c
   png_pool.c
   video.c)
@@ -16,6 +19,7 @@ find_package(Threads REQUIRED)
 target_link_libraries(ul_render PUBLIC ul_core PRIVATE Threads::Threads m)
 
 set(UL_RENDER_GL OFF)
+set(UL_RENDER_TEXT OFF)
 set(UL_RENDER_PNG OFF)
 set(UL_RENDER_VIDEO OFF)
 if(UL_WITH_RENDER)
@@ -27,6 +31,21 @@ if(UL_WITH_RENDER)
     set(UL_RENDER_GL ON)
   else()
     message(WARNING "ul_render: OSMesa (libosmesa6-dev) not found: rendering disabled")
+  endif()
+  # Text: FreeType rasterises the glyphs; fontconfig (optional) finds DejaVu Sans
+  # where Debian's fixed path does not hold it.
+  pkg_check_modules(FREETYPE IMPORTED_TARGET freetype2)
+  if(FREETYPE_FOUND)
+    target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_FREETYPE)
+    target_link_libraries(ul_render PRIVATE PkgConfig::FREETYPE)
+    set(UL_RENDER_TEXT ON)
+    pkg_check_modules(FONTCONFIG IMPORTED_TARGET fontconfig)
+    if(FONTCONFIG_FOUND)
+      target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_FONTCONFIG)
+      target_link_libraries(ul_render PRIVATE PkgConfig::FONTCONFIG)
+    endif()
+  else()
+    message(WARNING "ul_render: FreeType (libfreetype-dev) not found: pictures with text disabled")
   endif()
   find_package(PNG)
   if(PNG_FOUND)
@@ -54,8 +73,9 @@ if(UL_WITH_RENDER)
 else()
   message(STATUS "ul_render: UL_WITH_RENDER=OFF: rendering disabled")
 endif()
-message(STATUS "ul_render: OpenGL (OSMesa) ${UL_RENDER_GL}, PNG ${UL_RENDER_PNG}, video (FFmpeg) ${UL_RENDER_VIDEO}")
+message(STATUS "ul_render: OpenGL (OSMesa) ${UL_RENDER_GL}, text (FreeType) ${UL_RENDER_TEXT}, PNG ${UL_RENDER_PNG}, video (FFmpeg) ${UL_RENDER_VIDEO}")
 # Visible to tests/render, which skips (exit 77) what is not built.
 set(UL_RENDER_GL ${UL_RENDER_GL} PARENT_SCOPE)
+set(UL_RENDER_TEXT ${UL_RENDER_TEXT} PARENT_SCOPE)
 set(UL_RENDER_PNG ${UL_RENDER_PNG} PARENT_SCOPE)
 set(UL_RENDER_VIDEO ${UL_RENDER_VIDEO} PARENT_SCOPE)

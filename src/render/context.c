@@ -121,15 +121,22 @@ void ulr_context_free(ulrContext* c) {
     return;
   }
   if (c->osm) {
-    if (c->fbo && make_current(c)) {
+    int current = make_current(c);
+    if (c->fbo && current) {
       glDeleteFramebuffers(1, &c->fbo);
       glDeleteRenderbuffers(1, &c->rb_color);
       glDeleteRenderbuffers(1, &c->rb_stencil);
     }
+    if (!current) {
+      c->atlas_tex = 0; /* cannot delete it; it goes with the context */
+    }
+    ulr_text_release(c);
     if (OSMesaGetCurrentContext() == c->osm) {
       OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
     }
     OSMesaDestroyContext(c->osm);
+  } else {
+    ulr_text_release(c);
   }
   free(c->verts);
   free(c->buf);

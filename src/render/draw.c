@@ -3,11 +3,15 @@
  * Everything is drawn in pixel space (the world -> pixel transform of ulrView is
  * done here in double precision, so millimetre bodies far from the origin do
  * not lose precision in OpenGL's floats), painted back to front:
- * ground, grid, trails, bodies, markers, then the text overlays. A body is a
- * chain of capsules: a disc at every joint point and a rectangle along every
- * link, shaded across its width like a tube (or flat). A second body is drawn
- * translucent with the stencil buffer, so each pixel is blended once and the
- * overlaps at joints do not show. */
+ * ground, grid, trails, bodies, markers, then the overlays (overlay.c: text,
+ * scale bar, legend, readout). A body is a smooth skin: its centre line follows
+ * the links, with each joint's corner replaced by a short quadratic fillet, and
+ * its half-width tapers from the head (the driven end P_N) to a narrower tail
+ * (P_0); it is shaded across its width like a tube, with a darker rim, and the
+ * rigid links (lines), joints (discs) and the driven end (a marker) are drawn on
+ * top. Without the outline style a body is a chain of capsules (a disc at every
+ * joint point, a band along every link). A second body is drawn translucent with
+ * the stencil buffer, so each pixel is blended once and overlaps do not show. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,9 +24,7 @@
 
 /* ---- colours -------------------------------------------------------------------------- */
 
-typedef struct Rgba {
-  float r, g, b, a;
-} Rgba;
+typedef ulrRgba Rgba;
 
 static Rgba rgba(const float c[3], float a) {
   Rgba o = {c[0], c[1], c[2], a};
@@ -45,17 +47,10 @@ static Rgba with_alpha(Rgba x, float a) {
   return x;
 }
 
-static const Rgba kInk = {0.12f, 0.12f, 0.14f, 1.0f};
-
 /* World (m) -> OpenGL pixel space (origin bottom-left, y up). */
 static void to_px(const ulrView* v, double x, double y, double* px, double* py) {
   *px = (x - v->cx) * v->scale + 0.5 * v->width;
   *py = (y - v->cy) * v->scale + 0.5 * v->height;
-}
-
-static int font_scale(int height) {
-  int s = (int)lround(height / 320.0);
-  return s < 1 ? 1 : s;
 }
 
 /* ---- triangle batch ------------------------------------------------------------------------
@@ -310,33 +305,6 @@ static void segment(ulrContext* c, double ax, double ay, double bx, double by, d
   polyline(c, p, 2, width, k);
 }
 
-/* ---- text (built-in 5x7 font, one rectangle per inked cell) ---------------------------- */
-
-/* Draws s with its top-left corner at pixel (x, row_top) counted from the top of
- * the image, sc pixels per font cell. */
-static void text(ulrContext* c, double x, double row_top, int sc, const char* s, Rgba k) {
-  for (int i = 0; s[i]; ++i) {
-    unsigned char ch = (unsigned char)s[i];
-    for (int row = 0; row < ULR_GLYPH_H; ++row) {
-      for (int col = 0; col < ULR_GLYPH_W; ++col) {
-        if (!ulr_font_pixel(ch, col, row)) {
-          continue;
-        }
-        double x0 = floor(x) + (double)(i * ULR_GLYPH_ADVANCE + col) * sc;
-        double y1 = c->height - floor(row_top) - (double)row * sc;
-        rect(c, x0, y1 - sc, x0 + sc, y1, k);
-      }
-    }
-  }
-}
-
-/* A translucent panel behind text, placed in top-down pixel rows. */
-static void panel(ulrContext* c, double x, double row_top, double w, double h) {
-  Rgba bg = {1.0f, 1.0f, 1.0f, 0.8f};
-  rect(c, floor(x), c->height - floor(row_top) - ceil(h), floor(x) + ceil(w),
-       c->height - floor(row_top), bg);
-}
-
 /* ---- scene parts ---------------------------------------------------------------------------- */
 
 static void clear(const ulrStyle* st) {
@@ -356,19 +324,177 @@ static void draw_grid(ulrContext* c, const ulrView* v, const ulrStyle* st, doubl
   double half_w = 0.5 * v->width / v->scale, half_h = 0.5 * v->height / v->scale;
   double i0 = ceil((v->cx - half_w) / g), i1 = floor((v->cx + half_w) / g);
   double j0 = ceil((v->cy - half_h) / g), j1 = floor((v->cy + half_h) / g);
+  double lw = fmax(1.0, floor(fmin(v->height, 0.5625 * v->width) / 600.0)); /* pixels */
   for (double i = i0; i <= i1; i += 1.0) {
     double px, py;
     to_px(v, i * g, 0.0, &px, &py);
-    rect(c, floor(px), 0.0, floor(px) + 1.0, (double)v->height, i == 0.0 ? axis : minor);
+    rect(c, floor(px), 0.0, floor(px) + lw, (double)v->height, i == 0.0 ? axis : minor);
   }
   for (double j = j0; j <= j1; j += 1.0) {
     double px, py;
     to_px(v, 0.0, j * g, &px, &py);
-    rect(c, 0.0, floor(py), (double)v->width, floor(py) + 1.0, j == 0.0 ? axis : minor);
+    rect(c, 0.0, floor(py), (double)v->width, floor(py) + lw, j == 0.0 ? axis : minor);
   }
 }
 
-/* Pixel positions of the joint points of sample s. */
+/* ---- the body --------------------------------------------------------------------------------- */
+
+/* A body's skin: its centre line (pixel points, with each joint's corner replaced
+ * by a quadratic fillet), the unit normal and the half-width at each point. */
+#define FILLET_MAX 12 /* segments per fillet */
+#define SKIN_MAX ((UL_MAX_LINKS - 1) * (FILLET_MAX + 1) + 2)
+
+typedef struct Skin {
+  int n;                   /* points */
+  double c[SKIN_MAX][2];   /* centre line, P_0 (tail) first */
+  double nrm[SKIN_MAX][2]; /* unit normal (left of the direction of travel along it) */
+  double w[SKIN_MAX];      /* half-width, pixels */
+} Skin;
+
+static double smooth01(double x) {
+  x = x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+/* Half-width profile along the body, u = arc length / total from the tail P_0 to
+ * the head P_N: half the full width at the tail tip, full from 40 % of the
+ * length on, easing to 90 % at the head. */
+static double taper(double u) {
+  return (0.5 + 0.5 * smooth01(u / 0.4)) * (1.0 - 0.1 * smooth01((u - 0.86) / 0.14));
+}
+
+static void skin_push(Skin* sk, double x, double y) {
+  if (sk->n > 0) {
+    double dx = x - sk->c[sk->n - 1][0], dy = y - sk->c[sk->n - 1][1];
+    if (dx * dx + dy * dy < 1e-12) {
+      return; /* repeated point */
+    }
+  }
+  if (sk->n < SKIN_MAX) {
+    sk->c[sk->n][0] = x;
+    sk->c[sk->n][1] = y;
+    sk->n++;
+  }
+}
+
+/* The skin over joint points px[0..n] (pixels) with largest half-width r. Each
+ * fillet spans 30 % of the shorter neighbouring link on either side of its joint:
+ * it stays within 0.15 sin(a/2) of a link length of the joint for a bend a, and
+ * its radius of curvature stays above the half-width for bends up to about 1.5 rad. */
+static void skin_build(const double (*px)[2], int n, double r, Skin* sk) {
+  sk->n = 0;
+  skin_push(sk, px[0][0], px[0][1]);
+  for (int i = 1; i < n; ++i) {
+    double ax = px[i][0] - px[i - 1][0], ay = px[i][1] - px[i - 1][1];
+    double bx = px[i + 1][0] - px[i][0], by = px[i + 1][1] - px[i][1];
+    double la = hypot(ax, ay), lb = hypot(bx, by);
+    if (la < 1e-9 || lb < 1e-9) {
+      skin_push(sk, px[i][0], px[i][1]);
+      continue;
+    }
+    ax /= la, ay /= la, bx /= lb, by /= lb;
+    double bend = fabs(atan2(ax * by - ay * bx, ax * bx + ay * by));
+    double d = 0.3 * fmin(la, lb);
+    int m = 2 + (int)ceil(bend * 6.0);
+    if (m > FILLET_MAX) {
+      m = FILLET_MAX;
+    }
+    if (bend < 1e-3 || d < 0.5) {
+      skin_push(sk, px[i][0], px[i][1]);
+      continue;
+    }
+    double p0x = px[i][0] - d * ax, p0y = px[i][1] - d * ay;
+    double p2x = px[i][0] + d * bx, p2y = px[i][1] + d * by;
+    for (int k = 0; k <= m; ++k) {
+      double t = (double)k / m, u = 1.0 - t;
+      skin_push(sk, u * u * p0x + 2.0 * t * u * px[i][0] + t * t * p2x,
+                u * u * p0y + 2.0 * t * u * px[i][1] + t * t * p2y);
+    }
+  }
+  skin_push(sk, px[n][0], px[n][1]);
+  /* arc length -> half-width; central-difference normals */
+  double s[SKIN_MAX], total = 0.0;
+  s[0] = 0.0;
+  for (int k = 1; k < sk->n; ++k) {
+    total += hypot(sk->c[k][0] - sk->c[k - 1][0], sk->c[k][1] - sk->c[k - 1][1]);
+    s[k] = total;
+  }
+  for (int k = 0; k < sk->n; ++k) {
+    int k0 = k > 0 ? k - 1 : k, k1 = k + 1 < sk->n ? k + 1 : k;
+    double tx = sk->c[k1][0] - sk->c[k0][0], ty = sk->c[k1][1] - sk->c[k0][1];
+    double tl = hypot(tx, ty);
+    if (tl > 0.0) {
+      tx /= tl, ty /= tl;
+    } else {
+      tx = 1.0, ty = 0.0;
+    }
+    sk->nrm[k][0] = -ty;
+    sk->nrm[k][1] = tx;
+    sk->w[k] = r * (total > 0.0 ? taper(s[k] / total) : 1.0);
+  }
+}
+
+/* The band between fractions f0 < f1 of the half-width on both sides of the
+ * centre line, colours k0 at f0 and k1 at f1 (outside: `extra` pixels added to
+ * both, for rims and fringes), with round caps of the same band at both ends. */
+static void skin_band(ulrContext* c, const Skin* sk, double f0, double e0, double f1, double e1,
+                      Rgba k0, Rgba k1) {
+  for (int side = -1; side <= 1; side += 2) {
+    for (int k = 0; k + 1 < sk->n; ++k) {
+      const double* ca = sk->c[k];
+      const double* cb = sk->c[k + 1];
+      const double* na = sk->nrm[k];
+      const double* nb = sk->nrm[k + 1];
+      double a0 = side * (f0 * sk->w[k] + e0), a1 = side * (f1 * sk->w[k] + e1);
+      double b0 = side * (f0 * sk->w[k + 1] + e0), b1 = side * (f1 * sk->w[k + 1] + e1);
+      quad(c, ca[0] + na[0] * a0, ca[1] + na[1] * a0, k0, cb[0] + nb[0] * b0, cb[1] + nb[1] * b0,
+           k0, cb[0] + nb[0] * b1, cb[1] + nb[1] * b1, k1, ca[0] + na[0] * a1, ca[1] + na[1] * a1,
+           k1);
+    }
+  }
+  /* caps: half annuli around the tail (facing back) and the head (facing forward) */
+  for (int end = 0; end < 2; ++end) {
+    int k = end ? sk->n - 1 : 0;
+    double nx = sk->nrm[k][0], ny = sk->nrm[k][1];
+    double tx = ny, ty = -nx; /* forward along the body (tail to head) */
+    if (!end) {
+      tx = -tx, ty = -ty; /* the tail cap faces backwards */
+    }
+    double r0 = f0 * sk->w[k] + e0, r1 = f1 * sk->w[k] + e1;
+    int segs = disc_segments(r1) / 2 + 2;
+    for (int i = 0; i < segs; ++i) {
+      double p0 = UL_PI * i / segs, p1 = UL_PI * (i + 1) / segs;
+      /* from +normal through the outward tangent to -normal */
+      double d0x = nx * cos(p0) + tx * sin(p0), d0y = ny * cos(p0) + ty * sin(p0);
+      double d1x = nx * cos(p1) + tx * sin(p1), d1y = ny * cos(p1) + ty * sin(p1);
+      const double* o = sk->c[k];
+      quad(c, o[0] + r0 * d0x, o[1] + r0 * d0y, k0, o[0] + r1 * d0x, o[1] + r1 * d0y, k1,
+           o[0] + r1 * d1x, o[1] + r1 * d1y, k1, o[0] + r0 * d1x, o[1] + r0 * d1y, k0);
+    }
+  }
+}
+
+/* The skin filled: shaded across its width (shading) or flat, with an
+ * anti-aliased edge, `grow` pixels wider than its half-width (rims). feather 0
+ * leaves the fringe out (stencil passes). */
+static void skin_fill(ulrContext* c, const Skin* sk, double grow, Rgba k, int shading, int feather) {
+  double in = feather ? -FEATHER : 0.0;
+  if (shading) {
+    for (int j = 0; j + 1 < NPROFILE; ++j) {
+      /* bands at fractions of the inner radius (w - FEATHER + grow) */
+      double f0 = kProfile[j], f1 = kProfile[j + 1];
+      skin_band(c, sk, f0, f0 * (grow + in), f1, f1 * (grow + in), shade(k, f0), shade(k, f1));
+    }
+  } else {
+    skin_band(c, sk, 0.0, 0.0, 1.0, grow + in, k, k);
+  }
+  if (feather) {
+    Rgba e = shading ? shade(k, 1.0) : k;
+    skin_band(c, sk, 1.0, grow - FEATHER, 1.0, grow + FEATHER, e, with_alpha(e, 0.0f));
+  }
+}
+
+/* Joint points of a body as pixels, and its largest half-width in pixels. */
 static void body_px(const ulrView* v, const ulParams* p, const ulSample* s, double (*px)[2]) {
   double pts[UL_MAX_LINKS + 1][2];
   ul_body_points(p, s->u, s->theta, pts);
@@ -382,6 +508,7 @@ static double body_radius_px(const ulrView* v, const ulrStyle* st, const ulParam
   return r < 1.5 ? 1.5 : r;
 }
 
+/* The union of capsules along the links (outline style off). */
 static void silhouette(ulrContext* c, double (*px)[2], int n, double r, Rgba k, int feather) {
   for (int i = 0; i <= n; ++i) {
     disc(c, px[i][0], px[i][1], r, k, feather);
@@ -391,15 +518,39 @@ static void silhouette(ulrContext* c, double (*px)[2], int n, double r, Rgba k, 
   }
 }
 
-/* The body itself: outline, links (shaded tubes or flat), joints, driven end. */
+/* The marker of the driven end: a disc in the marker colour inside a white halo. */
+static void driven_marker(ulrContext* c, double x, double y, double rm, Rgba k) {
+  Rgba white = {1.0f, 1.0f, 1.0f, 1.0f};
+  if (rm >= 3.0) {
+    disc(c, x, y, rm * 1.3, white, 1);
+  }
+  disc(c, x, y, rm, k, 1);
+}
+
+/* The body itself: skin (or capsules), links, joints, driven end. */
 static void draw_body(ulrContext* c, const ulrView* v, const ulrStyle* st, const ulParams* p,
                       const ulSample* s, Rgba k, double mark_scale) {
   double px[UL_MAX_LINKS + 1][2];
   body_px(v, p, s, px);
   double r = body_radius_px(v, st, p);
   int n = p->nlink;
-  if (st->shading) {
-    silhouette(c, px, n, r + fmax(1.5, 0.12 * r), scaled(k, 0.38f), 1);
+  Rgba rim = scaled(k, 0.42f);
+  if (st->outline) {
+    Skin sk;
+    skin_build((const double(*)[2])px, n, r, &sk);
+    if (st->shading) {
+      skin_fill(c, &sk, fmax(1.2, 0.1 * r), rim, 0, 1);
+    }
+    skin_fill(c, &sk, 0.0, k, st->shading, 1);
+    if (st->joints) { /* the rigid links inside the skin */
+      Rgba link = with_alpha(scaled(k, 0.55f), 0.9f);
+      double lw = fmax(1.0, 0.2 * r * mark_scale);
+      for (int i = 0; i < n; ++i) {
+        segment(c, px[i][0], px[i][1], px[i + 1][0], px[i + 1][1], lw, link);
+      }
+    }
+  } else if (st->shading) {
+    silhouette(c, px, n, r + fmax(1.5, 0.12 * r), rim, 1);
     for (int i = 0; i <= n; ++i) {
       disc_shaded(c, px[i][0], px[i][1], r, k);
     }
@@ -410,24 +561,24 @@ static void draw_body(ulrContext* c, const ulrView* v, const ulrStyle* st, const
     silhouette(c, px, n, r, k, 1);
   }
   if (st->joints) {
-    Rgba jc = {0.22f, 0.18f, 0.16f, 1.0f};
+    Rgba jc = {0.16f, 0.14f, 0.13f, 1.0f};
+    Rgba jl = mix(k, (Rgba){1.0f, 1.0f, 1.0f, 1.0f}, 0.55f);
+    double rj = fmax(1.0, 0.36 * r * mark_scale);
     for (int i = 1; i < n; ++i) {
-      disc(c, px[i][0], px[i][1], fmax(1.0, 0.42 * r * mark_scale), jc, 1);
+      disc(c, px[i][0], px[i][1], rj, jc, 1);
+      if (rj >= 3.0) {
+        disc(c, px[i][0], px[i][1], 0.45 * rj, jl, 1);
+      }
     }
   }
   if (st->mark_driven) {
-    Rgba red = {0.84f, 0.06f, 0.06f, 1.0f}, white = {1.0f, 1.0f, 1.0f, 1.0f};
-    double rm = fmax(1.5, 0.62 * r * mark_scale);
-    disc(c, px[n][0], px[n][1], rm, red, 1);
-    if (rm >= 4.0) {
-      ring(c, px[n][0], px[n][1], 0.42 * rm, 0.62 * rm, white);
-    }
+    driven_marker(c, px[n][0], px[n][1], fmax(1.5, 0.5 * r * mark_scale), rgba(st->driven, 1.0f));
   }
 }
 
 /* A second body overlaid: translucent (each pixel blended once through the
- * stencil buffer) if fill, with its centre line and joints drawn crisply on top
- * (thicker when there is no fill). */
+ * stencil buffer) if fill, with its links as a line and its joints drawn crisply
+ * on top (thicker when there is no fill). */
 static void draw_ghost(ulrContext* c, const ulrView* v, const ulrStyle* st, const ulParams* p,
                        const ulSample* s, Rgba k, int fill) {
   double px[UL_MAX_LINKS + 1][2];
@@ -435,17 +586,23 @@ static void draw_ghost(ulrContext* c, const ulrView* v, const ulrStyle* st, cons
   double r = body_radius_px(v, st, p);
   int n = p->nlink;
   if (fill) {
-    flush(c);
+    ulr_batch_flush(c);
     glClear(GL_STENCIL_BUFFER_BIT);
     glEnable(GL_STENCIL_TEST);
     glStencilFunc(GL_EQUAL, 0, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    silhouette(c, px, n, r, k, 0);
-    flush(c);
+    if (st->outline) {
+      Skin sk;
+      skin_build((const double(*)[2])px, n, r, &sk);
+      skin_fill(c, &sk, 0.0, k, 0, 0);
+    } else {
+      silhouette(c, px, n, r, k, 0);
+    }
+    ulr_batch_flush(c);
     glDisable(GL_STENCIL_TEST);
   }
-  Rgba line = with_alpha(scaled(k, 0.7f), 1.0f);
-  polyline(c, (const double(*)[2])px, (size_t)n + 1, fmax(1.0, (fill ? 0.18 : 0.4) * r), line);
+  Rgba line = with_alpha(scaled(k, 0.8f), 1.0f);
+  polyline(c, (const double(*)[2])px, (size_t)n + 1, fmax(1.0, (fill ? 0.2 : 0.4) * r), line);
   if (st->joints) {
     for (int i = 1; i < n; ++i) {
       disc(c, px[i][0], px[i][1], fmax(1.0, 0.3 * r), line, 1);
@@ -514,117 +671,6 @@ static void draw_com_marker(ulrContext* c, const ulrView* v, const ulSample* s, 
   segment(c, x, y - a, x, y + a, w, k);
 }
 
-/* Scale bar at the bottom left: a bar of a nice length (about a fifth of the
- * width), labelled in m / cm / mm, with the grid spacing under it. */
-static void draw_scale_bar(ulrContext* c, const ulrView* v, double grid) {
-  int sc = font_scale(v->height);
-  double bar_m = ulr_nice_floor(0.2 * v->width / v->scale);
-  double bar_px = bar_m * v->scale;
-  char label[32], glabel[48], gl[32];
-  ulr_length_label(bar_m, label, sizeof label);
-  ulr_length_label(grid, gl, sizeof gl);
-  snprintf(glabel, sizeof glabel, "grid %s", gl);
-  double m = 8.0 * sc, pad = 4.0 * sc, lh = (ULR_GLYPH_H + 3) * sc;
-  double text_w = fmax(ulr_font_text_cells(label), ulr_font_text_cells(glabel)) * sc;
-  double pw = fmax(bar_px, text_w) + 2.0 * pad;
-  double ph = 2.0 * lh + 6.0 * sc + 2.0 * pad;
-  double x = m, top = v->height - m - ph; /* rows counted from the top */
-  panel(c, x, top, pw, ph);
-  text(c, x + pad, top + pad, sc, label, kInk);
-  double bar_row = top + pad + lh + 3.0 * sc; /* centre of the bar, from the top */
-  double y = floor(c->height - bar_row), th = (double)sc;
-  rect(c, floor(x + pad), y - th, floor(x + pad + bar_px), y + th, kInk);
-  rect(c, floor(x + pad), y - 3.0 * th, floor(x + pad) + th, y + 3.0 * th, kInk);
-  rect(c, floor(x + pad + bar_px) - th, y - 3.0 * th, floor(x + pad + bar_px), y + 3.0 * th,
-       kInk);
-  text(c, x + pad, bar_row + 3.0 * sc + 3.0 * sc, sc, glabel, kInk);
-}
-
-/* Lines of text in a panel at the top left; lines too long for the image (or for
- * `reserve` pixels kept free on the right, for the legend) end in "...". */
-static void draw_text_block(ulrContext* c, const char* const* lines, int nlines, double reserve) {
-  int sc = font_scale(c->height);
-  double m = 8.0 * sc, pad = 4.0 * sc, lh = (ULR_GLYPH_H + 3) * sc;
-  int max_chars = (int)((c->width - reserve - 2.0 * m - 2.0 * pad) / (ULR_GLYPH_ADVANCE * sc));
-  char fit[4][256];
-  double w = 0.0;
-  int shown = 0;
-  for (int i = 0; i < nlines && shown < 4; ++i) {
-    if (!lines[i] || !lines[i][0] || max_chars < 4) {
-      continue;
-    }
-    snprintf(fit[shown], sizeof fit[shown], "%s", lines[i]);
-    if ((int)strlen(fit[shown]) > max_chars) {
-      int cut = max_chars - 3 < (int)sizeof fit[shown] - 4 ? max_chars - 3 : (int)sizeof fit[shown] - 4;
-      memcpy(fit[shown] + cut, "...", 4);
-    }
-    w = fmax(w, ulr_font_text_cells(fit[shown]) * (double)sc);
-    shown++;
-  }
-  if (!shown) {
-    return;
-  }
-  panel(c, m, m, w + 2.0 * pad, shown * lh - 3.0 * sc + 2.0 * pad);
-  for (int i = 0; i < shown; ++i) {
-    text(c, m + pad, m + pad + i * lh, sc, fit[i], kInk);
-  }
-}
-
-/* Width of the legend panel (draw_legend), pixels. */
-static double legend_width(const ulrContext* c, const ulrBody* bodies, int n) {
-  int sc = font_scale(c->height);
-  double w = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const char* l = bodies[i].label ? bodies[i].label : "";
-    w = fmax(w, (ulr_font_text_cells(l) + ULR_GLYPH_H + 3) * (double)sc);
-  }
-  return w + 8.0 * sc + 16.0 * sc; /* panel padding and margins */
-}
-
-/* Legend at the top right: a colour swatch and the label of each body. */
-static void draw_legend(ulrContext* c, const ulrBody* bodies, const Rgba* cols, int n) {
-  int sc = font_scale(c->height);
-  double m = 8.0 * sc, pad = 4.0 * sc, lh = (ULR_GLYPH_H + 3) * sc;
-  double w = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const char* l = bodies[i].label ? bodies[i].label : "";
-    w = fmax(w, (ulr_font_text_cells(l) + ULR_GLYPH_H + 3) * (double)sc);
-  }
-  double x = c->width - m - w - 2.0 * pad;
-  panel(c, x, m, w + 2.0 * pad, n * lh - 3.0 * sc + 2.0 * pad);
-  for (int i = 0; i < n; ++i) {
-    double row = m + pad + i * lh;
-    rect(c, floor(x + pad), c->height - floor(row) - ULR_GLYPH_H * sc,
-         floor(x + pad) + ULR_GLYPH_H * sc, c->height - floor(row), with_alpha(cols[i], 1.0f));
-    text(c, x + pad + (ULR_GLYPH_H + 3) * sc, row, sc, bodies[i].label ? bodies[i].label : "",
-         kInk);
-  }
-}
-
-/* Colour key of a strobe at the bottom right: one chip per posture, early to
- * late, with the first and last times underneath. */
-static void draw_strobe_key(ulrContext* c, int nposes, double t0, double t1) {
-  int sc = font_scale(c->height);
-  double m = 8.0 * sc, pad = 4.0 * sc;
-  char a[32], b[32];
-  snprintf(a, sizeof a, "%.2f s", t0);
-  snprintf(b, sizeof b, "%.2f s", t1);
-  double kw = fmax(0.18 * c->width, (ulr_font_text_cells(a) + ulr_font_text_cells(b) + 6) * sc);
-  double chip_h = 6.0 * sc, ph = chip_h + (ULR_GLYPH_H + 3) * sc + 2.0 * pad;
-  double x = c->width - m - kw - 2.0 * pad, top = c->height - m - ph;
-  panel(c, x, top, kw + 2.0 * pad, ph);
-  for (int i = 0; i < nposes; ++i) {
-    float rgb[3];
-    ulr_strobe_color(i, nposes, rgb);
-    double x0 = floor(x + pad + kw * i / nposes), x1 = floor(x + pad + kw * (i + 1) / nposes);
-    rect(c, x0, floor(c->height - top - pad - chip_h), x1, floor(c->height - top - pad),
-         rgba(rgb, 1.0f));
-  }
-  double row = top + pad + chip_h + 3.0 * sc;
-  text(c, x + pad, row, sc, a, kInk);
-  text(c, x + pad + kw - ulr_font_text_cells(b) * sc, row, sc, b, kInk);
-}
-
 /* ---- argument checks ------------------------------------------------------------------------ */
 
 static ulStatus check_args(const ulrContext* c, const ulrView* v, const ulrStyle* st,
@@ -665,17 +711,34 @@ static Rgba head_trail_color(const ulrStyle* st, const float body[3]) {
   return mix(rgba(body, 1.0f), rgba(st->background, 1.0f), 0.45f);
 }
 
-/* Sends what is left of the batch and finishes the picture. */
+void ulr_trail_colors(const ulrStyle* st, int body, ulrRgba* com, ulrRgba* head) {
+  const float* bc = body == 0 ? st->body : st->ghost;
+  *com = com_trail_color(st, bc);
+  *head = head_trail_color(st, bc);
+}
+
+/* Sends what is left of the batches and finishes the picture. */
 static ulStatus finish(ulrContext* c, char* err, size_t err_sz) {
-  flush(c);
-  int oom = c->oom;
+  ulr_batch_flush(c);
+  int oom = c->oom, text_failed = c->text_failed;
   c->oom = 0;
+  c->text_failed = 0;
   ulStatus s = ulr_gl_end(c, err, err_sz);
   if (s == UL_OK && oom) {
     ulr_set_err(err, err_sz, "render: out of memory for the triangle batch");
     return UL_ERR_NOMEM;
   }
+  if (s == UL_OK && text_failed) {
+    ulr_set_err(err, err_sz, "render: the glyph atlas is full (text too large for the image?)");
+    return UL_ERR_NOMEM;
+  }
   return s;
+}
+
+/* 1 if the style draws any text (then a font is needed). */
+static int style_has_text(const ulrStyle* st) {
+  return st->scale_bar || st->time_label || st->legend || st->hud || st->strobe_readout ||
+         (st->caption && st->caption[0]);
 }
 
 static ulStatus begin(ulrContext* c, const ulrStyle* st, char* err, size_t err_sz) {
@@ -683,8 +746,13 @@ static ulStatus begin(ulrContext* c, const ulrStyle* st, char* err, size_t err_s
   if (s != UL_OK) {
     return s;
   }
+  if (style_has_text(st) && (s = ulr_text_prepare(c, st->font, err, err_sz)) != UL_OK) {
+    return s;
+  }
   c->nverts = 0;
+  c->ntverts = 0;
   c->oom = 0;
+  c->text_failed = 0;
   clear(st);
   return UL_OK;
 }
@@ -724,24 +792,11 @@ ulStatus ulr_draw_frame(ulrContext* c, const ulrView* v, const ulrStyle* st,
     const ulTrajectory* tr = bodies[b].traj;
     draw_com_marker(c, v, &tr->samples[ulr_sample_index(tr, t)],
                     body_radius_px(v, st, bodies[b].params),
-                    b == 0 ? kInk : with_alpha(scaled(cols[1], 0.7f), 1.0f));
+                    b == 0 ? rgba(st->ink, 1.0f) : with_alpha(scaled(cols[1], 0.7f), 1.0f));
   }
-
-  /* overlays */
-  if (st->scale_bar) {
-    draw_scale_bar(c, v, grid);
-  }
-  char tl[48] = "";
-  if (st->time_label) {
-    snprintf(tl, sizeof tl, "t = %.2f s", s0->t);
-  }
-  const char* lines[2] = {st->caption, tl};
-  int legend = st->legend && nbodies == 2;
-  draw_text_block(c, lines, 2, legend ? legend_width(c, bodies, nbodies) : 0.0);
-  if (legend) {
-    draw_legend(c, bodies, cols, nbodies);
-  }
-  return finish(c, err, err_sz);
+  s = ulr_overlay_frame(c, v, st, bodies, nbodies, s0->t, grid, err, err_sz);
+  ulStatus f = finish(c, err, err_sz);
+  return s != UL_OK ? s : f;
 }
 
 ulStatus ulr_draw_strobe(ulrContext* c, const ulrView* v, const ulrStyle* st,
@@ -787,28 +842,62 @@ ulStatus ulr_draw_strobe(ulrContext* c, const ulrView* v, const ulrStyle* st,
                  rgba(st->ghost, 1.0f), 0);
     }
   }
+  s = ulr_overlay_strobe(c, v, st, bodies, nbodies, t0, t1, nposes, grid, err, err_sz);
+  ulStatus f = finish(c, err, err_sz);
+  return s != UL_OK ? s : f;
+}
 
-  double ta = ulr_strobe_time(tr0, t0, t1, 0, nposes);
-  double tb = ulr_strobe_time(tr0, t0, t1, nposes - 1, nposes);
-  if (st->scale_bar) {
-    draw_scale_bar(c, v, grid);
+/* ---- primitives for the overlays ----------------------------------------------------------------- */
+
+void ulr_batch_rect(ulrContext* c, double x0, double y0, double x1, double y1, ulrRgba k) {
+  rect(c, x0, y0, x1, y1, k);
+}
+
+void ulr_batch_disc(ulrContext* c, double x, double y, double r, ulrRgba k) {
+  disc(c, x, y, r, k, 1);
+}
+
+void ulr_batch_ring(ulrContext* c, double x, double y, double r0, double r1, ulrRgba k) {
+  ring(c, x, y, r0, r1, k);
+}
+
+void ulr_batch_polyline(ulrContext* c, const double (*p)[2], size_t n, double width, ulrRgba k) {
+  polyline(c, p, n, width, k);
+}
+
+/* A rounded rectangle: the inner cross crisp, quarter discs at the corners with
+ * an anti-aliased rim, and feathered outer edges. */
+void ulr_batch_round_rect(ulrContext* c, double x0, double y0, double x1, double y1, double rad,
+                          ulrRgba k) {
+  rad = fmin(rad, 0.5 * fmin(x1 - x0, y1 - y0));
+  if (rad < 1.0) {
+    rect(c, x0, y0, x1, y1, k);
+    return;
   }
-  char tl[96] = "";
-  if (st->time_label) {
-    snprintf(tl, sizeof tl, "%d postures, t = %.2f - %.2f s", nposes, ta, tb);
-    draw_strobe_key(c, nposes, ta, tb);
+  rect(c, x0 + rad, y0, x1 - rad, y1, k);
+  rect(c, x0, y0 + rad, x0 + rad, y1 - rad, k);
+  rect(c, x1 - rad, y0 + rad, x1, y1 - rad, k);
+  const double cx[4] = {x0 + rad, x1 - rad, x1 - rad, x0 + rad};
+  const double cy[4] = {y0 + rad, y0 + rad, y1 - rad, y1 - rad};
+  int n = disc_segments(rad) / 4 + 2;
+  Rgba z = with_alpha(k, 0.0f);
+  for (int q = 0; q < 4; ++q) {
+    double a0 = UL_PI + 0.5 * UL_PI * q; /* quarter q: lower-left first, counter-clockwise */
+    for (int i = 0; i < n; ++i) {
+      double p0 = a0 + 0.5 * UL_PI * i / n, p1 = a0 + 0.5 * UL_PI * (i + 1) / n;
+      double c0 = cos(p0), s0 = sin(p0), c1 = cos(p1), s1 = sin(p1);
+      double ri = rad - FEATHER, ro = rad + FEATHER;
+      quad(c, cx[q], cy[q], k, cx[q] + ri * c0, cy[q] + ri * s0, k, cx[q] + ri * c1,
+           cy[q] + ri * s1, k, cx[q], cy[q], k);
+      quad(c, cx[q] + ri * c0, cy[q] + ri * s0, k, cx[q] + ro * c0, cy[q] + ro * s0, z,
+           cx[q] + ro * c1, cy[q] + ro * s1, z, cx[q] + ri * c1, cy[q] + ri * s1, k);
+    }
   }
-  const char* lines[2] = {st->caption, tl};
-  draw_text_block(c, lines, 2,
-                  (st->legend && nbodies == 2) ? legend_width(c, bodies, nbodies) : 0.0);
-  if (st->legend && nbodies == 2) {
-    /* the first body's swatch shows its latest posture colour */
-    float late[3];
-    ulr_strobe_color(nposes - 1, nposes, late);
-    Rgba cols[2] = {rgba(late, 1.0f), rgba(st->ghost, st->ghost_alpha)};
-    draw_legend(c, bodies, cols, nbodies);
-  }
-  return finish(c, err, err_sz);
+}
+
+void ulr_batch_flush(ulrContext* c) {
+  flush(c);
+  ulr_text_flush(c);
 }
 
 #else /* !UL_RENDER_HAVE_OSMESA */

@@ -59,10 +59,19 @@ void ulr_set_err(char* err, size_t err_sz, const char* fmt, ...) {
 
 /* ---- style -------------------------------------------------------------------- */
 
+/* Okabe & Ito (2008), "Color universal design": colours that stay apart for
+ * protan, deutan and tritan readers. */
+static void set_rgb(float dst[3], int hex) {
+  dst[0] = ((hex >> 16) & 0xFF) / 255.0f;
+  dst[1] = ((hex >> 8) & 0xFF) / 255.0f;
+  dst[2] = (hex & 0xFF) / 255.0f;
+}
+
 ulrStyle ulr_style_default(void) {
   ulrStyle s;
   memset(&s, 0, sizeof s);
   s.shading = 1;
+  s.outline = 1;
   s.grid = 1;
   s.scale_bar = 1;
   s.com_trail = 1;
@@ -71,20 +80,28 @@ ulrStyle ulr_style_default(void) {
   s.mark_driven = 1;
   s.time_label = 1;
   s.legend = 1;
+  s.hud = 1;
+  s.strobe_readout = 0;
   s.trail_time = 0.0;
   s.body_radius = 0.035;
+  s.text_scale = 1.0;
   s.background[0] = 0.965f, s.background[1] = 0.957f, s.background[2] = 0.925f;
-  s.body[0] = 0.90f, s.body[1] = 0.52f, s.body[2] = 0.16f;
-  s.ghost[0] = 0.16f, s.ghost[1] = 0.42f, s.ghost[2] = 0.92f;
+  set_rgb(s.body, 0xE69F00);   /* Okabe-Ito orange */
+  set_rgb(s.ghost, 0x0072B2);  /* Okabe-Ito blue */
+  set_rgb(s.driven, 0xD55E00); /* Okabe-Ito vermillion */
   s.ghost_alpha = 0.45f;
+  s.ink[0] = 0.11f, s.ink[1] = 0.11f, s.ink[2] = 0.13f;
   s.caption = NULL;
+  s.font = NULL;
   return s;
 }
 
-/* Three-stop ramp: pale blue (early) -> violet -> deep orange (late). */
+/* Three stops of falling lightness (CIE L* about 90, 70, 45): pale cream, Okabe-Ito
+ * orange, dark vermillion. A lightness ramp reads the same in every kind of colour
+ * vision and in grey. */
 void ulr_strobe_color(int i, int n, float rgb[3]) {
   static const float stops[3][3] = {
-      {0.66f, 0.80f, 0.96f}, {0.62f, 0.36f, 0.70f}, {0.86f, 0.33f, 0.04f}};
+      {0.98f, 0.88f, 0.66f}, {0.902f, 0.624f, 0.0f}, {0.66f, 0.27f, 0.0f}};
   double f = (n > 1) ? (double)i / (double)(n - 1) : 1.0;
   if (f < 0.0) {
     f = 0.0;

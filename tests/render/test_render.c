@@ -2,11 +2,15 @@
  * base case is drawn and the pictures are checked against the trajectory: body
  * pixels lie within the body's half-width of the links and nowhere else (the
  * same world -> pixel transform, ulr_view_project, but an independent distance
- * computation), the driven end is marked, a ghost body sits where its own
- * trajectory says, consecutive frames differ, a strobe holds one colour per
- * posture, the scale bar is as long as its label says. PNG files are read back
- * with libpng; videos are probed with libavformat. No byte-for-byte comparison
- * with stored images (Mesa versions differ).
+ * computation), the smooth tapered skin stays on its links and narrows towards
+ * the tail, the driven end is marked, a ghost body sits where its own trajectory
+ * says, consecutive frames differ, a strobe holds one colour per posture, the
+ * scale bar is as long as its label says. Text: FreeType glyphs have
+ * anti-aliased coverage (values strictly between 0 and 255) and descenders, and a
+ * caption drawn into a frame leaves ink and partial coverage where it should. The
+ * readout's numbers at the end of a window are ul_run's metrics for that window.
+ * PNG files are read back with libpng; videos are probed with libavformat. No
+ * byte-for-byte comparison with stored images (Mesa versions differ).
  *
  * Exits 77 (skipped) if the library was built without OSMesa or libpng.
  * Usage: test_render [NAME-FILTER]
@@ -106,6 +110,9 @@ static ulrStyle bare_style(void) {
   s.mark_driven = 0;
   s.time_label = 0;
   s.legend = 0;
+  s.hud = 0;
+  s.strobe_readout = 0;
+  s.outline = 0; /* the links' exact outline (capsules); the skin has its own test */
   s.caption = NULL;
   return s;
 }
@@ -205,7 +212,7 @@ static void test_view_maths(void) {
   UL_CHECK_NEAR(ulr_strobe_time(&g_traj, 0.0, 2.0, 4, 5), 2.0, 1e-12, 0);
 }
 
-static void test_labels_and_font(void) {
+static void test_labels(void) {
   UL_CHECK_NEAR(ulr_nice_floor(0.37), 0.2, 1e-15, 0);
   UL_CHECK_NEAR(ulr_nice_floor(7.0), 5.0, 1e-12, 0);
   UL_CHECK_NEAR(ulr_nice_floor(1.0), 1.0, 1e-12, 0);
@@ -219,22 +226,6 @@ static void test_labels_and_font(void) {
   UL_CHECK(strcmp(buf, "0.5 mm") == 0);
   ulr_length_label(0.05, buf, sizeof buf);
   UL_CHECK(strcmp(buf, "5 cm") == 0);
-  /* every printable glyph but the space has ink; digits are pairwise different */
-  for (int ch = 33; ch <= 126; ++ch) {
-    int ink = 0;
-    for (int r = 0; r < ULR_GLYPH_H; ++r)
-      for (int c = 0; c < ULR_GLYPH_W; ++c) ink += ulr_font_pixel(ch, c, r);
-    UL_CHECK(ink > 0);
-  }
-  for (int a = '0'; a <= '9'; ++a) {
-    for (int b = a + 1; b <= '9'; ++b) {
-      int diff = 0;
-      for (int r = 0; r < ULR_GLYPH_H; ++r)
-        for (int c = 0; c < ULR_GLYPH_W; ++c) diff += ulr_font_pixel(a, c, r) != ulr_font_pixel(b, c, r);
-      UL_CHECK(diff > 0);
-    }
-  }
-  UL_CHECK(ulr_font_text_cells("ab") == 2 * ULR_GLYPH_ADVANCE - 1);
   /* strobe colours: distinct from one posture to the next, pale first */
   float a[3], b[3];
   ulr_strobe_color(0, 8, a);
@@ -345,8 +336,8 @@ static void test_multisample_context(void) {
   ulr_context_free(c4);
 }
 
-/* The full default style: links shaded in the body's hue, the driven end (P_N) red,
- * and the picture deterministic within a process. */
+/* The full default style (skin, readout, legend): links in the body's hue, the
+ * driven end (P_N) marked, and the picture deterministic within a process. */
 static void test_frame_default_style(void) {
   ulrStyle st = ulr_style_default();
   st.caption = "test";
@@ -371,11 +362,11 @@ static void test_frame_default_style(void) {
   double col, row;
   int n = g_params.nlink;
   ulr_view_project(&v, pts[n][0], pts[n][1], &col, &row);
-  const uint8_t* p = ulr_image_at(&im, (int)floor(col), (int)floor(row));
-  UL_CHECK(p[0] > 170 && p[1] < 60 && p[2] < 60); /* the driven end is marked red */
+  /* the driven end is marked in the marker colour (Okabe-Ito vermillion; it was pure red
+     before the colour-blind-safe palette) */
+  UL_CHECK(px_is_rgb(&im, (int)floor(col), (int)floor(row), st.driven, 2));
   ulr_view_project(&v, pts[0][0], pts[0][1], &col, &row);
-  p = ulr_image_at(&im, (int)floor(col), (int)floor(row));
-  UL_CHECK(!(p[0] > 170 && p[1] < 60 && p[2] < 60)); /* the free end is not */
+  UL_CHECK(!px_is_rgb(&im, (int)floor(col), (int)floor(row), st.driven, 40)); /* the free end is not */
 
   UL_CHECK(draw(&v, &st, &b, 1, s->t, &im2) == UL_OK);
   UL_CHECK(memcmp(im.data, im2.data, (size_t)W * H * 3) == 0);
@@ -517,6 +508,409 @@ static void test_bad_arguments(void) {
   ulr_context_free(NULL);
   ulr_png_pool_free(NULL);
   ulr_video_free(NULL);
+}
+
+
+/* ---- the skin ---------------------------------------------------------------------------------- */
+
+/* Pixels of the body's colour along the line through (x, y) (world) in direction
+ * (dx, dy), within +-range m: the body's width there, in pixels. */
+static int width_across(const ulrImage* im, const ulrView* v, const float rgb[3], double x,
+                        double y, double dx, double dy, double range) {
+  int count = 0, last_col = -1, last_row = -1;
+  for (double s = -range; s <= range; s += 0.25 / v->scale) {
+    double col, row;
+    ulr_view_project(v, x + s * dx, y + s * dy, &col, &row);
+    int c = (int)floor(col), r = (int)floor(row);
+    if (c == last_col && r == last_row) continue;
+    last_col = c, last_row = r;
+    count += px_is_rgb(im, c, r, rgb, 2);
+  }
+  return count;
+}
+
+/* The smooth skin (flat colour): it lies on the links -- never farther from them
+ * than its half-width plus the fillets' offset at the joints --, covers the links'
+ * midpoints and joints, and is narrower at the tail (P_0) than mid-body. */
+static void test_skin_outline(void) {
+  ulrStyle st = bare_style();
+  st.outline = 1;
+  ulrImage im;
+  UL_CHECK(ulr_image_init(&im, W, H) == UL_OK);
+  const size_t samples[] = {17, 45};
+  for (size_t k = 0; k < sizeof samples / sizeof samples[0]; ++k) {
+    const ulSample* s = &g_traj.samples[samples[k]];
+    ulrBody b = {&g_params, &g_traj, NULL};
+    ulrView v;
+    ulr_view_follow(W, H, &b, s->t, &v);
+    if (draw(&v, &st, &b, 1, s->t, &im) != UL_OK) {
+      UL_CHECK(0);
+      break;
+    }
+    double pts[UL_MAX_LINKS + 1][2];
+    ul_body_points(&g_params, s->u, s->theta, pts);
+    /* the fillet at a joint with bend a lies within 0.15 sin(a/2) of the shorter
+       link's length of the links (draw.c); take the largest bend */
+    double slack = 0.0;
+    for (int i = 1; i < g_params.nlink; ++i) {
+      double a = fabs(s->theta[i] - s->theta[i - 1]);
+      double l = fmin((g_params.length / g_params.nlink), (g_params.length / g_params.nlink));
+      slack = fmax(slack, 0.15 * sin(0.5 * a) * l * v.scale);
+    }
+    double r_px = st.body_radius * g_params.length * v.scale;
+    long off = 0, body = 0;
+    for (int row = 0; row < H; ++row) {
+      for (int col = 0; col < W; ++col) {
+        if (px_is_rgb(&im, col, row, st.background, 1)) continue;
+        double x, y;
+        pixel_world(&v, col, row, &x, &y);
+        double d = body_dist(&g_params, s, x, y) * v.scale;
+        body++;
+        if (d > r_px + slack + 1.5) off++;
+      }
+    }
+    UL_CHECK(body > 0.5 * 2.0 * r_px * g_params.length * v.scale); /* a body, not a line */
+    UL_CHECK(off == 0);
+    if (off) fprintf(stderr, "    sample %zu: %ld of %ld skin pixels off the links\n", samples[k], off, body);
+    for (int i = 0; i <= g_params.nlink; ++i) { /* joints, ends */
+      double col, row;
+      ulr_view_project(&v, pts[i][0], pts[i][1], &col, &row);
+      UL_CHECK(px_is_rgb(&im, (int)floor(col), (int)floor(row), st.body, 1));
+    }
+    for (int i = 0; i < g_params.nlink; ++i) { /* link midpoints */
+      double col, row;
+      ulr_view_project(&v, 0.5 * (pts[i][0] + pts[i + 1][0]), 0.5 * (pts[i][1] + pts[i + 1][1]),
+                       &col, &row);
+      UL_CHECK(px_is_rgb(&im, (int)floor(col), (int)floor(row), st.body, 1));
+    }
+    /* tapered: across link 1 near the tail vs across the middle link */
+    double l1 = (g_params.length / g_params.nlink);
+    double ux = (pts[1][0] - pts[0][0]) / l1, uy = (pts[1][1] - pts[0][1]) / l1;
+    int w_tail = width_across(&im, &v, st.body, pts[0][0] + 0.05 * l1 * ux,
+                              pts[0][1] + 0.05 * l1 * uy, -uy, ux, 2.0 * st.body_radius * g_params.length);
+    int m = g_params.nlink / 2;
+    double lm = (g_params.length / g_params.nlink);
+    double mx = (pts[m + 1][0] - pts[m][0]) / lm, my = (pts[m + 1][1] - pts[m][1]) / lm;
+    int w_mid = width_across(&im, &v, st.body, 0.5 * (pts[m][0] + pts[m + 1][0]),
+                             0.5 * (pts[m][1] + pts[m + 1][1]), -my, mx,
+                             2.0 * st.body_radius * g_params.length);
+    UL_CHECK(w_mid >= 2.0 * r_px - 3.0 && w_mid <= 2.0 * r_px + 3.0); /* full width mid-body */
+    UL_CHECK(w_tail < 0.8 * w_mid && w_tail > 0.3 * w_mid);
+    if (!(w_tail < 0.8 * w_mid)) fprintf(stderr, "    tail %d px, middle %d px\n", w_tail, w_mid);
+  }
+  ulr_image_destroy(&im);
+}
+
+/* ---- text ------------------------------------------------------------------------------------------ */
+
+/* FreeType glyphs: found in Debian's DejaVu Sans, anti-aliased (partial coverage),
+ * with descenders, kerning, cached once, and UTF-8 decoded. */
+static void test_font_glyphs(void) {
+  char err[512] = "", path[512] = "";
+  UL_CHECK(ulr_font_find(ULR_FACE_REGULAR, path, sizeof path, err, sizeof err) == UL_OK);
+  UL_CHECK(strstr(path, "DejaVuSans") != NULL);
+  ulrFont* f = ulr_font_make(NULL, err, sizeof err);
+  UL_CHECK(f != NULL);
+  if (!f) {
+    fprintf(stderr, "    %s\n", err);
+    return;
+  }
+  const int px = 24;
+  int aw = 0, ah = 0;
+  /* 'g' descends below the baseline, 'H' sits on it */
+  ulrGlyph g = *ulr_font_glyph(f, ULR_FACE_REGULAR, px, 'g');
+  ulrGlyph hh = *ulr_font_glyph(f, ULR_FACE_REGULAR, px, 'H');
+  UL_CHECK(g.w > 0 && g.h > 0 && hh.w > 0 && hh.h > 0);
+  UL_CHECK(g.top - g.h <= -4);                      /* descender, px below the baseline */
+  UL_CHECK(abs(hh.top - hh.h) <= 1);                /* cap on the baseline */
+  UL_CHECK(hh.top >= 16 && hh.top <= 19);           /* cap height ~0.73 em */
+  /* coverage: some full, some partial (anti-aliased), background zero */
+  const uint8_t* atlas = ulr_font_atlas(f, &aw, &ah);
+  long full = 0, partial = 0;
+  for (int r = 0; r < g.h; ++r) {
+    for (int c = 0; c < g.w; ++c) {
+      uint8_t v = atlas[(size_t)(g.y + r) * (size_t)aw + (size_t)(g.x + c)];
+      full += v == 255;
+      partial += v > 0 && v < 255;
+    }
+  }
+  UL_CHECK(full > 10);
+  UL_CHECK(partial > 10);
+  UL_CHECK(atlas[(size_t)(g.y - 1) * (size_t)aw + (size_t)g.x] == 0); /* padding */
+  /* cached: the same place the second time, nothing new in the atlas */
+  int y0, y1, gen;
+  ulr_font_atlas_clean(f);
+  const ulrGlyph* g2 = ulr_font_glyph(f, ULR_FACE_REGULAR, px, 'g');
+  UL_CHECK(g2->x == g.x && g2->y == g.y);
+  UL_CHECK(!ulr_font_atlas_dirty(f, &y0, &y1, &gen));
+  /* bold is another face, a larger size another glyph */
+  const ulrGlyph* gb = ulr_font_glyph(f, ULR_FACE_BOLD, px, 'H');
+  UL_CHECK(gb && gb->w > hh.w);
+  UL_CHECK(strstr(ulr_font_path(f, ULR_FACE_BOLD), "Bold") != NULL);
+  const ulrGlyph* big = ulr_font_glyph(f, ULR_FACE_REGULAR, 2 * px, 'H');
+  UL_CHECK(big && big->h >= 2 * hh.h - 2);
+  /* digits differ pairwise (bitmaps), and share one advance (tabular figures) */
+  ulrGlyph d[10];
+  for (int i = 0; i < 10; ++i) d[i] = *ulr_font_glyph(f, ULR_FACE_REGULAR, px, (uint32_t)('0' + i));
+  for (int i = 0; i < 10; ++i) {
+    UL_CHECK(d[i].advance == d[0].advance);
+    for (int j = i + 1; j < 10; ++j) {
+      long diff = 0;
+      for (int r = 0; r < px; ++r)
+        for (int c = 0; c < px; ++c) {
+          int vi = (r < d[i].h && c < d[i].w) ? atlas[(size_t)(d[i].y + r) * aw + d[i].x + c] : 0;
+          int vj = (r < d[j].h && c < d[j].w) ? atlas[(size_t)(d[j].y + r) * aw + d[j].x + c] : 0;
+          diff += abs(vi - vj);
+        }
+      UL_CHECK(diff > 2000);
+    }
+  }
+  /* kerning: "AV" is tighter than its two advances; widths add up */
+  ulrGlyph A = *ulr_font_glyph(f, ULR_FACE_REGULAR, px, 'A');
+  ulrGlyph V = *ulr_font_glyph(f, ULR_FACE_REGULAR, px, 'V');
+  long kern = ulr_font_kern(f, ULR_FACE_REGULAR, px, &A, &V);
+  UL_CHECK(kern < 0);
+  UL_CHECK_NEAR(ulr_font_text_width(f, ULR_FACE_REGULAR, px, "AV"), (A.advance + V.advance + kern) / 64.0, 1e-9, 0);
+  /* glyphs beyond ASCII: micro, minus, superscript minus */
+  const ulrGlyph* mu = ulr_font_glyph(f, ULR_FACE_REGULAR, px, 0xB5);
+  UL_CHECK(mu && mu->index != 0 && mu->w > 0);
+  const ulrGlyph* minus = ulr_font_glyph(f, ULR_FACE_REGULAR, px, 0x2212);
+  UL_CHECK(minus && minus->index != 0);
+  ulr_font_free(f);
+  ulr_font_free(NULL);
+
+  /* UTF-8 */
+  const char* u = "a\xC2\xB5\xE2\x88\x92\xF0\x9F\x90\x8D\xFF" "b\xE2\x88";
+  UL_CHECK(ulr_utf8_next(&u) == 'a');
+  UL_CHECK(ulr_utf8_next(&u) == 0xB5);
+  UL_CHECK(ulr_utf8_next(&u) == 0x2212);
+  UL_CHECK(ulr_utf8_next(&u) == 0x1F40D);
+  UL_CHECK(ulr_utf8_next(&u) == 0xFFFD); /* invalid lead byte */
+  UL_CHECK(ulr_utf8_next(&u) == 'b');
+  UL_CHECK(ulr_utf8_next(&u) == 0xFFFD); /* truncated */
+  UL_CHECK(ulr_utf8_next(&u) == 0);
+
+  /* a font that is not there: a message naming it, from the library and from drawing */
+  UL_CHECK(ulr_font_make("/no/such/font.ttf", err, sizeof err) == NULL);
+  UL_CHECK(strstr(err, "/no/such/font.ttf") != NULL);
+  ulrStyle st = bare_style();
+  st.caption = "text";
+  st.font = "/no/such/font.ttf";
+  ulrBody b = {&g_params, &g_traj, NULL};
+  ulrView v;
+  ulr_view_follow(W, H, &b, 0.0, &v);
+  UL_CHECK(ulr_draw_frame(g_ctx, &v, &st, &b, 1, 0.0, 0.0, err, sizeof err) == UL_ERR_IO);
+  UL_CHECK(strstr(err, "/no/such/font.ttf") != NULL);
+}
+
+/* Bounding box and counts of the pixels in a rectangle that differ from a colour. */
+typedef struct Ink {
+  long ink, partial;      /* pixels near the ink colour; strictly between ink and paper */
+  int c0, r0, c1, r1;     /* bounding box of everything that is not paper */
+} Ink;
+
+static Ink ink_in(const ulrImage* im, int c0, int r0, int c1, int r1, const float paper[3],
+                  const float ink[3]) {
+  Ink k = {0, 0, 1 << 30, 1 << 30, -1, -1};
+  for (int row = r0; row < r1; ++row) {
+    for (int col = c0; col < c1; ++col) {
+      if (px_is_rgb(im, col, row, paper, 2)) continue;
+      const uint8_t* p = ulr_image_at(im, col, row);
+      if (px_is_rgb(im, col, row, ink, 12)) {
+        k.ink++;
+      } else if (p[0] < q8(paper[0]) - 2 && p[0] > q8(ink[0]) + 12) {
+        k.partial++;
+      }
+      if (col < k.c0) k.c0 = col;
+      if (row < k.r0) k.r0 = row;
+      if (col > k.c1) k.c1 = col;
+      if (row > k.r1) k.r1 = row;
+    }
+  }
+  return k;
+}
+
+/* A caption drawn into a frame: ink and anti-aliased edges inside its panel at the
+ * top left, descenders below the baseline, nothing elsewhere; a longer caption is
+ * wider; the readout adds text at the bottom right. */
+static void test_text_drawn(void) {
+  ulrStyle st = bare_style();
+  st.grid = 0;
+  const float white[3] = {1.0f, 1.0f, 1.0f};
+  ulrBody b = {&g_params, &g_traj, NULL};
+  ulrView v;
+  ulr_view_follow(W, H, &b, 1.0, &v);
+  v.cx += 10.0; /* the body far off-picture: only the overlays are drawn */
+  ulrImage im;
+  UL_CHECK(ulr_image_init(&im, W, H) == UL_OK);
+  /* the panel is translucent white over the ground; find its colour at its corner area */
+  st.caption = "HHHH";
+  UL_CHECK(draw(&v, &st, &b, 1, 1.0, &im) == UL_OK);
+  const uint8_t* pp = ulr_image_at(&im, 12, 9);
+  float paper[3] = {pp[0] / 255.0f, pp[1] / 255.0f, pp[2] / 255.0f};
+  UL_CHECK(pp[0] > 240 && !px_is_rgb(&im, 12, 9, st.background, 1)); /* a light panel */
+  (void)white;
+  Ink hk = ink_in(&im, 0, 0, W / 2, H / 3, paper, st.ink);
+  UL_CHECK(hk.ink > 20);
+  UL_CHECK(hk.partial > 10); /* anti-aliased: coverage between 0 and 255 */
+  /* the rest of the picture is ground */
+  long stray = 0;
+  for (int row = H / 3; row < H; ++row)
+    for (int col = 0; col < W; ++col) stray += !px_is_rgb(&im, col, row, st.background, 1);
+  UL_CHECK(stray == 0);
+  /* "gggg" reaches lower than "HHHH" (descenders), at the same left edge */
+  st.caption = "gggg";
+  UL_CHECK(draw(&v, &st, &b, 1, 1.0, &im) == UL_OK);
+  Ink gk = ink_in(&im, 0, 0, W / 2, H / 3, paper, st.ink);
+  /* the panel grows with the descender too, so compare the ink only */
+  int h_bottom = -1, g_bottom = -1;
+  ulrImage im_h;
+  UL_CHECK(ulr_image_init(&im_h, W, H) == UL_OK);
+  st.caption = "HHHH";
+  UL_CHECK(draw(&v, &st, &b, 1, 1.0, &im_h) == UL_OK);
+  for (int row = 0; row < H / 3; ++row)
+    for (int col = 0; col < W / 2; ++col) {
+      if (px_is_rgb(&im_h, col, row, st.ink, 60)) h_bottom = row;
+      if (px_is_rgb(&im, col, row, st.ink, 60)) g_bottom = row;
+    }
+  UL_CHECK(g_bottom >= h_bottom + 2);
+  UL_CHECK(gk.partial > 10);
+  /* a longer caption sets wider */
+  st.caption = "HHHHHHHH";
+  UL_CHECK(draw(&v, &st, &b, 1, 1.0, &im) == UL_OK);
+  Ink lk = ink_in(&im, 0, 0, W, H / 3, paper, st.ink);
+  UL_CHECK(lk.c1 - lk.c0 > hk.c1 - hk.c0 + 20);
+  /* the readout: text in the bottom-right quarter */
+  st.caption = NULL;
+  st.hud = 1;
+  UL_CHECK(draw(&v, &st, &b, 1, 1.5, &im) == UL_OK);
+  Ink rk = ink_in(&im, W / 2, H / 2, W, H, paper, st.ink);
+  UL_CHECK(rk.ink + rk.partial > 200);
+  ulr_image_destroy(&im_h);
+  ulr_image_destroy(&im);
+}
+
+/* ---- readout -------------------------------------------------------------------------------------- */
+
+static void test_readout_format(void) {
+  char b[64];
+  ulr_format_si(0.026992, "m/s", b, sizeof b);
+  UL_CHECK(strcmp(b, "27.0 mm/s") == 0);
+  ulr_format_si(3.1753, "W", b, sizeof b);
+  UL_CHECK(strcmp(b, "3.18 W") == 0);
+  ulr_format_si(1.708e-5, "m/s", b, sizeof b);
+  UL_CHECK(strcmp(b, "17.1 \xC2\xB5m/s") == 0);
+  ulr_format_si(-0.154, "m/s", b, sizeof b);
+  UL_CHECK(strcmp(b, "\xE2\x88\x92" "154 mm/s") == 0);
+  ulr_format_si(1.074e-11, "W", b, sizeof b);
+  UL_CHECK(strcmp(b, "10.7 pW") == 0);
+  ulr_format_si(0.99996, "W", b, sizeof b);
+  UL_CHECK(strcmp(b, "1.00 W") == 0);
+  ulr_format_si(0.0009996, "W", b, sizeof b);
+  UL_CHECK(strcmp(b, "1.00 mW") == 0);
+  ulr_format_si(0.0, "W", b, sizeof b);
+  UL_CHECK(strcmp(b, "0 W") == 0);
+  ulr_format_si(NAN, "W", b, sizeof b);
+  UL_CHECK(strcmp(b, "\xE2\x80\x94") == 0);
+  ulr_format_number(161.4, b, sizeof b);
+  UL_CHECK(strcmp(b, "161") == 0);
+  ulr_format_number(5.0449, b, sizeof b);
+  UL_CHECK(strcmp(b, "5.04") == 0);
+  ulr_format_number(0.5624, b, sizeof b);
+  UL_CHECK(strcmp(b, "0.562") == 0);
+  ulr_format_number(-2450.0, b, sizeof b);
+  UL_CHECK(strcmp(b, "\xE2\x88\x92" "2450") == 0);
+  ulr_format_number(1.2e-5, b, sizeof b);
+  UL_CHECK(strcmp(b, "1.20\xC3\x97" "10\xE2\x81\xBB\xE2\x81\xB5") == 0);
+  ulr_format_number(3.4e5, b, sizeof b);
+  UL_CHECK(strcmp(b, "3.40\xC3\x97" "10\xE2\x81\xB5") == 0);
+  ulr_format_percent(0.00005, b, sizeof b);
+  UL_CHECK(strcmp(b, "+0.005 %") == 0);
+  ulr_format_percent(-0.0231, b, sizeof b);
+  UL_CHECK(strcmp(b, "\xE2\x88\x92" "2.31 %") == 0);
+  ulr_format_percent(0.0, b, sizeof b);
+  UL_CHECK(strcmp(b, "0.000 %") == 0);
+}
+
+/* The readout's numbers at the end of a window are ul_run's metrics for that window,
+ * and the last-cycle numbers follow the metric definitions from the samples. */
+static void test_readout_matches_run(void) {
+  ulParams p = ul_params_default();
+  p.t_start = 0.5;
+  p.t_end = 2.0;
+  p.sample_dt = 1.0 / FPS;
+  ulTrajectory tr;
+  ul_trajectory_init(&tr, p.nlink);
+  ulResult res;
+  char err[512] = "";
+  UL_CHECK(ul_run(&p, &tr, NULL, NULL, &res, err, sizeof err) == UL_OK);
+  if (tr.count < 10) {
+    ul_trajectory_destroy(&tr);
+    return;
+  }
+  double from = ulr_readout_from(&p, &tr);
+  UL_CHECK_NEAR(from, 0.5, 1e-12, 0);
+  ulrReadout ro;
+  UL_CHECK(ulr_readout_compute(&p, &tr, from, p.t_end, &ro, err, sizeof err) == UL_OK);
+  UL_CHECK(ro.have_total && ro.have_last);
+  UL_CHECK_NEAR(ro.t, res.metrics.t1, 1e-9, 0);
+  UL_CHECK_NEAR(ro.t_from, res.metrics.t0, 1e-9, 0);
+  /* the same window and samples: equal to round-off (the trajectory's samples are the
+     states ul_run measured; times k/30 s against 0.5 s and 2 s exactly) */
+  UL_CHECK_NEAR(ro.total.speed, res.metrics.speed, 0, 1e-9);
+  UL_CHECK_NEAR(ro.total.distance, res.metrics.distance, 0, 1e-9);
+  UL_CHECK_NEAR(ro.total.power, res.metrics.power, 0, 1e-9);
+  UL_CHECK_NEAR(ro.total.cot, res.metrics.cot, 0, 1e-9);
+  UL_CHECK_NEAR(ro.total.dissipated, res.metrics.dissipated, 0, 1e-9);
+  UL_CHECK_NEAR(ro.cycle, p.t_end * p.omega / (2.0 * UL_PI), 1e-9, 0);
+  /* the last cycle, from the definitions: displacement of the centre of mass along
+     the heading / time, dissipated energy / time, dissipated / (mass x distance) */
+  double period = 2.0 * UL_PI / p.omega;
+  const ulSample* e = &tr.samples[tr.count - 1];
+  const ulSample* a = &tr.samples[ulr_sample_index(&tr, e->t - period)];
+  UL_CHECK_NEAR(e->t - a->t, period, 0.5 / FPS, 0);
+  double dist = (e->com[0] - a->com[0]) * cos(p.phase) + (e->com[1] - a->com[1]) * sin(p.phase);
+  double ed = (e->diss_friction + e->diss_damping) - (a->diss_friction + a->diss_damping);
+  UL_CHECK_NEAR(ro.last.speed, dist / (e->t - a->t), 0, 1e-12);
+  UL_CHECK_NEAR(ro.last.power, ed / (e->t - a->t), 0, 1e-12);
+  UL_CHECK_NEAR(ro.last.cot, ed / (p.mass * dist), 0, 1e-12);
+  /* before the window starts there is nothing "so far"; the last cycle is partial */
+  UL_CHECK(ulr_readout_compute(&p, &tr, from, 0.3, &ro, err, sizeof err) == UL_OK);
+  UL_CHECK(!ro.have_total && isnan(ro.total.speed));
+  UL_CHECK(ro.have_last && ro.last.t0 == tr.samples[0].t);
+  UL_CHECK(ulr_readout_compute(&p, &tr, from, 0.0, &ro, err, sizeof err) == UL_OK);
+  UL_CHECK(!ro.have_last && !ro.have_total);
+  /* the periodic protocol counts from the first sample */
+  ulParams pp = p;
+  pp.protocol = UL_PROTOCOL_PERIODIC;
+  UL_CHECK(ulr_readout_from(&pp, &tr) == tr.samples[0].t);
+  UL_CHECK(ulr_readout_compute(NULL, &tr, 0, 1, &ro, err, sizeof err) == UL_ERR_ARG);
+
+  /* discrepancy: a copy shifted across the heading (same speed, a known gap) and
+     with 1 % more dissipation (power and COT +1 %) */
+  ulTrajectory t2;
+  ul_trajectory_init(&t2, p.nlink);
+  const double shift = 0.05 * p.length;
+  for (size_t i = 0; i < tr.count; ++i) {
+    ulSample s = tr.samples[i];
+    s.u[1] += shift;
+    s.com[1] += shift;
+    s.diss_friction *= 1.01;
+    s.diss_damping *= 1.01;
+    UL_CHECK(ul_trajectory_push(&t2, &s) == UL_OK);
+  }
+  ulrReadout r1, r2;
+  UL_CHECK(ulr_readout_compute(&p, &tr, from, 2.0, &r1, err, sizeof err) == UL_OK);
+  UL_CHECK(ulr_readout_compute(&p, &t2, from, 2.0, &r2, err, sizeof err) == UL_OK);
+  ulrDiscrepancy d;
+  ulr_discrepancy_compute(&r1, &r2, p.length, &d);
+  UL_CHECK(d.have);
+  UL_CHECK_NEAR(d.speed, 0.0, 1e-12, 0);
+  UL_CHECK_NEAR(d.power, 0.01, 1e-12, 0);
+  UL_CHECK_NEAR(d.cot, 0.01, 1e-12, 0);
+  UL_CHECK_NEAR(d.com_gap, 0.05, 1e-12, 0);
+  ul_trajectory_destroy(&t2);
+  ul_trajectory_destroy(&tr);
 }
 
 /* ---- strobe ------------------------------------------------------------------------------------- */
@@ -738,8 +1132,13 @@ int main(int argc, char** argv) {
   ul_test_init(argc, argv);
   make_fixtures();
   UL_RUN(test_view_maths);
-  UL_RUN(test_labels_and_font);
+  UL_RUN(test_labels);
+  UL_RUN(test_readout_format);
+  UL_RUN(test_readout_matches_run);
+  UL_RUN(test_font_glyphs);
   UL_RUN(test_frame_coverage);
+  UL_RUN(test_skin_outline);
+  UL_RUN(test_text_drawn);
   UL_RUN(test_multisample_context);
   UL_RUN(test_frame_default_style);
   UL_RUN(test_consecutive_frames_differ);

@@ -57,7 +57,7 @@ rm -rf "$T"/*
 # --help describes every option
 "$U" render --help >"$T.out" 2>&1 || fail "--help exits non-zero"
 for opt in --frames --video --strobe --engine --size --fps --from --to --camera --poses \
-           --trail --threads --quiet --bench --set; do
+           --trail --hud --threads --quiet --bench --set; do
   grep -q -- "$opt" "$T.out" || fail "--help does not mention $opt"
 done
 
@@ -89,6 +89,8 @@ expect 2 "fps garbage" --fps 30x --frames "$T/f"
 expect 2 "camera" --camera sideways --frames "$T/f"
 expect 2 "engine" --engine warp --frames "$T/f"
 expect 2 "poses" --poses 1 --strobe "$T/s.png"
+expect 2 "hud" --hud maybe --frames "$T/f"
+expect_msg "on or off" "hud"
 expect 2 "unknown option" --colour red --strobe "$T/s.png"
 expect 2 "missing scene" "$T/missing.ini" --strobe "$T/s.png"
 expect 2 "bad --set" --set body.wings=2 --strobe "$T/s.png"
@@ -118,6 +120,15 @@ fi
 [ -s "$T/s.png" ] || fail "small render: no strobe"
 odd=$(find "$T" -mindepth 1 \( -name '*tmp*' -o -name '*.part*' \))
 [ -z "$odd" ] || fail "small render: temporary files left: $odd"
+rm -rf "$T"/*
+
+# the readout switched off for frames, on for the strobe (text set with FreeType)
+"$U" render --to 0.3 --fps 10 --size 320x180 --hud off --frames "$T/nohud" --quiet \
+  >/dev/null 2>"$T.err" || fail "--hud off: $(cat "$T.err")"
+"$U" render --to 0.3 --fps 10 --size 320x180 --hud on --strobe "$T/hud.png" --poses 3 --quiet \
+  >/dev/null 2>"$T.err" || fail "--hud on: $(cat "$T.err")"
+[ "$(ls "$T/nohud" | grep -c '\.png$')" = 4 ] || fail "--hud off: frame count"
+[ -s "$T/hud.png" ] || fail "--hud on: no strobe"
 rm -rf "$T"/*
 
 # fixed camera, trails limited, one thread

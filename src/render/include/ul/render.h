@@ -1,16 +1,21 @@
 /* undulab render: off-screen pictures of runs. An OSMesa (software OpenGL, no
- * display, no GPU) context draws a pose of a trajectory -- shaded links, joints,
- * the driven end marked, a ground grid with a labelled scale bar, the trail of
- * the centre of mass (and of the driven end) and optionally a second body
- * (the Bullet twin) overlaid as a ghost -- or a strobe figure of postures at
- * evenly spaced times. Images are written as PNG (libpng), optionally by a pool
- * of encoder threads, and as H.264 MP4 through the FFmpeg libraries.
+ * display, no GPU) context draws a pose of a trajectory -- the body as a smooth,
+ * slightly tapered skin over its links and joints, the driven end marked, a ground
+ * grid with a labelled scale bar, the trail of the centre of mass (and of the
+ * driven end), a legend, a heads-up readout of the run's metrics, and optionally a
+ * second body (the Bullet twin) overlaid as a ghost -- or a strobe figure of
+ * postures at evenly spaced times. Text is set with FreeType (DejaVu Sans from
+ * Debian's fonts-dejavu-core), anti-aliased, from a glyph atlas kept in one texture.
+ * Colours come from the Okabe-Ito palette (safe for colour-blind readers). Images
+ * are written as PNG (libpng), optionally by a pool of encoder threads, and as
+ * H.264 MP4 through the FFmpeg libraries.
  *
  * Each back end is optional at build time. Without OSMesa the context and
- * drawing calls return UL_ERR_BACKEND "built without OSMesa"; without libpng
- * the PNG calls do the same; without FFmpeg the video calls do. The camera
- * maths (ulrView) never needs a back end, so tests can project world points
- * to pixels with exactly the transform the renderer uses.
+ * drawing calls return UL_ERR_BACKEND "built without OSMesa"; without FreeType a
+ * picture with text does the same; without libpng the PNG calls do; without
+ * FFmpeg the video calls do. The camera maths (ulrView) and the readout's numbers
+ * (ulrReadout) never need a back end, so tests can project world points to pixels
+ * with exactly the transform the renderer uses and check the numbers it shows.
  *
  * Coordinates: world points are in metres (x right, y up, the core's frame).
  * Images are top-down: row 0 is the top of the picture. ulr_view_project()
@@ -43,6 +48,7 @@ extern "C" {
 int ulr_have_gl(void);     /* OSMesa: contexts, frames, strobes */
 int ulr_have_png(void);    /* libpng: ulr_png_save / ulr_png_load / the pool */
 int ulr_have_video(void);  /* FFmpeg (libavformat, libavcodec, libswscale): MP4 */
+int ulr_have_freetype(void); /* FreeType: text in pictures (without it, only text-free styles draw) */
 
 /* ---- images ----------------------------------------------------------------------- */
 
@@ -108,32 +114,96 @@ size_t ulr_sample_index(const ulTrajectory* tr, double t);
 /* ---- style ---------------------------------------------------------------------------- */
 
 typedef struct ulrStyle {
-  int shading;          /* 1: links shaded as tubes; 0: flat colour */
+  int shading;          /* 1: the body shaded like a tube; 0: flat colour */
+  int outline;          /* 1: the body as a smooth skin, slightly tapered towards the tail
+                           (P_0), over its links (drawn as lines) and joints (discs);
+                           0: a chain of capsules, exactly the links widened by the
+                           body's half-width */
   int grid;             /* ground grid */
-  int scale_bar;        /* scale bar labelled in m / cm / mm */
+  int scale_bar;        /* scale bar labelled in m / cm / mm, with the grid spacing */
   int com_trail;        /* trail of the centre of mass */
   int head_trail;       /* trail of the driven end P_N */
-  int joints;           /* joint discs */
-  int mark_driven;      /* red marker on the driven end P_N */
-  int time_label;       /* frames: "t = 1.25 s"; strobes: posture count, times, colour key */
-  int legend;           /* body labels, when drawing more than one body */
+  int joints;           /* the skeleton: joint discs, and with the outline the links as
+                           lines inside the skin */
+  int mark_driven;      /* marker on the driven end P_N (style->driven, white ring) */
+  int time_label;       /* frames: "t = 1.25 s" (in the readout when hud is on);
+                           strobes: posture count, times, colour key */
+  int legend;           /* legend: the bodies (when two), the driven-end marker and the
+                           trails that are drawn */
+  int hud;              /* frames: the heads-up readout (ulrReadout): time, drive cycle,
+                           speed, power and COT over the last cycle and so far; with two
+                           bodies the second's discrepancy from the first */
+  int strobe_readout;   /* strobes: one line with speed, power and COT over the strobe's
+                           window (ulrReadout over [t0, t1]) */
   double trail_time;    /* s of trail behind the current time (never before t_from);
                            0 = all of it from t_from */
-  double body_radius;   /* half-width of the body as a fraction of its length (default 0.035) */
+  double body_radius;   /* largest half-width of the body as a fraction of its length
+                           (default 0.035) */
+  double text_scale;    /* text size relative to the default (which grows with the image:
+                           about a 30th of the smaller of height and 9/16 width); 0 = 1 */
   float background[3];  /* ground colour, RGB 0..1 */
   float body[3];        /* colour of bodies[0] */
   float ghost[3];       /* colour of bodies[1] (overlaid, translucent) */
   float ghost_alpha;    /* opacity of bodies[1], 0..1 */
-  const char* caption;  /* text at the top left (scene title); Nullable, not kept */
+  float driven[3];      /* the driven-end marker */
+  float ink[3];         /* text, scale bar, centre-of-mass marker */
+  const char* caption;  /* text at the top left (scene title); UTF-8; Nullable, not kept */
+  const char* font;     /* TrueType / OpenType file for the text; Nullable: NULL = DejaVu
+                           Sans (Debian's fonts-dejavu-core, found at its Debian path or
+                           through fontconfig); not kept */
 } ulrStyle;
 
-/* The default style: everything on, tube shading, an amber body, a blue ghost at
- * 45 % opacity, an off-white ground, body half-width 0.035 L, whole trails. */
+/* The default style: everything on (readout included, strobe readout off), the
+ * smooth shaded skin, Okabe-Ito colours -- an orange (#E69F00) body, a blue
+ * (#0072B2) ghost at 45 % opacity, a vermillion (#D55E00) driven-end marker --
+ * on an off-white ground, body half-width 0.035 L, whole trails. */
 ulrStyle ulr_style_default(void);
 
-/* Colour of posture i of n in a strobe (i = 0 earliest): a ramp from pale blue
- * to deep orange, so early postures fade and late ones stand out. RGB 0..1. */
+/* Colour of posture i of n in a strobe (i = 0 earliest): a ramp of falling
+ * lightness from pale cream through Okabe-Ito orange (#E69F00) to a dark
+ * vermillion, so early postures fade and late ones stand out, in every kind of
+ * colour vision. RGB 0..1. */
 void ulr_strobe_color(int i, int n, float rgb[3]);
+
+/* ---- readout ------------------------------------------------------------------------- */
+
+/* What the heads-up readout shows for one body at one time. Every metric is
+ * ul_metrics_compute (the core's definitions) between two samples of the
+ * trajectory: the one nearest to t and the one nearest to the window's start. */
+typedef struct ulrReadout {
+  double t;             /* time of the sample nearest to t, s */
+  double cycle;         /* drive cycles since t = 0: t omega / (2 pi) */
+  double com[2];        /* centre of mass at t, m */
+  int have_last;        /* 1 if `last` holds values */
+  ulMetrics last;       /* over the last drive cycle [t - 2 pi / omega, t] (from the first
+                           sample while the run is younger than a cycle) */
+  double t_from;        /* start of the "so far" window (a sample time), s */
+  int have_total;       /* 1 if t > t_from and `total` holds values */
+  ulMetrics total;      /* so far: over [t_from, t]; at the end of the run's measuring
+                           window these are ul_run's metrics */
+} ulrReadout;
+
+/* The readout of trajectory tr (run with params p) at time t, "so far" counted
+ * from t_from. Metrics without a window (have_* = 0) are NaN. UL_OK or UL_ERR_ARG
+ * (NULL, an empty trajectory, non-finite times). Nullable: err. */
+ulStatus ulr_readout_compute(const ulParams* p, const ulTrajectory* tr, double t_from, double t,
+                             ulrReadout* out, char* err, size_t err_sz);
+
+/* Where the frames' readout starts counting "so far": the start of p's measuring
+ * window (window protocol; run.start), or the first sample. */
+double ulr_readout_from(const ulParams* p, const ulTrajectory* tr);
+
+/* The second body's running discrepancy from the first (the reference). */
+typedef struct ulrDiscrepancy {
+  int have;             /* 1 if both readouts have so-far values */
+  double speed;         /* (v - v_ref) / |v_ref| of the so-far speeds; NaN if undefined */
+  double power;         /* the same for power */
+  double cot;           /* the same for COT */
+  double com_gap;       /* distance between the centres of mass at t / body length L */
+} ulrDiscrepancy;
+
+void ulr_discrepancy_compute(const ulrReadout* ref, const ulrReadout* other, double length,
+                             ulrDiscrepancy* out);
 
 /* ---- context and drawing (OSMesa) -------------------------------------------------------- */
 
@@ -157,10 +227,12 @@ ulStatus ulr_context_read(const ulrContext* c, ulrImage* im, char* err, size_t e
 
 /* Draws one frame at time t: ground, grid, trails of every body over
  * [t_from, t] (or the last style->trail_time s of it), bodies[0] in the body
- * colour, bodies[1] (if nbodies == 2) overlaid as a ghost, scale bar, time label,
- * legend and caption. Each body is drawn at its sample nearest to t. nbodies is
- * 1 or 2. UL_OK, UL_ERR_ARG (bad arguments, view size differs from the context),
- * UL_ERR_BACKEND (OpenGL error or built without OSMesa). */
+ * colour, bodies[1] (if nbodies == 2) overlaid as a ghost, scale bar, legend,
+ * caption and readout (style->hud: ulr_readout_compute of each body over
+ * [ulr_readout_from(params, traj), t]; else the time label). Each body is drawn at
+ * its sample nearest to t. nbodies is 1 or 2. UL_OK, UL_ERR_ARG (bad arguments,
+ * view size differs from the context), UL_ERR_IO (no font for the text),
+ * UL_ERR_BACKEND (OpenGL error, or built without OSMesa or FreeType). */
 ulStatus ulr_draw_frame(ulrContext* c, const ulrView* v, const ulrStyle* style,
                         const ulrBody* bodies, int nbodies, double t_from, double t,
                         char* err, size_t err_sz);
