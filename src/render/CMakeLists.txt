@@ -59,7 +59,7 @@ if(UL_WITH_RENDER)
   # (to exercise the frames-instead-of-video fallback).
   option(UL_RENDER_WITH_VIDEO "Video output through the FFmpeg libraries" ON)
   if(UL_RENDER_WITH_VIDEO)
-    pkg_check_modules(FFMPEG IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+    pkg_check_modules(FFMPEG IMPORTED_TARGET libavformat libavcodec libavutil)
   endif()
   if(UL_RENDER_WITH_VIDEO AND FFMPEG_FOUND)
     target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_FFMPEG)

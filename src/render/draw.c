@@ -576,28 +576,43 @@ static void draw_body(ulrContext* c, const ulrView* v, const ulrStyle* st, const
   }
 }
 
-/* A second body overlaid: translucent (each pixel blended once through the
- * stencil buffer) if fill, with its links as a line and its joints drawn crisply
- * on top (thicker when there is no fill). */
+/* A second body overlaid: translucent if fill, with its links as a line and its
+ * joints drawn crisply on top (thicker when there is no fill). The skin's
+ * triangles do not overlap (its two sides meet at the centre line, its caps lie
+ * beyond its ends, and the fillets bend less tightly than the half-width), so it
+ * is blended directly, with an anti-aliased edge; the capsules overlap at every
+ * joint, so they go through the stencil buffer (each pixel blended once, the
+ * stencil cleared only around the body). */
 static void draw_ghost(ulrContext* c, const ulrView* v, const ulrStyle* st, const ulParams* p,
                        const ulSample* s, Rgba k, int fill) {
   double px[UL_MAX_LINKS + 1][2];
   body_px(v, p, s, px);
   double r = body_radius_px(v, st, p);
   int n = p->nlink;
-  if (fill) {
+  if (fill && st->outline) {
+    Skin sk;
+    skin_build((const double(*)[2])px, n, r, &sk);
+    skin_fill(c, &sk, 0.0, k, 0, 1);
+  } else if (fill) {
+    double x0 = px[0][0], x1 = x0, y0 = px[0][1], y1 = y0;
+    for (int i = 1; i <= n; ++i) {
+      x0 = fmin(x0, px[i][0]), x1 = fmax(x1, px[i][0]);
+      y0 = fmin(y0, px[i][1]), y1 = fmax(y1, px[i][1]);
+    }
+    double m = r + 2.0;
+    int sx = (int)floor(fmax(0.0, x0 - m)), sy = (int)floor(fmax(0.0, y0 - m));
+    int sx1 = (int)ceil(fmin((double)c->width, x1 + m)), sy1 = (int)ceil(fmin((double)c->height, y1 + m));
     ulr_batch_flush(c);
-    glClear(GL_STENCIL_BUFFER_BIT);
+    if (sx1 > sx && sy1 > sy) {
+      glEnable(GL_SCISSOR_TEST);
+      glScissor(sx, sy, sx1 - sx, sy1 - sy);
+      glClear(GL_STENCIL_BUFFER_BIT);
+      glDisable(GL_SCISSOR_TEST);
+    }
     glEnable(GL_STENCIL_TEST);
     glStencilFunc(GL_EQUAL, 0, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    if (st->outline) {
-      Skin sk;
-      skin_build((const double(*)[2])px, n, r, &sk);
-      skin_fill(c, &sk, 0.0, k, 0, 0);
-    } else {
-      silhouette(c, px, n, r, k, 0);
-    }
+    silhouette(c, px, n, r, k, 0);
     ulr_batch_flush(c);
     glDisable(GL_STENCIL_TEST);
   }
@@ -626,6 +641,32 @@ static size_t keep_point(double (*pts)[2], size_t m, int last) {
   return (dx * dx + dy * dy >= 0.49) ? m + 1 : m;
 }
 
+/* A trail through m pixel points, only where it is in the picture: runs of
+ * consecutive segments that reach into the image (grown by the line width) are
+ * drawn as polylines, the rest is skipped. A following camera sees a few per cent
+ * of a long run's trail; this keeps the triangle count to what shows. */
+static void trail_polyline(ulrContext* c, const ulrView* v, const double (*pts)[2], size_t m,
+                           double width, Rgba k) {
+  double pad = width + 2.0, x1 = v->width + pad, y1 = v->height + pad;
+  size_t start = 0;
+  int in_run = 0;
+  for (size_t j = 0; j + 1 < m; ++j) {
+    double ax = pts[j][0], ay = pts[j][1], bx = pts[j + 1][0], by = pts[j + 1][1];
+    int seen = !(fmax(ax, bx) < -pad || fmin(ax, bx) > x1 || fmax(ay, by) < -pad ||
+                 fmin(ay, by) > y1);
+    if (seen && !in_run) {
+      start = j;
+      in_run = 1;
+    } else if (!seen && in_run) {
+      polyline(c, pts + start, j - start + 1, width, k);
+      in_run = 0;
+    }
+  }
+  if (in_run) {
+    polyline(c, pts + start, m - start, width, k);
+  }
+}
+
 /* Trails over samples [i0, i1]: centre of mass (solid) and driven end (thin). */
 static void draw_trails(ulrContext* c, const ulrView* v, const ulrStyle* st, const ulParams* p,
                         const ulTrajectory* tr, size_t i0, size_t i1, Rgba com_k, Rgba head_k,
@@ -648,7 +689,7 @@ static void draw_trails(ulrContext* c, const ulrView* v, const ulrStyle* st, con
       to_px(v, bp[p->nlink][0], bp[p->nlink][1], &pts[m][0], &pts[m][1]);
       m = keep_point(pts, m, i == i1);
     }
-    polyline(c, (const double(*)[2])pts, m, fmax(1.0, 0.6 * lw), head_k);
+    trail_polyline(c, v, (const double(*)[2])pts, m, fmax(1.0, 0.6 * lw), head_k);
   }
   if (st->com_trail) {
     size_t m = 0;
@@ -656,7 +697,7 @@ static void draw_trails(ulrContext* c, const ulrView* v, const ulrStyle* st, con
       to_px(v, tr->samples[i].com[0], tr->samples[i].com[1], &pts[m][0], &pts[m][1]);
       m = keep_point(pts, m, i == i1);
     }
-    polyline(c, (const double(*)[2])pts, m, lw, com_k);
+    trail_polyline(c, v, (const double(*)[2])pts, m, lw, com_k);
   }
   free(pts);
 }

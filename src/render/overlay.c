@@ -312,7 +312,8 @@ static double caption_block(const Lay* L, const char* const* lines, int nlines, 
 
 /* ---- scale bar (bottom left) ------------------------------------------------------------------- */
 
-static void scale_bar(const Lay* L, const ulrView* v, double grid) {
+/* Draws the scale bar; returns the right edge of its panel (pixels from the left). */
+static double scale_bar(const Lay* L, const ulrView* v, double grid) {
   ulrContext* c = L->c;
   double bar_m = ulr_nice_floor(0.2 * v->width / v->scale);
   double bar_px = floor(bar_m * v->scale + 0.5);
@@ -337,6 +338,7 @@ static void scale_bar(const Lay* L, const ulrView* v, double grid) {
   ulr_batch_rect(c, x0 + bar_px - 2.0 * th, yc - tick, x0 + bar_px, yc + tick, L->ink);
   row += 2.0 * tick;
   text_at(c, ULR_FACE_REGULAR, L->px_small, x0, row + L->asc_small, glabel, L->muted);
+  return x + pw;
 }
 
 /* ---- legend (top right) ---------------------------------------------------------------------- */
@@ -390,8 +392,8 @@ static void symbol(const Lay* L, const Entry* e, double x, double y, double w) {
   }
 }
 
-/* Draws the legend; returns its width (0 if empty). */
-static double legend(const Lay* L, const Entry* e, int n) {
+/* Draws the legend; returns its width (0 if empty) and its bottom edge in *bottom. */
+static double legend(const Lay* L, const Entry* e, int n, double* bottom) {
   ulrContext* c = L->c;
   if (n == 0) {
     return 0.0;
@@ -406,6 +408,7 @@ static double legend(const Lay* L, const Entry* e, int n) {
   if (x < L->margin) {
     return 0.0; /* no room */
   }
+  *bottom = top + ph;
   panel(L, x, top, pw, ph);
   for (int i = 0; i < n; ++i) {
     double row = top + L->pad + i * L->lh_small;
@@ -467,9 +470,10 @@ static int legend_entries(const ulrStyle* st, const ulrBody* bodies, int nbodies
 
 /* The readout table: a header line (time, cycle), column heads, speed / power / COT
  * over the last cycle and so far, and with two bodies the second's discrepancy
- * (so-far values) and the gap between the centres of mass. */
+ * (so-far values) and the gap between the centres of mass. Left out if it does not
+ * fit right of min_x and below min_top (the other panels). */
 static ulStatus readout_panel(const Lay* L, const ulrBody* bodies, int nbodies, double t,
-                              char* err, size_t err_sz) {
+                              double min_x, double min_top, char* err, size_t err_sz) {
   ulrContext* c = L->c;
   ulrReadout ro[2];
   for (int b = 0; b < nbodies; ++b) {
@@ -540,7 +544,7 @@ static ulStatus readout_panel(const Lay* L, const ulrBody* bodies, int nbodies, 
   int nrows = 4 + (foot[0] ? 1 : 0);
   double ph = 2.0 * L->pad + L->lh + (nrows - 0) * L->lh_small - 0.2 * L->px_small;
   double x = c->width - L->margin - pw, top = c->height - L->margin - ph;
-  if (x < L->margin || top < L->margin) {
+  if (x < min_x + L->margin || top < min_top + L->margin) {
     return UL_OK; /* the image is too small for it */
   }
   panel(L, x, top, pw, ph);
@@ -599,14 +603,15 @@ ulStatus ulr_overlay_frame(ulrContext* c, const ulrView* v, const ulrStyle* st,
                            const ulrBody* bodies, int nbodies, double t, double grid, char* err,
                            size_t err_sz) {
   Lay L = layout(c, st);
+  double bar_right = 0.0, legend_bottom = 0.0;
   if (st->scale_bar) {
-    scale_bar(&L, v, grid);
+    bar_right = scale_bar(&L, v, grid);
   }
   double reserve = 0.0;
   if (st->legend) {
     Entry e[6];
     int n = legend_entries(st, bodies, nbodies, rgb3(st->body, 1.0f), 1, e);
-    double w = legend(&L, e, n);
+    double w = legend(&L, e, n, &legend_bottom);
     reserve = w > 0.0 ? w + L.margin : 0.0;
   }
   char tl[48] = "";
@@ -616,7 +621,7 @@ ulStatus ulr_overlay_frame(ulrContext* c, const ulrView* v, const ulrStyle* st,
   const char* lines[2] = {st->caption, tl};
   caption_block(&L, lines, 2, st->caption && st->caption[0], reserve);
   if (st->hud) {
-    return readout_panel(&L, bodies, nbodies, t, err, err_sz);
+    return readout_panel(&L, bodies, nbodies, t, bar_right, legend_bottom, err, err_sz);
   }
   return UL_OK;
 }
@@ -637,7 +642,8 @@ ulStatus ulr_overlay_strobe(ulrContext* c, const ulrView* v, const ulrStyle* st,
     ulr_strobe_color(nposes - 1, nposes, late);
     Entry e[6];
     int n = legend_entries(st, bodies, nbodies, rgb3(late, 1.0f), 0, e);
-    double w = legend(&L, e, n);
+    double bottom = 0.0;
+    double w = legend(&L, e, n, &bottom);
     reserve = w > 0.0 ? w + L.margin : 0.0;
   }
   char tl[96] = "", rl[256] = "";

@@ -30,6 +30,7 @@
 #include "ul_test.h"
 
 #ifdef UL_TEST_HAVE_FFMPEG
+#include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
 #endif
 
@@ -1119,6 +1120,52 @@ static void test_video(void) {
       fprintf(stderr, "    frame rate %d/%d\n", s->r_frame_rate.num, s->r_frame_rate.den);
     }
     avformat_close_input(&fc);
+  }
+  /* the colours survive the trip: a solid Okabe-Ito orange decodes to its BT.709
+     (limited range) Y, Cb, Cr within 2 */
+  {
+    const int R = 230, G = 159, B = 0;
+    double yy = 16.0 + 219.0 * (0.2126 * R + 0.7152 * G + 0.0722 * B) / 255.0;
+    double cb = 128.0 + 224.0 * (B - (0.2126 * R + 0.7152 * G + 0.0722 * B)) / (1.8556 * 255.0);
+    double cr = 128.0 + 224.0 * (R - (0.2126 * R + 0.7152 * G + 0.0722 * B)) / (1.5748 * 255.0);
+    ulrImage o;
+    UL_CHECK(ulr_image_init(&o, 64, 48) == UL_OK);
+    for (size_t k = 0; k < 64 * 48; ++k) {
+      o.data[3 * k] = R, o.data[3 * k + 1] = G, o.data[3 * k + 2] = B;
+    }
+    v = ulr_video_make(path, 64, 48, 10, 0, err, sizeof err);
+    UL_CHECK(v != NULL);
+    for (int i = 0; v && i < 3; ++i) UL_CHECK(ulr_video_write(v, &o, err, sizeof err) == UL_OK);
+    UL_CHECK(v && ulr_video_finish(v, err, sizeof err) == UL_OK);
+    ulr_video_free(v);
+    ulr_image_destroy(&o);
+    AVFormatContext* ic = NULL;
+    AVCodecContext* dc = NULL;
+    AVPacket* pkt = av_packet_alloc();
+    AVFrame* fr = av_frame_alloc();
+    int got = 0;
+    if (avformat_open_input(&ic, path, NULL, NULL) == 0 && avformat_find_stream_info(ic, NULL) >= 0) {
+      const AVCodec* dec = avcodec_find_decoder(ic->streams[0]->codecpar->codec_id);
+      dc = dec ? avcodec_alloc_context3(dec) : NULL;
+      if (dc && avcodec_parameters_to_context(dc, ic->streams[0]->codecpar) >= 0 &&
+          avcodec_open2(dc, dec, NULL) == 0) {
+        while (!got && av_read_frame(ic, pkt) >= 0) {
+          if (avcodec_send_packet(dc, pkt) >= 0 && avcodec_receive_frame(dc, fr) == 0) got = 1;
+          av_packet_unref(pkt);
+        }
+        if (!got && avcodec_send_packet(dc, NULL) >= 0 && avcodec_receive_frame(dc, fr) == 0) got = 1;
+      }
+    }
+    UL_CHECK(got);
+    if (got) {
+      UL_CHECK_NEAR(fr->data[0][20 * fr->linesize[0] + 30], yy, 2.0, 0);
+      UL_CHECK_NEAR(fr->data[1][10 * fr->linesize[1] + 15], cb, 2.0, 0);
+      UL_CHECK_NEAR(fr->data[2][10 * fr->linesize[2] + 15], cr, 2.0, 0);
+    }
+    av_frame_free(&fr);
+    av_packet_free(&pkt);
+    avcodec_free_context(&dc);
+    avformat_close_input(&ic);
   }
 #endif
   clear_dir(g_tmp);

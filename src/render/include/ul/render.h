@@ -47,7 +47,7 @@ extern "C" {
 /* 1 if the library was built with the back end, else 0. */
 int ulr_have_gl(void);     /* OSMesa: contexts, frames, strobes */
 int ulr_have_png(void);    /* libpng: ulr_png_save / ulr_png_load / the pool */
-int ulr_have_video(void);  /* FFmpeg (libavformat, libavcodec, libswscale): MP4 */
+int ulr_have_video(void);  /* FFmpeg (libavformat, libavcodec, libavutil): MP4 */
 int ulr_have_freetype(void); /* FreeType: text in pictures (without it, only text-free styles draw) */
 
 /* ---- images ----------------------------------------------------------------------- */
@@ -297,10 +297,11 @@ typedef struct ulrVideo ulrVideo;  /* opaque: muxer, encoder, scaler, temporary 
 ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int crf, char* err,
                          size_t err_sz);
 
-/* Queues one frame (the next in time; im must be width x height; it is copied).
- * A thread of the video converts and encodes it while the caller draws the next
- * one; blocks while 3 frames are waiting. An encoding error shows up at a later
- * write or at ulr_video_finish. */
+/* Queues one frame (the next in time; im must be width x height). It is converted
+ * to yuv420p (BT.709, limited range) on the calling thread, so im is free again on
+ * return; a thread of the video encodes it while the caller draws the next one.
+ * Blocks while 3 frames are waiting. An encoding error shows up at a later write
+ * or at ulr_video_finish. */
 ulStatus ulr_video_write(ulrVideo* v, const ulrImage* im, char* err, size_t err_sz);
 
 /* Encodes what is queued, flushes the encoder, writes the trailer and renames
