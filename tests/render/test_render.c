@@ -12,7 +12,7 @@
  * PNG files are read back with libpng; videos are probed with libavformat. No
  * byte-for-byte comparison with stored images (Mesa versions differ).
  *
- * Exits 77 (skipped) if the library was built without OSMesa or libpng.
+ * Exits 77 (skipped) if the library was built without OSMesa, libpng or FreeType.
  * Usage: test_render [NAME-FILTER]
  */
 #include <dirent.h>
@@ -1172,8 +1172,9 @@ static void test_video(void) {
 }
 
 int main(int argc, char** argv) {
-  if (!ulr_have_gl() || !ulr_have_png()) {
-    printf("skipped: ul_render built without %s\n", ulr_have_gl() ? "libpng" : "OSMesa");
+  if (!ulr_have_gl() || !ulr_have_png() || !ulr_have_freetype()) {
+    printf("skipped: ul_render built without %s\n",
+           !ulr_have_gl() ? "OSMesa" : (!ulr_have_png() ? "libpng" : "FreeType"));
     return UL_TEST_SKIP;
   }
   ul_test_init(argc, argv);

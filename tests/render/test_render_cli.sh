@@ -3,7 +3,7 @@
 # exit codes and messages for bad usage (nothing written), a small render with
 # every output (frames at the simulation's sample times, video, strobe, no
 # temporary files left), --engine both, and an interrupt (partial outputs removed).
-# Exits 77 (skipped) if undulab was built without OSMesa.
+# Exits 77 (skipped) if undulab was built without OSMesa or FreeType.
 set -u
 U="$1"
 T="$2"
@@ -43,8 +43,8 @@ expect_msg() {
 
 # skip if this build cannot render
 "$U" render --to 0.05 --fps 20 --size 32x32 --strobe "$T/probe.png" --quiet >/dev/null 2>"$T.err"
-if grep -q "built without OSMesa" "$T.err"; then
-  echo "skipped: undulab built without OSMesa"
+if grep -q "built without OSMesa\|built without FreeType" "$T.err"; then
+  echo "skipped: undulab built without OSMesa or FreeType"
   rm -rf "$T" "$T.err"
   exit 77
 fi
