@@ -1,14 +1,17 @@
-# ul_render: off-screen drawing (OSMesa), PNG files (libpng), MP4 video (FFmpeg).
-# Each back end is optional: a missing one (or UL_WITH_RENDER=OFF) leaves the
-# library in place with the affected calls returning UL_ERR_BACKEND, so the rest
-# of undulab builds and `undulab render` says what is missing. A shared library
-# (libul_render.so.0), used by the render command module: OSMesa/LLVM and FFmpeg load
-# only for `undulab render`.
+# ul_render: off-screen drawing (OSMesa), text (FreeType, fontconfig), PNG files
+# (libpng), MP4 video (FFmpeg). Each back end is optional: a missing one (or
+# UL_WITH_RENDER=OFF) leaves the library in place with the affected calls returning
+# UL_ERR_BACKEND, so the rest of undulab builds and `undulab render` says what is
+# missing. The font itself is Debian's fonts-dejavu-core, found at run time. A shared
+# library (libul_render.so.0), used by the render command module: OSMesa/LLVM, FreeType
+# and FFmpeg load only for `undulab render`.
 add_library(ul_render SHARED
   view.c
+  hud.c
   font.c
   context.c
   draw.c
+  overlay.c
   png_io.c
   png_pool.c
   video.c
@@ -22,6 +25,7 @@ find_package(Threads REQUIRED)
 target_link_libraries(ul_render PUBLIC ul_core PRIVATE Threads::Threads m)
 
 set(UL_RENDER_GL OFF)
+set(UL_RENDER_TEXT OFF)
 set(UL_RENDER_PNG OFF)
 set(UL_RENDER_VIDEO OFF)
 if(UL_WITH_RENDER)
@@ -33,6 +37,21 @@ if(UL_WITH_RENDER)
     set(UL_RENDER_GL ON)
   else()
     message(WARNING "ul_render: OSMesa (libosmesa6-dev) not found: rendering disabled")
+  endif()
+  # Text: FreeType rasterises the glyphs; fontconfig (optional) finds DejaVu Sans
+  # where Debian's fixed path does not hold it.
+  pkg_check_modules(FREETYPE IMPORTED_TARGET freetype2)
+  if(FREETYPE_FOUND)
+    target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_FREETYPE)
+    target_link_libraries(ul_render PRIVATE PkgConfig::FREETYPE)
+    set(UL_RENDER_TEXT ON)
+    pkg_check_modules(FONTCONFIG IMPORTED_TARGET fontconfig)
+    if(FONTCONFIG_FOUND)
+      target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_FONTCONFIG)
+      target_link_libraries(ul_render PRIVATE PkgConfig::FONTCONFIG)
+    endif()
+  else()
+    message(WARNING "ul_render: FreeType (libfreetype-dev) not found: pictures with text disabled")
   endif()
   find_package(PNG)
   if(PNG_FOUND)
@@ -46,7 +65,7 @@ if(UL_WITH_RENDER)
   # (to exercise the frames-instead-of-video fallback).
   option(UL_RENDER_WITH_VIDEO "Video output through the FFmpeg libraries" ON)
   if(UL_RENDER_WITH_VIDEO)
-    pkg_check_modules(FFMPEG IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+    pkg_check_modules(FFMPEG IMPORTED_TARGET libavformat libavcodec libavutil)
   endif()
   if(UL_RENDER_WITH_VIDEO AND FFMPEG_FOUND)
     target_compile_definitions(ul_render PRIVATE UL_RENDER_HAVE_FFMPEG)
@@ -60,8 +79,9 @@ if(UL_WITH_RENDER)
 else()
   message(STATUS "ul_render: UL_WITH_RENDER=OFF: rendering disabled")
 endif()
-message(STATUS "ul_render: OpenGL (OSMesa) ${UL_RENDER_GL}, PNG ${UL_RENDER_PNG}, video (FFmpeg) ${UL_RENDER_VIDEO}")
+message(STATUS "ul_render: OpenGL (OSMesa) ${UL_RENDER_GL}, text (FreeType) ${UL_RENDER_TEXT}, PNG ${UL_RENDER_PNG}, video (FFmpeg) ${UL_RENDER_VIDEO}")
 # Visible to tests/render, which skips (exit 77) what is not built.
 set(UL_RENDER_GL ${UL_RENDER_GL} PARENT_SCOPE)
+set(UL_RENDER_TEXT ${UL_RENDER_TEXT} PARENT_SCOPE)
 set(UL_RENDER_PNG ${UL_RENDER_PNG} PARENT_SCOPE)
 set(UL_RENDER_VIDEO ${UL_RENDER_VIDEO} PARENT_SCOPE)

@@ -3,7 +3,7 @@
 # exit codes and messages for bad usage (nothing written), a small render with
 # every output (frames at the simulation's sample times, video, strobe, no
 # temporary files left), --engine both, and an interrupt (partial outputs removed).
-# Exits 77 (skipped) if undulab was built without OSMesa.
+# Exits 77 (skipped) if undulab was built without OSMesa or FreeType.
 set -u
 U="$1"
 T="$2"
@@ -43,8 +43,8 @@ expect_msg() {
 
 # skip if this build cannot render
 "$U" render --to 0.05 --fps 20 --size 32x32 --strobe "$T/probe.png" --quiet >/dev/null 2>"$T.err"
-if grep -q "built without OSMesa" "$T.err"; then
-  echo "skipped: undulab built without OSMesa"
+if grep -q "built without OSMesa\|built without FreeType" "$T.err"; then
+  echo "skipped: undulab built without OSMesa or FreeType"
   rm -rf "$T" "$T.err"
   exit 77
 fi
@@ -57,7 +57,7 @@ rm -rf "$T"/*
 # --help describes every option
 "$U" render --help >"$T.out" 2>&1 || fail "--help exits non-zero"
 for opt in --frames --video --strobe --engine --size --fps --from --to --camera --poses \
-           --trail --threads --quiet --bench --set; do
+           --trail --hud --threads --quiet --bench --set; do
   grep -q -- "$opt" "$T.out" || fail "--help does not mention $opt"
 done
 
@@ -89,6 +89,8 @@ expect 2 "fps garbage" --fps 30x --frames "$T/f"
 expect 2 "camera" --camera sideways --frames "$T/f"
 expect 2 "engine" --engine warp --frames "$T/f"
 expect 2 "poses" --poses 1 --strobe "$T/s.png"
+expect 2 "hud" --hud maybe --frames "$T/f"
+expect_msg "on or off" "hud"
 expect 2 "unknown option" --colour red --strobe "$T/s.png"
 expect 2 "missing scene" "$T/missing.ini" --strobe "$T/s.png"
 expect 2 "bad --set" --set body.wings=2 --strobe "$T/s.png"
@@ -118,6 +120,15 @@ fi
 [ -s "$T/s.png" ] || fail "small render: no strobe"
 odd=$(find "$T" -mindepth 1 \( -name '*tmp*' -o -name '*.part*' \))
 [ -z "$odd" ] || fail "small render: temporary files left: $odd"
+rm -rf "$T"/*
+
+# the readout switched off for frames, on for the strobe (text set with FreeType)
+"$U" render --to 0.3 --fps 10 --size 320x180 --hud off --frames "$T/nohud" --quiet \
+  >/dev/null 2>"$T.err" || fail "--hud off: $(cat "$T.err")"
+"$U" render --to 0.3 --fps 10 --size 320x180 --hud on --strobe "$T/hud.png" --poses 3 --quiet \
+  >/dev/null 2>"$T.err" || fail "--hud on: $(cat "$T.err")"
+[ "$(ls "$T/nohud" | grep -c '\.png$')" = 4 ] || fail "--hud off: frame count"
+[ -s "$T/hud.png" ] || fail "--hud on: no strobe"
 rm -rf "$T"/*
 
 # fixed camera, trails limited, one thread
