@@ -43,7 +43,19 @@ static ulStatus registry_run(const ulcEngine* ce, const ulsScene* sc, ulTrajecto
   return st;
 }
 
-static const ulcEngine kNative = {ule_reference_name, registry_run, NULL, 0, NULL};
+static ulStatus registry_native_law(const ulcEngine* ce, const ulsScene* sc, ulFrictionLaw* law,
+                                    char* err, size_t err_sz) {
+  const ulcEngineSlot* slot = (const ulcEngineSlot*)ce->user;
+  *law = UL_FRICTION_LAW_COUNT;
+  if (!slot || !slot->e->native_law) return UL_OK;
+  uleOptionsBlock opts;
+  ulStatus st = uls_scene_engine_options(sc, slot->e, slot->variant, &opts, err, err_sz);
+  if (st != UL_OK) return st;
+  *law = slot->e->native_law(&opts);
+  return UL_OK;
+}
+
+static const ulcEngine kNative = {ule_reference_name, registry_run, NULL, 0, NULL, NULL};
 
 const ulcEngine* ulc_engine_native(void) { return &kNative; }
 
@@ -63,6 +75,7 @@ ulStatus ulc_engine_make(const char* spec, double test_scale_mu_n, ulcEngineSlot
   slot->engine.name = slot->name;
   slot->engine.run = registry_run;
   slot->engine.user = slot;
+  slot->engine.native_law = registry_native_law;
   if (e->step_key) {
     snprintf(slot->step_key, sizeof slot->step_key, "%s.%s", e->name, e->step_key);
     slot->engine.fixed_step = 1;
@@ -108,6 +121,48 @@ ulStatus ulc_tolerance_parse(const char* text, ulcTolerance* out, char* err, siz
                 text);
   }
   out->rel = x;
+  return UL_OK;
+}
+
+ulStatus ulc_native_law_parse(const char* name, ulcNativeLaw* out) {
+  static const char* const kNames[ULC_NATIVE_COUNT] = {"paired", "scene", "coulomb", "tanh"};
+  for (int i = 0; name && i < ULC_NATIVE_COUNT; ++i) {
+    if (strcmp(name, kNames[i]) == 0) {
+      *out = (ulcNativeLaw)i;
+      return UL_OK;
+    }
+  }
+  return UL_ERR_RANGE;
+}
+
+ulStatus ulc_native_law_for(const ulsScene* sc, ulcNativeLaw c, const ulcEngine* const* engines,
+                            int n, ulFrictionLaw* law, char* err, size_t err_sz) {
+  *law = sc->params.friction_law;
+  if (sc->params.env == UL_ENV_VISCOUS || c == ULC_NATIVE_SCENE) return UL_OK;
+  if (c == ULC_NATIVE_COULOMB || c == ULC_NATIVE_TANH) {
+    *law = (c == ULC_NATIVE_COULOMB) ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
+    return UL_OK;
+  }
+  /* paired, unless the scene file chose its law */
+  if (uls_scene_key_line(sc, "environment.friction_law") != 0) return UL_OK;
+  const char* first = NULL;
+  ulFrictionLaw want = UL_FRICTION_LAW_COUNT;
+  for (int i = 0; i < n; ++i) {
+    if (!engines[i] || !engines[i]->native_law) continue;
+    ulFrictionLaw l = UL_FRICTION_LAW_COUNT;
+    ulStatus st = engines[i]->native_law(engines[i], sc, &l, err, err_sz);
+    if (st != UL_OK) return st;
+    if (l == UL_FRICTION_LAW_COUNT) continue;
+    if (want != UL_FRICTION_LAW_COUNT && l != want) {
+      return ul_fail(UL_ERR_RANGE, err, err_sz,
+                     "engines '%s' and '%s' are compared with different native friction laws "
+                     "(%s, %s): compare them separately, or give the law (--native-law)",
+                     first, engines[i]->name, ul_friction_law_name(want), ul_friction_law_name(l));
+    }
+    want = l;
+    first = engines[i]->name;
+  }
+  if (want != UL_FRICTION_LAW_COUNT) *law = want;
   return UL_OK;
 }
 
@@ -442,6 +497,21 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
   }
   r->scene = *sc_in;
   ulParams* p = &r->scene.params;
+  /* the reference's friction law: the one the other engines pair with (by default) */
+  {
+    const ulcEngine* others[ULC_MAX_ENGINES];
+    int no = 0;
+    for (int i = 0; i < n; ++i) {
+      if (i != o.reference) others[no++] = engines[i];
+    }
+    ulFrictionLaw law;
+    st = ulc_native_law_for(sc_in, o.native_law, others, no, &law, err, err_sz);
+    if (st != UL_OK) goto done;
+    if (law != p->friction_law) {
+      p->friction_law = law;
+      r->native_law_changed = 1;
+    }
+  }
   /* one sampling grid for every engine */
   if (p->sample_dt == 0.0) p->sample_dt = 2.0 * UL_PI / p->omega / 64.0;
   r->n_engines = n;

@@ -72,6 +72,11 @@ static void usage(FILE* f) {
           "                          NAME uses the scene's [NAME] section; NAME:VALUE sets\n"
           "                          the engine's variant key\n"
           "                          (%s)\n"
+          "  --native-law L          the reference's friction law on dry ground: paired (default:\n"
+          "                          the law an engine pairs with - tanh, same width, for applied\n"
+          "                          friction, the exact coulomb law for contact; one report per\n"
+          "                          law when the engines differ; a scene that sets\n"
+          "                          environment.friction_law keeps it), scene, coulomb, tanh\n"
           "  --set section.key=value override one scene key in every scene (repeatable)\n"
           "  --tolerance metric=rel  set or override a relative tolerance (repeatable); it\n"
           "                          applies to every non-reference engine\n"
@@ -203,6 +208,38 @@ static int take_scale(const char* cmd, const char* opt, const char* v, void* tar
   return 0;
 }
 
+static int take_native_law(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  if (ulc_native_law_parse(v, (ulcNativeLaw*)target) != UL_OK) {
+    ul_cli_error(cmd, "--native-law must be paired, scene, coulomb or tanh (got '%s')", v);
+    return -1;
+  }
+  return 0;
+}
+
+/* The engines of one report: the reference and the others that pair with the same native
+ * friction law. With the default pairing, engines that pair with different laws (bullet
+ * and bullet:contact on dry ground) make one report each. Returns the number of groups
+ * (1 or 2); group[i] = 0 or 1 for each engine (the reference is in both). */
+static int pair_groups(const ulsScene* sc, ulcNativeLaw c, const ulcEngine* const* engines, int n,
+                       int* group) {
+  for (int i = 0; i < n; ++i) group[i] = 0;
+  ulFrictionLaw whole;
+  if (c != ULC_NATIVE_PAIRED ||
+      ulc_native_law_for(sc, c, engines + 1, n - 1, &whole, NULL, 0) == UL_OK) {
+    return 1;
+  }
+  ulFrictionLaw first = UL_FRICTION_LAW_COUNT;
+  for (int i = 1; i < n; ++i) {
+    ulFrictionLaw l = UL_FRICTION_LAW_COUNT;
+    if (engines[i]->native_law) engines[i]->native_law(engines[i], sc, &l, NULL, 0);
+    if (l == UL_FRICTION_LAW_COUNT) continue;
+    if (first == UL_FRICTION_LAW_COUNT) first = l;
+    group[i] = (l == first) ? 0 : 1;
+  }
+  return 2;
+}
+
 int ul_cmd_compare(int argc, char** argv) {
   Paths ps;
   ps.n = 0;
@@ -218,6 +255,7 @@ int ul_cmd_compare(int argc, char** argv) {
   const char* report_path = NULL;
   int dt_study = 0, dt_levels = 3, quiet = 0;
   double scale = 1.0;
+  ulcNativeLaw native_law = ULC_NATIVE_PAIRED;
   const ulCliOpt opts[] = {
       {"--dt-study", UL_OPT_FLAG, &dt_study, NULL},
       {"--quiet", UL_OPT_FLAG, &quiet, NULL},
@@ -228,6 +266,7 @@ int ul_cmd_compare(int argc, char** argv) {
       {"--tolerance", UL_OPT_CALL, &tl, take_tolerance},
       {"--dt-levels", UL_OPT_CALL, &dt_levels, take_levels},
       {"--test-scale-mu-n", UL_OPT_CALL, &scale, take_scale},
+      {"--native-law", UL_OPT_CALL, &native_law, take_native_law},
   };
   int rc = ul_cli_parse(CMD, argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), take_path, &ps);
   if (rc == UL_CLI_HELP) {
@@ -253,7 +292,9 @@ int ul_cmd_compare(int argc, char** argv) {
   /* every scene is loaded and checked before anything runs */
   const int n_scenes = n_paths > 0 ? n_paths : 1;
   ulsScene* scenes = calloc((size_t)n_scenes, sizeof *scenes);
-  ulcReport** reports = calloc((size_t)n_scenes, sizeof *reports);
+  /* at most two reports per scene (engines paired with the two friction laws) */
+  const int n_reports = 2 * n_scenes;
+  ulcReport** reports = calloc((size_t)n_reports, sizeof *reports);
   FILE* rf = NULL;
   int code = UL_EXIT_OK;
   if (!scenes || !reports) {
@@ -290,38 +331,49 @@ int ul_cmd_compare(int argc, char** argv) {
   opt.tolerances = tols;
   opt.n_tolerances = n_tols;
   opt.dt_levels = dt_study ? dt_levels : 0;
+  opt.native_law = native_law;
   const int progress = !quiet && isatty(fileno(stderr));
   int passed = 0, failed = 0, engine_failed = 0, bad_input = 0;
   for (int s = 0; s < n_scenes; ++s) {
     const char* name = scenes[s].path[0] ? scenes[s].path : "default scene";
     if (progress) fprintf(stderr, "undulab compare: [%d/%d] %s ...\n", s + 1, n_scenes, name);
-    char err[1024] = "";
-    ulStatus st = UL_OK;
-    reports[s] = ulc_compare(&scenes[s], engines, n_eng, &opt, &st, err, sizeof err);
-    if (!reports[s]) {
-      ul_cli_error(CMD, "%s: %s", name, err[0] ? err : ul_status_str(st));
-      if (ul_cli_exit_code(st) == UL_EXIT_USAGE) {
-        bad_input = 1;
-      } else {
-        engine_failed = 1;
+    int group[ULC_MAX_ENGINES];
+    const int ng = pair_groups(&scenes[s], native_law, engines, n_eng, group);
+    for (int g = 0; g < ng; ++g) {
+      const ulcEngine* sub[ULC_MAX_ENGINES];
+      int m = 0;
+      for (int i = 0; i < n_eng; ++i) {
+        if (i == 0 || group[i] == g) sub[m++] = engines[i];
       }
-      continue;
+      char err[1024] = "";
+      ulStatus st = UL_OK;
+      ulcReport* rep = ulc_compare(&scenes[s], sub, m, &opt, &st, err, sizeof err);
+      reports[2 * s + g] = rep;
+      if (!rep) {
+        ul_cli_error(CMD, "%s: %s", name, err[0] ? err : ul_status_str(st));
+        if (ul_cli_exit_code(st) == UL_EXIT_USAGE) {
+          bad_input = 1;
+        } else {
+          engine_failed = 1;
+        }
+        continue;
+      }
+      passed += rep->n_passed;
+      failed += rep->n_failed;
     }
-    passed += reports[s]->n_passed;
-    failed += reports[s]->n_failed;
   }
 
   /* write: the chosen format to the report file or stdout; the table to stdout with a file */
   FILE* main_out = rf ? rf : stdout;
   int io_error = ulc_write_begin(main_out, fmt) != UL_OK;
-  for (int s = 0, k = 0; s < n_scenes; ++s) {
+  for (int s = 0, k = 0; s < n_reports; ++s) {
     if (!reports[s]) continue;
     io_error |= ulc_write_report(main_out, fmt, reports[s], k++) != UL_OK;
   }
   io_error |= ulc_write_end(main_out, fmt, passed, failed) != UL_OK;
   if (rf) {
-    for (int s = 0; s < n_scenes; ++s) {
-      if (reports[s]) io_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], s) != UL_OK;
+    for (int s = 0, k = 0; s < n_reports; ++s) {
+      if (reports[s]) io_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], k++) != UL_OK;
     }
     if (fclose(rf) != 0) io_error = 1;
     rf = NULL;
@@ -344,7 +396,7 @@ int ul_cmd_compare(int argc, char** argv) {
 done:
   if (rf) fclose(rf);
   if (reports) {
-    for (int s = 0; s < n_scenes; ++s) ulc_report_free(reports[s]);
+    for (int s = 0; s < n_reports; ++s) ulc_report_free(reports[s]);
   }
   free(reports);
   free(scenes);

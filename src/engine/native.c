@@ -17,8 +17,21 @@ static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* tr
   ulStatus st = ul_run(p, traj, progress, user, out, err, err_sz);
   snprintf(info->version, sizeof info->version, "undulab core %s", UL_VERSION);
   snprintf(info->precision, sizeof info->precision, "double");
-  snprintf(info->settings, sizeof info->settings, "%s, rtol %g, atol %g",
-           ul_integrator_name(p->integrator), p->rtol, p->atol);
+  /* the integrator that ran (auto resolved), and the dry-friction law */
+  const ulIntegrator m = (st == UL_OK) ? out->stats.method : p->integrator;
+  char law[64] = "";
+  if (p->env != UL_ENV_VISCOUS) {
+    if (p->friction_law == UL_FRICTION_TANH) {
+      snprintf(law, sizeof law, ", tanh friction (eps %g m/s)", p->friction_eps);
+    } else {
+      snprintf(law, sizeof law, ", %s friction", ul_friction_law_name(p->friction_law));
+    }
+  }
+  snprintf(info->settings, sizeof info->settings, "%s%s%s, rtol %g, atol %g%s",
+           ul_integrator_name(p->integrator),
+           (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? " " : "",
+           (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? ul_integrator_name(m) : "",
+           p->rtol, p->atol, law);
   if (st == UL_OK) info->steps = out->stats.steps;
   return st;
 }

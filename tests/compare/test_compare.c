@@ -166,7 +166,7 @@ static void test_perturbed_fails(void) {
              "power = 0.01\n",
              &sc);
   double scale = 1.5;
-  ulcEngine pert = {"perturbed", perturbed_run, &scale, 0, NULL};
+  ulcEngine pert = {"perturbed", perturbed_run, &scale, 0, NULL, NULL};
   const ulcEngine* e[2] = {ulc_engine_native(), &pert};
   ulcTolerance over = {"power", 10.0}; /* the option wins over the scene's 1% */
   ulcOptions o = ulc_options_default();
@@ -211,8 +211,8 @@ static void test_dt_study(void) {
   ulsScene sc;
   load_scene("[environment]\nkind = viscous\n[run]\nend = 1\n[bullet]\ndt = 1e-3\n", &sc);
   FakeStep numerical = {20.0, 0.0}, model = {20.0, 0.05};
-  ulcEngine en = {"numerical", fake_step_run, &numerical, 1, "bullet.dt"};
-  ulcEngine em = {"model", fake_step_run, &model, 1, "bullet.dt"};
+  ulcEngine en = {"numerical", fake_step_run, &numerical, 1, "bullet.dt", NULL};
+  ulcEngine em = {"model", fake_step_run, &model, 1, "bullet.dt", NULL};
   const ulcEngine* e[3] = {ulc_engine_native(), &en, &em};
   ulcOptions o = ulc_options_default();
   o.dt_levels = 4;

@@ -75,6 +75,12 @@ typedef struct ulcEngine ulcEngine;
 typedef ulStatus (*ulcEngineRunFn)(const ulcEngine* e, const ulsScene* sc, ulTrajectory* traj,
                                    ulResult* out, ulcEngineInfo* info, char* err, size_t err_sz);
 
+/* The native dry-friction law engine e is to be compared with on scene sc (see
+ * uleEngine.native_law): UL_OK with *law set, or UL_OK with *law = UL_FRICTION_LAW_COUNT
+ * for no preference, or a failure of the engine's options. */
+typedef ulStatus (*ulcNativeLawFn)(const ulcEngine* e, const ulsScene* sc, ulFrictionLaw* law,
+                                   char* err, size_t err_sz);
+
 struct ulcEngine {
   const char* name;    /* "native", "bullet", "bullet:contact"; shown in reports */
   ulcEngineRunFn run;
@@ -82,6 +88,7 @@ struct ulcEngine {
   int fixed_step;      /* 1: the engine steps at the scene key step_key (unset = its
                           default), so a dt study can vary it; 0: adaptive (left alone) */
   const char* step_key; /* fixed_step: "section.key" of the step ("bullet.dt") */
+  ulcNativeLawFn native_law; /* NULL: no preference */
 };
 
 /* The reference engine of the registry (the native reduced model). Static storage;
@@ -115,8 +122,30 @@ typedef struct ulcTolerance {
   double rel;                /* relative tolerance (> 0) */
 } ulcTolerance;
 
+/* Which dry-friction law the reference (native) engine runs with in dry and hybrid media. */
+typedef enum ulcNativeLaw {
+  ULC_NATIVE_PAIRED = 0, /* default: the law the other engines pair with (explicit applied
+                            friction: tanh with the same width; true stiction: the exact
+                            Coulomb law), unless the scene file sets environment.friction_law;
+                            engines that pair with different laws cannot share one report */
+  ULC_NATIVE_SCENE,      /* the scene's law (its default: coulomb) */
+  ULC_NATIVE_COULOMB,    /* force the exact law */
+  ULC_NATIVE_TANH,       /* force the regularised law */
+  ULC_NATIVE_COUNT
+} ulcNativeLaw;
+
+/* "paired", "scene", "coulomb", "tanh" -> law; UL_ERR_RANGE if unknown. */
+ulStatus ulc_native_law_parse(const char* name, ulcNativeLaw* out);
+
+/* The law the reference runs with when the non-reference engines engines[0..n-1] are
+ * compared on sc under choice c: UL_OK with *law, or UL_ERR_RANGE when they pair with
+ * different laws (the message names them). Nullable: err. */
+ulStatus ulc_native_law_for(const ulsScene* sc, ulcNativeLaw c, const ulcEngine* const* engines,
+                            int n, ulFrictionLaw* law, char* err, size_t err_sz);
+
 typedef struct ulcOptions {
   int reference;                    /* index of the reference engine (default 0) */
+  ulcNativeLaw native_law;          /* the reference's dry-friction law (default paired) */
   const ulcTolerance* tolerances;   /* overrides, may be NULL; not kept after the call */
   int n_tolerances;
   int dt_levels;                    /* 0: no dt study; otherwise 3..ULC_MAX_DT: every
@@ -211,6 +240,8 @@ typedef struct ulcDtStudy {
 } ulcDtStudy;
 
 typedef struct ulcReport {
+  int native_law_changed;    /* 1: the reference ran with another friction law than the
+                                scene's (scene.params holds the law it ran with) */
   ulsScene scene;            /* the scene as run (sample_dt fixed) */
   int n_engines;
   int reference;
