@@ -190,6 +190,21 @@ static ulStatus rodas4_jacobian(ulIntegratorState* w, const ulOde* ode, double t
       for (int i = 0; i < n; ++i) w->jac[i * n + j] = 0.0;
       continue;
     }
+    if (w->fd_central) {
+      /* central differences: exact for the quadratic ledger rows (see ulIntegratorState) */
+      const double d = cbrt(DBL_EPSILON * fmax(fabs(y[j]), w->fd_scale[j])) *
+                       cbrt(w->fd_scale[j] * w->fd_scale[j]);
+      yt[j] = y[j] + d;
+      const double yp = yt[j];
+      if ((st = ode->f(ode->ctx, t, yt, ft)) != UL_OK) return st;
+      yt[j] = y[j] - d;
+      const double ym = yt[j];
+      if ((st = ode->f(ode->ctx, t, yt, fm)) != UL_OK) return st;
+      w->stats.fevals += 2;
+      for (int i = 0; i < n; ++i) w->jac[i * n + j] = (ft[i] - fm[i]) / (yp - ym);
+      yt[j] = y[j];
+      continue;
+    }
     const double d = fd_increment(y[j], w->fd_scale[j]);
     yt[j] = y[j] + d;
     const double dj = yt[j] - y[j];

@@ -174,6 +174,12 @@ typedef struct ulIntegratorState {
   double fd_scale[UL_MAX_Y];  /* rodas4: magnitude used for finite-difference increments */
   int fd_skip[UL_MAX_Y];      /* rodas4: 1 if f does not depend on this component */
   double fd_time_scale;       /* rodas4: time scale of the explicit time dependence, s */
+  int fd_central;             /* rodas4: central differences for the Jacobian. The inertialess
+                                 model needs them: its ledger rows are quadratic in velocities
+                                 that depend stiffly on the positions (b psi'^2 with
+                                 d psi' / d theta ~ k / (c l^3)), and a forward difference errs
+                                 there by b (d psi'/d theta)^2 d, orders of magnitude more than
+                                 the derivative itself where psi' is near 0 */
   double h;                   /* next step size to try, s */
   double h_max, h_min;        /* s */
   double err_prev;            /* error norm of the last accepted step (PI controller) */

@@ -48,7 +48,7 @@ ulParams ul_params_default(void) {
   p.periodic_cycles = 4;
   p.max_cycles = 400;
   p.integrator = UL_INTEGRATOR_AUTO;
-  p.rtol = 1e-7;
+  p.rtol = 1e-8; /* the accuracy contract (README, "Accuracy") */
   p.atol = 1e-10;
   p.sample_dt = 0.0;
   p.max_steps = 50000000L;

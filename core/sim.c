@@ -842,19 +842,24 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
   }
 }
 
-/* run.integrator = auto: explicit Dormand-Prince while its stability limit (about 3.3 over
- * the fastest rate) allows steps of 1/400 of a cycle, which is what it takes for the
- * accuracy it needs anyway; otherwise the exact-Jacobian Rosenbrock method for small
- * bodies and the O(N) W-method for large ones. The regularised friction is always stiff. */
+/* run.integrator = auto: explicit Dormand-Prince unless the body has a fast *decaying*
+ * mode: an implicit method steps over a mode that dies out (heavy joint damping, stiff
+ * drag) but gains nothing on a lightly damped fast oscillation, which has to be followed
+ * step by step either way, and which an L-stable method would damp. So: implicit when the
+ * fastest damping rate lam_c would hold explicit steps (stability limit about 3.3 / lam)
+ * below 1/400 of a cycle; then the exact-Jacobian Rosenbrock method for small bodies, the
+ * O(N) W-method for large ones. The regularised friction and the inertialess model are
+ * always stiff. */
 static ulIntegrator choose_method(ulSim* s) {
   const ulParams* p = &s->p;
   if (p->integrator != UL_INTEGRATOR_AUTO) return p->integrator;
   const ulIntegrator implicit = (s->n <= 10) ? UL_INTEGRATOR_RODAS4 : UL_INTEGRATOR_ROS34PW2;
+  if (!s->inertia) return implicit;
   if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) return implicit;
   double lam_c, lam_k;
   stiffness(s, &lam_c, &lam_k);
-  const double period = 2.0 * UL_PI / p->omega, lam = fmax(lam_c, lam_k);
-  return (3.3 / fmax(lam, 1e-300) >= period / 400.0) ? UL_INTEGRATOR_DOPRI5 : implicit;
+  const double period = 2.0 * UL_PI / p->omega;
+  return (3.3 / fmax(lam_c, 1e-300) >= period / 400.0) ? UL_INTEGRATOR_DOPRI5 : implicit;
 }
 
 /* ---- making and running ------------------------------------------------------------------ */
@@ -952,6 +957,7 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   if (eps_v > 0.0) {
     w->fd_time_scale = fmin(period, eps_v / (l * fabs(p->amplitude) * p->omega * p->omega));
   }
+  w->fd_central = !s->inertia;
   w->h = 1e-3 * period;
   w->h_max = period / 8.0;
   w->h_min = 1e-14 * period;
