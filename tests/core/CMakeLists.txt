@@ -11,3 +11,10 @@ target_link_libraries(test_coulomb PRIVATE ul_core ul_test_support m)
 target_include_directories(test_coulomb PRIVATE ${CMAKE_SOURCE_DIR}/core)
 add_test(NAME core.coulomb COMMAND test_coulomb)
 set_tests_properties(core.coulomb PROPERTIES LABELS core TIMEOUT 300)
+
+# The analytic derivatives of the implicit integrators against finite differences.
+add_executable(test_jacobian test_jacobian.c)
+target_link_libraries(test_jacobian PRIVATE ul_core ul_test_support m)
+target_include_directories(test_jacobian PRIVATE ${CMAKE_SOURCE_DIR}/core)
+add_test(NAME core.jacobian COMMAND test_jacobian)
+set_tests_properties(core.jacobian PROPERTIES LABELS core TIMEOUT 300)
