@@ -18,3 +18,11 @@ target_link_libraries(test_jacobian PRIVATE ul_core ul_test_support m)
 target_include_directories(test_jacobian PRIVATE ${CMAKE_SOURCE_DIR}/core)
 add_test(NAME core.jacobian COMMAND test_jacobian)
 set_tests_properties(core.jacobian PROPERTIES LABELS core TIMEOUT 300)
+
+# The accuracy contract of the defaults over the shipped scenes, the figure presets and a
+# seeded box sample (long: label slow).
+add_executable(test_contract test_contract.c)
+target_link_libraries(test_contract PRIVATE ul_scene ul_core ul_test_support m)
+target_compile_definitions(test_contract PRIVATE UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
+add_test(NAME core.contract COMMAND test_contract)
+set_tests_properties(core.contract PROPERTIES LABELS "core;slow" TIMEOUT 5400)
