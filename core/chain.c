@@ -20,8 +20,9 @@
  *
  * ul_chain_factor runs the inward pass over the operator (articulated inertias), once per
  * operator; ul_chain_solve then solves for any loads in O(N): link forces (spatial, at R),
- * joint torques and the prescribed root rate, with or without the velocity-product terms
- * of the equations of motion.
+ * joint torques and the prescribed root rate. ul_chain_forward is the equations of motion:
+ * the same inward pass fused with the bias forces, and the velocity-product terms; it
+ * leaves the factor for linear solves with the same inertia.
  */
 #include <math.h>
 #include <string.h>
@@ -115,35 +116,122 @@ static void joint_axis(const ulChain* ch, int j, double s[3]) {
   s[2] = -ch->P[j + 1][0];
 }
 
+/* Symmetric 3x3 matrices as their 6 entries: 00 01 02 11 12 22. */
+enum { S00, S01, S02, S11, S12, S22 };
+
+static void sym_of(const double a[3][3], double s[6]) {
+  s[S00] = a[0][0];
+  s[S01] = a[0][1];
+  s[S02] = a[0][2];
+  s[S11] = a[1][1];
+  s[S12] = a[1][2];
+  s[S22] = a[2][2];
+}
+
+static void sym_mul(const double a[6], const double x[3], double y[3]) {
+  y[0] = a[S00] * x[0] + a[S01] * x[1] + a[S02] * x[2];
+  y[1] = a[S01] * x[0] + a[S11] * x[1] + a[S12] * x[2];
+  y[2] = a[S02] * x[0] + a[S12] * x[1] + a[S22] * x[2];
+}
+
+/* One joint of the inward pass: U = IA s, D = s.U + d, and IA becomes the articulated
+ * inertia the joint passes on, IA - U U^T / D. */
+static void joint_step(double ia[6], const double sj[3], double dj, double u[3], double* dout) {
+  sym_mul(ia, sj, u);
+  const double dd = sj[0] * u[0] + sj[1] * u[1] + sj[2] * u[2] + dj;
+  const double inv = 1.0 / dd;
+  ia[S00] -= u[0] * u[0] * inv;
+  ia[S01] -= u[0] * u[1] * inv;
+  ia[S02] -= u[0] * u[2] * inv;
+  ia[S11] -= u[1] * u[1] * inv;
+  ia[S12] -= u[1] * u[2] * inv;
+  ia[S22] -= u[2] * u[2] * inv;
+  *dout = dd;
+}
+
+static void root_close(const double ia[6], ulChainFactor* f) {
+  f->IAr[0][0] = ia[S00];
+  f->IAr[0][1] = f->IAr[1][0] = ia[S01];
+  f->IAr[0][2] = f->IAr[2][0] = ia[S02];
+  f->IAr[1][1] = ia[S11];
+  f->IAr[1][2] = f->IAr[2][1] = ia[S12];
+  f->IAr[2][2] = ia[S22];
+  const double det = ia[S11] * ia[S22] - ia[S12] * ia[S12];
+  f->root_det = det;
+  f->root_inv[0][0] = ia[S22] / det;
+  f->root_inv[0][1] = f->root_inv[1][0] = -ia[S12] / det;
+  f->root_inv[1][1] = ia[S11] / det;
+}
+
 void ul_chain_factor(const ulChain* ch, const double (*A)[3][3], const double* dj,
                      ulChainFactor* f) {
   const int n = ch->n;
-  double ia[3][3];
-  memcpy(ia, A[0], sizeof ia);
+  double ia[6], ai[6];
+  sym_of(A[0], ia);
   f->n = n;
   for (int j = 0; j < n - 1; ++j) {
     double s[3];
     joint_axis(ch, j, s);
-    double* u = f->U[j];
-    for (int r = 0; r < 3; ++r) u[r] = ia[r][0] * s[0] + ia[r][1] * s[1] + ia[r][2] * s[2];
-    const double dd = s[0] * u[0] + s[1] * u[1] + s[2] * u[2] + (dj ? dj[j] : 0.0);
-    f->D[j] = dd;
-    /* articulated inertia passed to the parent, plus the parent's own */
-    double (*pa)[3] = f->Ia[j];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) pa[r][c] = ia[r][c] - u[r] * u[c] / dd;
-    }
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) ia[r][c] = pa[r][c] + A[j + 1][r][c];
-    }
+    joint_step(ia, s, dj ? dj[j] : 0.0, f->U[j], &f->D[j]);
+    sym_of(A[j + 1], ai);
+    for (int k = 0; k < 6; ++k) ia[k] += ai[k];
   }
-  memcpy(f->IAr, ia, sizeof ia);
-  const double det = ia[1][1] * ia[2][2] - ia[1][2] * ia[2][1];
-  f->root_det = det;
-  f->root_inv[0][0] = ia[2][2] / det;
-  f->root_inv[0][1] = -ia[1][2] / det;
-  f->root_inv[1][0] = -ia[2][1] / det;
-  f->root_inv[1][1] = ia[1][1] / det;
+  root_close(ia, f);
+}
+
+void ul_chain_forward(const ulChain* ch, const double (*A)[3][3], const double (*load)[3],
+                      const double* tau, double root_rate, const double (*cj)[3],
+                      ulChainFactor* f, ulChainSol* out) {
+  const int n = ch->n;
+  double ia[6], ai[6], pa[3];
+  double uj[UL_MAX_LINKS];
+  sym_of(A[0], ia);
+  pa[0] = -load[0][0];
+  pa[1] = -load[0][1];
+  pa[2] = -load[0][2];
+  f->n = n;
+  /* inward: articulated inertias and bias forces together */
+  for (int j = 0; j < n - 1; ++j) {
+    double s[3];
+    joint_axis(ch, j, s);
+    double* U = f->U[j];
+    joint_step(ia, s, 0.0, U, &f->D[j]);
+    const double uu = (tau ? tau[j] : 0.0) - (s[0] * pa[0] + s[1] * pa[1] + s[2] * pa[2]);
+    uj[j] = uu;
+    double ic[3];
+    sym_mul(ia, cj[j], ic); /* ia is now the articulated inertia passed on */
+    const double q = uu / f->D[j];
+    pa[0] += ic[0] + U[0] * q - load[j + 1][0];
+    pa[1] += ic[1] + U[1] * q - load[j + 1][1];
+    pa[2] += ic[2] + U[2] * q - load[j + 1][2];
+    sym_of(A[j + 1], ai);
+    for (int k = 0; k < 6; ++k) ia[k] += ai[k];
+  }
+  root_close(ia, f);
+  /* root and outward as in ul_chain_solve */
+  const double bx = -pa[1] - f->IAr[1][0] * root_rate, by = -pa[2] - f->IAr[2][0] * root_rate;
+  double a[3];
+  a[0] = root_rate;
+  a[1] = f->root_inv[0][0] * bx + f->root_inv[0][1] * by;
+  a[2] = f->root_inv[1][0] * bx + f->root_inv[1][1] * by;
+  out->lambda = f->IAr[0][0] * a[0] + f->IAr[0][1] * a[1] + f->IAr[0][2] * a[2] + pa[0];
+  out->a[n - 1][0] = a[0];
+  out->a[n - 1][1] = out->root_lin[0] = a[1];
+  out->a[n - 1][2] = out->root_lin[1] = a[2];
+  for (int j = n - 2; j >= 0; --j) {
+    double s[3];
+    joint_axis(ch, j, s);
+    const double ap0 = a[0] + cj[j][0], ap1 = a[1] + cj[j][1], ap2 = a[2] + cj[j][2];
+    const double* U = f->U[j];
+    const double psi = (uj[j] - (U[0] * ap0 + U[1] * ap1 + U[2] * ap2)) / f->D[j];
+    out->psi[j] = psi;
+    a[0] = ap0 + s[0] * psi;
+    a[1] = ap1 + s[1] * psi;
+    a[2] = ap2 + s[2] * psi;
+    out->a[j][0] = a[0];
+    out->a[j][1] = a[1];
+    out->a[j][2] = a[2];
+  }
 }
 
 int ul_chain_factor_ok(const ulChainFactor* f) {
@@ -154,48 +242,48 @@ int ul_chain_factor_ok(const ulChainFactor* f) {
 }
 
 void ul_chain_solve(const ulChain* ch, const ulChainFactor* f, const double (*load)[3],
-                    const double* tau, double root_rate, const double (*cj)[3], int first,
-                    ulChainSol* out) {
+                    const double* tau, double root_rate, int first, ulChainSol* out) {
   const int n = ch->n;
   double pa[3] = {0.0, 0.0, 0.0};
   double uj[UL_MAX_LINKS];
   for (int j = 0; j < first && j < n - 1; ++j) uj[j] = 0.0; /* no loads below first */
   /* inward: bias forces of the subtrees */
   for (int j = first; j < n - 1; ++j) {
-    double s[3], pA[3];
+    double s[3];
     joint_axis(ch, j, s);
-    for (int r = 0; r < 3; ++r) pA[r] = -load[j][r] + pa[r];
-    const double uu = (tau ? tau[j] : 0.0) - (s[0] * pA[0] + s[1] * pA[1] + s[2] * pA[2]);
+    const double p0 = pa[0] - load[j][0], p1 = pa[1] - load[j][1], p2 = pa[2] - load[j][2];
+    const double uu = (tau ? tau[j] : 0.0) - (s[0] * p0 + s[1] * p1 + s[2] * p2);
     uj[j] = uu;
     const double* U = f->U[j];
-    for (int r = 0; r < 3; ++r) pa[r] = pA[r] + U[r] * uu / f->D[j];
-    if (cj) {
-      const double (*Ia)[3] = f->Ia[j];
-      for (int r = 0; r < 3; ++r) pa[r] += Ia[r][0] * cj[j][0] + Ia[r][1] * cj[j][1] + Ia[r][2] * cj[j][2];
-    }
+    const double q = uu / f->D[j];
+    pa[0] = p0 + U[0] * q;
+    pa[1] = p1 + U[1] * q;
+    pa[2] = p2 + U[2] * q;
   }
   /* root: rows x, y of IA_r a_r + pA_r = (lambda, 0, 0), a_r = (root_rate, a_hat) */
-  double pr[3];
-  for (int r = 0; r < 3; ++r) pr[r] = -load[n - 1][r] + pa[r];
-  const double bx = -pr[1] - f->IAr[1][0] * root_rate, by = -pr[2] - f->IAr[2][0] * root_rate;
+  const double pr0 = pa[0] - load[n - 1][0], pr1 = pa[1] - load[n - 1][1], pr2 = pa[2] - load[n - 1][2];
+  const double bx = -pr1 - f->IAr[1][0] * root_rate, by = -pr2 - f->IAr[2][0] * root_rate;
   double a[3];
   a[0] = root_rate;
   a[1] = f->root_inv[0][0] * bx + f->root_inv[0][1] * by;
   a[2] = f->root_inv[1][0] * bx + f->root_inv[1][1] * by;
-  out->lambda = f->IAr[0][0] * a[0] + f->IAr[0][1] * a[1] + f->IAr[0][2] * a[2] + pr[0];
-  memcpy(out->a[n - 1], a, sizeof a);
-  out->root_lin[0] = a[1];
-  out->root_lin[1] = a[2];
+  out->lambda = f->IAr[0][0] * a[0] + f->IAr[0][1] * a[1] + f->IAr[0][2] * a[2] + pr0;
+  out->a[n - 1][0] = a[0];
+  out->a[n - 1][1] = out->root_lin[0] = a[1];
+  out->a[n - 1][2] = out->root_lin[1] = a[2];
   /* outward: joint rates and the links' spatial accelerations */
   for (int j = n - 2; j >= 0; --j) {
-    double s[3], ap[3];
+    double s[3];
     joint_axis(ch, j, s);
-    for (int r = 0; r < 3; ++r) ap[r] = a[r] + (cj ? cj[j][r] : 0.0);
     const double* U = f->U[j];
-    const double psi = (uj[j] - (U[0] * ap[0] + U[1] * ap[1] + U[2] * ap[2])) / f->D[j];
+    const double psi = (uj[j] - (U[0] * a[0] + U[1] * a[1] + U[2] * a[2])) / f->D[j];
     out->psi[j] = psi;
-    for (int r = 0; r < 3; ++r) a[r] = ap[r] + s[r] * psi;
-    memcpy(out->a[j], a, sizeof a);
+    a[0] += s[0] * psi;
+    a[1] += s[1] * psi;
+    a[2] += s[2] * psi;
+    out->a[j][0] = a[0];
+    out->a[j][1] = a[1];
+    out->a[j][2] = a[2];
   }
 }
 

@@ -33,7 +33,6 @@ typedef struct ulChainFactor {
   int n;
   double U[UL_MAX_LINKS][3];      /* IA_j s_j per joint */
   double D[UL_MAX_LINKS];         /* s_j^T IA_j s_j + d_j */
-  double Ia[UL_MAX_LINKS][3][3];  /* articulated inertia joint j passes to its parent */
   double IAr[3][3];               /* articulated inertia of the whole chain at the root */
   double root_inv[2][2];          /* inverse of its translational block */
   double root_det;
@@ -56,13 +55,16 @@ void ul_spatial_inertia(double m, double J, const double d[2], double out[3][3])
 void ul_chain_factor(const ulChain* ch, const double (*A)[3][3], const double* dj,
                      ulChainFactor* f);
 int ul_chain_factor_ok(const ulChainFactor* f); /* 1 if every pivot is positive and finite */
-/* Solves for link loads (spatial forces at R, n rows), joint torques tau (n-1; NULL = 0),
- * the prescribed root rate, and the velocity-product terms cj (n-1 rows; NULL in the
- * linear systems). first: the loads, torques and cj of links and joints below it are zero
- * (a load on one link: its index; 0 in general). */
+/* Solves the linear system of factor f for link loads (spatial forces at R, n rows), joint
+ * torques tau (n-1; NULL = 0) and the prescribed root rate. first: the loads and torques of
+ * links and joints below it are zero (a load on one link: its index; 0 in general). */
 void ul_chain_solve(const ulChain* ch, const ulChainFactor* f, const double (*load)[3],
-                    const double* tau, double root_rate, const double (*cj)[3], int first,
-                    ulChainSol* out);
+                    const double* tau, double root_rate, int first, ulChainSol* out);
+/* The equations of motion: factors A (no joint terms) into f and solves, in one inward
+ * pass, for the loads, torques, root rate and the velocity-product terms cj (n-1 rows). */
+void ul_chain_forward(const ulChain* ch, const double (*A)[3][3], const double (*load)[3],
+                      const double* tau, double root_rate, const double (*cj)[3],
+                      ulChainFactor* f, ulChainSol* out);
 /* The solution in the coordinates of eq 2.5: x = (u1, u2, theta_1 .. theta_{N-1}) rates
  * (or accelerations: with_centripetal adds the theta'^2 terms, root_point is then the
  * classical acceleration of P_{N-1}). */

@@ -92,9 +92,9 @@ ulStatus ul_forward(const ulParams* p, const ulChain* ch, const double (*fext)[3
     cj[j][2] = -ch->Pd[j + 1][0] * psid;
   }
   ul_joint_torques(p, ch, tau);
-  ul_chain_factor(ch, (const double (*)[3][3])A, NULL, fac);
+  ul_chain_forward(ch, (const double (*)[3][3])A, (const double (*)[3])load, tau, ch->thdd_drive,
+                   (const double (*)[3])cj, fac, sol);
   if (!ul_chain_factor_ok(fac)) return UL_ERR_NUMERIC;
-  ul_chain_solve(ch, fac, (const double (*)[3])load, tau, ch->thdd_drive, (const double (*)[3])cj, 0, sol);
   /* classical acceleration of P_{N-1}: the spatial one minus omega x (0, Pd) terms */
   const double w = ch->thd[n - 1];
   const double* vp = ch->Pd[n - 1];

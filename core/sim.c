@@ -75,6 +75,10 @@ struct ulSim {
   /* event functions at the end of the last accepted step (the next one's start) */
   int ev_valid;
   double ev_t, ev_y[UL_MAX_Y], ev_g[NC_MAX];
+  /* the state of the last complete rhs_inertia (ch and zs hold its kinematics and sticking
+     forces): the integrator's last stage is often the end point the events look at next */
+  int rc_valid;
+  double rc_t, rc_y[UL_MAX_Y];
 
   /* W at the start of a step */
   double hg;
@@ -164,6 +168,7 @@ static double comp_rate(const ulChain* ch, const ulChainSol* s, int i, int k) {
 }
 
 static void rebuild_sidx(ulSim* s) {
+  s->rc_valid = 0;
   s->ns = 0;
   for (int c = 0; c < s->nc; ++c) {
     if (s->stuck[c]) s->sidx[s->ns++] = c;
@@ -224,7 +229,7 @@ static void unit_responses(ulSim* s, const ulChain* ch, const ulChainFactor* fac
   for (int k = 0; k < m; ++k) {
     const int c = list[k];
     comp_load(ch, s->cl[c], s->ck[c], load);
-    ul_chain_solve(ch, fac, (const double (*)[3])load, NULL, 0.0, NULL, s->cl[c], &s->sol2);
+    ul_chain_solve(ch, fac, (const double (*)[3])load, NULL, 0.0, s->cl[c], &s->sol2);
     if (xc) ul_chain_to_q(ch, &s->sol2, s->sol2.root_lin, 0, xc + (size_t)k * s->nq);
     if (lamc) lamc[k] = s->sol2.lambda;
     for (int r = 0; r < m; ++r) a[r * m + k] = comp_lin(ch, &s->sol2, s->cl[list[r]], s->ck[list[r]]);
@@ -242,6 +247,7 @@ static ulStatus rhs_inertia(void* ctx, double t, const double* y, double* ydot) 
   const int nq = s->nq, n = s->n;
   ulChain* ch = &s->ch;
   double fext[UL_MAX_LINKS][3], lam = 0.0;
+  s->rc_valid = 0;
   ul_chain_kinematics(&s->p, t, y, y + nq, ch);
   double p_fric = link_forces(s, ch, NULL, fext);
   const double p_probe = add_probe(s, ch, fext);
@@ -269,7 +275,7 @@ static ulStatus rhs_inertia(void* ctx, double t, const double* y, double* ydot) 
       s->zs[k] = z[k];
       p_fric -= z[k] * comp_vel(ch, i, s->ck[c]);
     }
-    ul_chain_solve(ch, &s->fac, (const double (*)[3])load, NULL, 0.0, NULL, first, &s->sol2);
+    ul_chain_solve(ch, &s->fac, (const double (*)[3])load, NULL, 0.0, first, &s->sol2);
     ul_chain_to_q(ch, &s->sol2, s->sol2.root_lin, 0, dq);
     for (int i = 0; i < nq; ++i) qdd[i] += dq[i];
     lam += s->sol2.lambda;
@@ -278,7 +284,11 @@ static ulStatus rhs_inertia(void* ctx, double t, const double* y, double* ydot) 
   ydot[2 * nq + 0] = lam * ch->thd[n - 1] + p_probe;
   ydot[2 * nq + 1] = p_fric;
   ydot[2 * nq + 2] = ul_damping_power(&s->p, ch);
-  return isfinite(lam) && isfinite(p_fric) ? UL_OK : UL_ERR_NUMERIC;
+  if (!(isfinite(lam) && isfinite(p_fric))) return UL_ERR_NUMERIC;
+  s->rc_valid = 1;
+  s->rc_t = t;
+  memcpy(s->rc_y, y, sizeof(double) * (size_t)s->ny);
+  return UL_OK;
 }
 
 /* Drag tensor (or any -d(force)/d(twist)) of link i at R, from the link-frame Jacobian j. */
@@ -320,7 +330,7 @@ static ulStatus inertialess_velocity(ulSim* s, double t, const double* q, double
   for (int j = 0; j < n - 1; ++j) tau[j] = -s->p.stiffness[j] * (ch->th[j] - ch->th[j + 1]);
   ul_chain_factor(ch, (const double (*)[3][3])A, s->p.damping, &s->fac);
   if (!ul_chain_factor_ok(&s->fac)) return UL_ERR_NUMERIC;
-  ul_chain_solve(ch, &s->fac, (const double (*)[3])load, tau, ch->thd[n - 1], NULL, 0, &s->sol);
+  ul_chain_solve(ch, &s->fac, (const double (*)[3])load, tau, ch->thd[n - 1], 0, &s->sol);
   ul_chain_to_q(ch, &s->sol, s->sol.root_lin, 0, qd);
   *lam = s->sol.lambda;
   ul_chain_kinematics(&s->p, t, q, qd, ch);
@@ -449,7 +459,7 @@ static ulStatus w_solve(void* ctx, double* x) {
     for (int j = 0; j < n - 1; ++j) {
       tau[j] = hg * s->p.damping[j] * (x[2 + j] - ((j + 1 < n - 1) ? x[3 + j] : 0.0));
     }
-    ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, NULL, 0, &s->sol2);
+    ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, 0, &s->sol2);
     ul_chain_to_q(ch, &s->sol2, s->sol2.root_lin, 0, x);
     for (int i = nq; i < nq + 3; ++i) x[i] *= hg;
     return UL_OK;
@@ -459,7 +469,7 @@ static ulStatus w_solve(void* ctx, double* x) {
   double xv[UL_MAX_Q];
   if (s->wns == 0) {
     w_loads(s, rv, NULL, rq, load, tau);
-    ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, NULL, 0, &s->sol2);
+    ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, 0, &s->sol2);
     ul_chain_to_q(ch, &s->sol2, s->sol2.root_lin, 0, xv);
   } else {
     /* split r_v M-orthogonally: r_N = M^-1 G^T (G M^-1 G^T)^-1 G r_v, x_N = hg r_N, then the
@@ -475,7 +485,7 @@ static ulStatus w_solve(void* ctx, double* x) {
       xn[i] = hg * acc;
     }
     w_loads(s, rt, xn, rq, load, tau);
-    ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, NULL, 0, &s->sol2);
+    ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, 0, &s->sol2);
     ul_chain_to_q(ch, &s->sol2, s->sol2.root_lin, 0, xv);
     comp_of(s, ch, xv, g);
     ul_chol_solve(m, s->sa, g);
@@ -499,12 +509,15 @@ static ulStatus w_solve(void* ctx, double* x) {
  * sticking one's bound - |z|. Slipping components need only the kinematics; with
  * sticking ones the forces need the equations of motion (with_stuck). */
 static ulStatus event_values(ulSim* s, double t, const double* y, int with_stuck, double* g) {
-  if (with_stuck && s->ns > 0) {
+  if (s->rc_valid && s->rc_t == t && memcmp(s->rc_y, y, sizeof(double) * (size_t)s->ny) == 0) {
+    for (int k = 0; k < s->ns; ++k) g[s->sidx[k]] = s->cbound[s->sidx[k]] - fabs(s->zs[k]);
+  } else if (with_stuck && s->ns > 0) {
     double ydot[UL_MAX_Y];
     ulStatus st = rhs_inertia(s, t, y, ydot); /* kinematics in s->ch, forces in s->zs */
     if (st != UL_OK) return st;
     for (int k = 0; k < s->ns; ++k) g[s->sidx[k]] = s->cbound[s->sidx[k]] - fabs(s->zs[k]);
   } else {
+    s->rc_valid = 0;
     ul_chain_kinematics(&s->p, t, y, y + s->nq, &s->ch);
   }
   for (int c = 0; c < s->nc; ++c) {
@@ -561,7 +574,9 @@ static ulStatus event_find(void* ctx, double t0, double h, const double* y0, con
   } else if ((st = event_values(s, t0, y0, 1, g[0])) != UL_OK) {
     return st;
   }
-  for (int k = 1; k <= EV_K; ++k) {
+  /* the end first: the integrator's last evaluation was there (cached in rhs_inertia) */
+  for (int kk = 0; kk < EV_K; ++kk) {
+    const int k = kk ? kk : EV_K;
     const double th = (double)k / EV_K;
     const double* yk = y1;
     if (k < EV_K) {
@@ -630,6 +645,7 @@ static ulStatus mode_decide(ulSim* s, double t, double* y, const signed char* in
   const int nq = s->nq;
   ulChain* ch = &s->ch;
   int list[NC_MAX], m = 0;
+  s->rc_valid = 0;
   for (int c = 0; c < s->nc; ++c) {
     if (in[c]) list[m++] = c;
   }
@@ -823,7 +839,7 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
         const double psi = x[2 + j] - ((j + 1 < n - 1) ? x[3 + j] : 0.0);
         tau[j] = ((op == 0) ? s->p.damping[j] : s->p.stiffness[j]) * psi;
       }
-      ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, NULL, 0, &s->sol2);
+      ul_chain_solve(ch, &s->wfac, (const double (*)[3])load, tau, 0.0, 0, &s->sol2);
       double y[UL_MAX_Q], nx = 0.0, ny = 0.0;
       ul_chain_to_q(ch, &s->sol2, s->sol2.root_lin, 0, y);
       for (int i = 0; i < nq; ++i) {
@@ -848,14 +864,16 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
  * step by step either way, and which an L-stable method would damp. So: implicit when the
  * fastest damping rate lam_c would hold explicit steps (stability limit about 3.3 / lam)
  * below 1/400 of a cycle; then the exact-Jacobian Rosenbrock method for small bodies, the
- * O(N) W-method for large ones. The regularised friction and the inertialess model are
- * always stiff. */
+ * O(N) W-method for large ones. The regularised friction (always RODAS4) and the
+ * inertialess model are always stiff. */
 static ulIntegrator choose_method(ulSim* s) {
   const ulParams* p = &s->p;
   if (p->integrator != UL_INTEGRATOR_AUTO) return p->integrator;
   const ulIntegrator implicit = (s->n <= 10) ? UL_INTEGRATOR_RODAS4 : UL_INTEGRATOR_ROS34PW2;
   if (!s->inertia) return implicit;
-  if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) return implicit;
+  /* the tanh law's force turns with the link on the scale friction_eps: a W without the
+     position derivatives (ROS34PW2's) cuts its steps to microseconds on a 3-link body */
+  if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) return UL_INTEGRATOR_RODAS4;
   double lam_c, lam_k;
   stiffness(s, &lam_c, &lam_k);
   const double period = 2.0 * UL_PI / p->omega;
@@ -988,6 +1006,7 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   w->stats.method = w->method;
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {
+    s->rc_valid = 0;
     ul_chain_kinematics(p, 0.0, s->y, s->y + nq, &s->ch);
     signed char in[NC_MAX];
     for (int c = 0; c < s->nc; ++c) {
@@ -1078,10 +1097,12 @@ void ul_sim_set_probe(ulSim* s, const double (*f)[2]) {
   }
   s->w.have_f0 = 0; /* f changed */
   s->ev_valid = 0;
+  s->rc_valid = 0;
 }
 
 ulStatus ul_sim_decide_mode(ulSim* s, char* err, size_t err_sz) {
   if (!s->coulomb || s->nc == 0) return UL_OK;
+  s->rc_valid = 0;
   ul_chain_kinematics(&s->p, s->t, s->y, s->y + s->nq, &s->ch);
   signed char in[NC_MAX];
   for (int c = 0; c < s->nc; ++c) {

@@ -26,3 +26,10 @@ target_link_libraries(test_contract PRIVATE ul_scene ul_core ul_test_support m)
 target_compile_definitions(test_contract PRIVATE UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
 add_test(NAME core.contract COMMAND test_contract)
 set_tests_properties(core.contract PROPERTIES LABELS "core;slow" TIMEOUT 5400)
+
+# The exact law against the regularised law's limit eps -> 0 (long: label slow).
+add_executable(test_coulomb_limit test_coulomb_limit.c)
+target_link_libraries(test_coulomb_limit PRIVATE ul_scene ul_core ul_test_support m)
+target_compile_definitions(test_coulomb_limit PRIVATE UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
+add_test(NAME core.coulomb_limit COMMAND test_coulomb_limit)
+set_tests_properties(core.coulomb_limit PROPERTIES LABELS "core;slow" TIMEOUT 5400)
