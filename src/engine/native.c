@@ -10,6 +10,11 @@
 #define UL_VERSION "unknown"
 #endif
 
+static const uleKey kExtras[] = {
+    {"method", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "",
+     "the integrator that ran: dopri5, rodas4 or ros34pw2 (auto resolved)"},
+};
+
 static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* traj,
                            ulProgressFn progress, void* user, ulResult* out, uleInfo* info,
                            char* err, size_t err_sz) {
@@ -32,6 +37,7 @@ static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* tr
            (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? " " : "",
            (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? ul_integrator_name(m) : "",
            p->rtol, p->atol, law);
+  snprintf(info->text[0], sizeof info->text[0], "%s", ul_integrator_name(m));
   if (st == UL_OK) info->steps = out->stats.steps;
   return st;
 }
@@ -42,6 +48,8 @@ const uleEngine ule_engine_native = {
     .name = ule_reference_name,
     .label = "native",
     .summary = "the reduced model of core/ (default)",
+    .extras = kExtras,
+    .n_extras = (int)(sizeof kExtras / sizeof kExtras[0]),
     .extras_note = "",
     .stick_slip = 1,
     .run = native_run,

@@ -130,7 +130,7 @@ add_test(NAME cli.json_stick_slip
                  "friction_law events stick_fraction expect speed"
                  -- ${UNDULAB} run --json --quiet --set run.end=0.25)
 ul_cli_test(json_stick_slip_values 0 "" -o "^  \"friction_law\": \"(tanh|coulomb)\",$" -o "^  \"events\": [0-9]+,$"
-            -o "^  \"stick_fraction\": \\[(\\[[0-9.e-]+, [0-9.e-]+\\](, )?){3}\\]$"
+            -o "^  \"stick_fraction\": \\[(\\[[0-9.e-]+, [0-9.e-]+\\](, )?){3}\\],?$"
             -o "^  \"expect\": \\{\\},$"
             run --json --quiet --set run.end=0.25)
 add_test(NAME cli.json_viscous_no_stick_slip
