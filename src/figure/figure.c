@@ -1,5 +1,7 @@
 /* undulab figures (ul/figure.h): presets, the sweep of each panel, reading the plotted
- * metric back from a sweep CSV, the PLplot drawing, and the benchmark of a whole study.
+ * metric back from a sweep CSV, the list of presets, and the benchmark of a whole
+ * study. The drawing is plot.c, the caption caption.c, curves curve.c, file metadata
+ * meta.c.
  */
 #include "ul/figure.h"
 
@@ -10,9 +12,7 @@
 #include <string.h>
 #include <time.h>
 
-#ifdef UL_HAVE_PLPLOT
-#include <plplot.h>
-#endif
+#include <dirent.h>
 
 /* ---- presets ------------------------------------------------------------------------- */
 
@@ -100,18 +100,30 @@ ulStatus ulf_preset_load(const char* path, ulfPreset* p, char* err, size_t err_s
           if (a->nnames == ULF_MAX_NAMES) BAD("too many names");
           if (!copy_txt(a->names[a->nnames++], 64, trim(t))) BAD("name too long");
         }
-      } else BAD("unknown key %s in [legend] (vary, names)", k);
+      } else if (strcmp(k, "label") == 0) {
+        if (p->nlegend == 0) BAD("label before any vary");
+        ok = copy_txt(p->legend[p->nlegend - 1].label, ULF_TXT, v);
+      } else BAD("unknown key %s in [legend] (vary, names, label)", k);
     } else if (sec == PANEL) {
       ulfPanel* pn = &p->panels[p->npanels - 1];
       if (strcmp(k, "label") == 0) ok = copy_txt(pn->label, sizeof pn->label, v);
       else if (strcmp(k, "title") == 0) ok = copy_txt(pn->title, sizeof pn->title, v);
       else if (strcmp(k, "x") == 0) ok = copy_txt(pn->x, sizeof pn->x, v);
       else if (strcmp(k, "xlabel") == 0) ok = copy_txt(pn->xlabel, sizeof pn->xlabel, v);
-      else if (strcmp(k, "yrange") == 0) ok = sscanf(v, "%lf:%lf", &pn->ylo, &pn->yhi) == 2;
+      else if (strcmp(k, "yrange") == 0) {
+        char tail = 0;
+        ok = sscanf(v, "%lf:%lf%c", &pn->ylo, &pn->yhi, &tail) == 2 && isfinite(pn->ylo) &&
+             isfinite(pn->yhi);
+        if (ok && !(pn->ylo < pn->yhi)) BAD("yrange = %s: needs LOW:HIGH with LOW < HIGH", v);
+      } else if (strcmp(k, "yaxis") == 0) {
+        if (strcmp(v, "linear") == 0) pn->yaxis = ULF_Y_LINEAR;
+        else if (strcmp(v, "log") == 0) pn->yaxis = ULF_Y_LOG;
+        else BAD("yaxis = %s: must be linear or log", v);
+      }
       else if (strcmp(k, "set") == 0) {
         if (pn->nsets == ULF_MAX_SETS) BAD("too many set lines");
         ok = copy_txt(pn->sets[pn->nsets++], ULF_TXT, v);
-      } else BAD("unknown key %s in [panel] (label, title, set, x, xlabel, yrange)", k);
+      } else BAD("unknown key %s in [panel] (label, title, set, x, xlabel, yrange, yaxis)", k);
     } else {
       BAD("key outside a section");
     }
@@ -127,6 +139,10 @@ ulStatus ulf_preset_load(const char* path, ulfPreset* p, char* err, size_t err_s
   for (int i = 0; rc == UL_OK && i < p->npanels; ++i) {
     if (p->panels[i].x[0] == '\0') {
       rc = ul_fail(UL_ERR_PARSE, err, err_sz, "%s: panel %d has no x", path, i + 1);
+    } else if (p->panels[i].yaxis == ULF_Y_LOG && p->panels[i].ylo < p->panels[i].yhi &&
+               p->panels[i].ylo <= 0) {
+      rc = ul_fail(UL_ERR_PARSE, err, err_sz, "%s: panel %d: yaxis = log needs yrange > 0",
+                   path, i + 1);
     }
     if (p->panels[i].label[0] == '\0') snprintf(p->panels[i].label, 8, "%c", 'a' + i);
   }
@@ -203,6 +219,13 @@ ulStatus ulf_panel_plan(const ulfPreset* p, const ulfPanel* pn, const ulfArgs* a
     ulw_plan_destroy(plan);
     return ul_fail(st, err, err_sz, "%s: panel %s: %s", p->path, pn->label, msg);
   }
+  if (!overlay && plan->axes[plan->naxes - 1].count < 2) {
+    const int count = plan->axes[plan->naxes - 1].count;
+    ulw_plan_destroy(plan);
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "%s: panel %s: x has %d value; a curve needs at least 2 points", p->path,
+                   pn->label, count);
+  }
   for (int i = 0; i < p->nlegend; ++i) {
     if (p->legend[i].nnames != plan->axes[i].count) {
       const int count = plan->axes[i].count;
@@ -273,278 +296,36 @@ ulStatus ulf_read_metric(const ulwPlan* plan, const char* path, ulwEngine e, con
   return UL_OK;
 }
 
-/* ---- plotting ---------------------------------------------------------------------------- */
+/* ---- preset names ---------------------------------------------------------------------- */
 
-#ifdef UL_HAVE_PLPLOT
-static int cmp_double(const void* a, const void* b) {
-  double x = *(const double*)a, y = *(const double*)b;
-  return (x > y) - (x < y);
+static int cmp_str(const void* a, const void* b) {
+  return strcmp(*(const char* const*)a, *(const char* const*)b);
 }
 
-/* Automatic y range: [0, max] for non-negative data; otherwise the 5th..95th
- * percentile of the finite values (reversed runs reach COT ~ -1e5), padded. */
-static void auto_range(const double* y, size_t n, double* lo, double* hi) {
-  double* v = malloc((n ? n : 1) * sizeof *v);
-  size_t m = 0;
-  for (size_t i = 0; v && i < n; ++i) {
-    if (isfinite(y[i])) v[m++] = y[i];
-  }
-  if (m == 0) {
-    *lo = 0;
-    *hi = 1;
-    free(v);
-    return;
-  }
-  qsort(v, m, sizeof *v, cmp_double);
-  if (v[0] >= 0) {
-    /* non-negative data (efficiency): show all of it, from zero */
-    *lo = 0;
-    *hi = v[m - 1] > 0 ? 1.05 * v[m - 1] : 1.0;
-    free(v);
-    return;
-  }
-  double a = v[(size_t)(0.05 * (double)(m - 1))], b = v[(size_t)(0.95 * (double)(m - 1))];
-  free(v);
-  if (a > 0 && a < 0.2 * b) a = 0; /* keep zero in view when the data start near it */
-  if (b <= a) b = a + (a != 0 ? fabs(a) * 0.1 : 1.0);
-  double pad = 0.05 * (b - a);
-  *lo = a - pad;
-  *hi = b + pad;
-}
-
-static const unsigned char kPalette[][3] = {
-    {31, 119, 180}, {214, 39, 40}, {44, 160, 44}, {148, 103, 189},
-    {255, 127, 14}, {23, 190, 207}, {140, 86, 75}, {127, 127, 127},
-};
-#define NPAL ((int)(sizeof kPalette / sizeof kPalette[0]))
-
-typedef struct Curve {
-  int color, style;
-} Curve;
-
-/* Colour by the first legend axis, line style by the second. */
-static Curve curve_of(const ulwPlan* plan, int nlegend, size_t combo) {
-  Curve c = {2, 1};
-  int vi[ULW_MAX_AXES] = {0};
-  /* combo enumerates the legend axes row-major like the grid */
-  size_t rest = combo;
-  for (int i = nlegend - 1; i >= 0; --i) {
-    vi[i] = (int)(rest % (size_t)plan->axes[i].count);
-    rest /= (size_t)plan->axes[i].count;
-  }
-  if (nlegend >= 1) c.color = 2 + vi[0] % NPAL;
-  if (nlegend >= 2) c.style = 1 + vi[1] % 8;
-  return c;
-}
-
-static ulStatus plot_figure(const char* out, const ulfPreset* p, const ulwPlan* plans,
-                            double* const* ys, const ulwPlan* bplans, double* const* bys,
-                            const char* overlay_label, char* err, size_t err_sz) {
-  const int overlay = overlay_label != NULL;
-  plsdev("pngcairo");
-  plsfnam(out);
-  plsetopt("geometry", "1200x840");
-  /* background before plinit: white page, black text */
-  plscolbg(255, 255, 255);
-  plscmap0n(2 + NPAL);
-  plinit();
-  plscol0(1, 0, 0, 0);
-  for (int i = 0; i < NPAL; ++i) plscol0(2 + i, kPalette[i][0], kPalette[i][1], kPalette[i][2]);
-  pladv(0);
-  plschr(0.0, 0.75);
-
-  /* panels on a 2x2 grid on the left 78% of the page, legend on the right */
-  const double vx[2][2] = {{0.085, 0.40}, {0.50, 0.815}};
-  const double vy[2][2] = {{0.555, 0.865}, {0.085, 0.395}};
-  for (int k = 0; k < p->npanels; ++k) {
-    const ulfPanel* pn = &p->panels[k];
-    const ulwPlan* plan = &plans[k];
-    int nleg = p->nlegend;
-    const ulwAxis* xa = &plan->axes[nleg];
-    size_t nx = (size_t)xa->count;
-    size_t total = ulw_plan_total(plan);
-    size_t ncombo = total / nx;
-    double* y = ys[k];
-    double* ysc = malloc(total * sizeof *ysc);
-    double* xs = malloc(nx * sizeof *xs);
-    double* yy = malloc(nx * sizeof *yy);
-    if (!ysc || !xs || !yy) {
-      free(ysc);
-      free(xs);
-      free(yy);
-      plend();
-      return ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
+ulStatus ulf_preset_names(const char* dir, char* out, size_t out_sz, char* err, size_t err_sz) {
+  if (out_sz) out[0] = '\0';
+  DIR* d = opendir(dir);
+  if (!d) return ul_fail(UL_ERR_IO, err, err_sz, "%s: %s", dir, strerror(errno));
+  char* names[256];
+  int n = 0;
+  for (struct dirent* e = readdir(d); e && n < 256; e = readdir(d)) {
+    const size_t len = strlen(e->d_name);
+    if (len > 4 && strcmp(e->d_name + len - 4, ".ini") == 0 && e->d_name[0] != '.') {
+      names[n] = malloc(len - 3);
+      if (!names[n]) break;
+      memcpy(names[n], e->d_name, len - 4);
+      names[n][len - 4] = '\0';
+      ++n;
     }
-    for (size_t i = 0; i < total; ++i) ysc[i] = y[i] * p->yscale;
-    double lo, hi;
-    if (pn->ylo < pn->yhi) {
-      lo = pn->ylo;
-      hi = pn->yhi;
-    } else {
-      auto_range(ysc, total, &lo, &hi);
-    }
-    int row = k / 2, col = k % 2;
-    plvpor(vx[col][0], vx[col][1], vy[row][0], vy[row][1]);
-    double x0 = xa->numbers[0], x1 = xa->numbers[nx - 1];
-    plwind(x0, x1, lo, hi);
-    plcol0(1);
-    plwidth(1.0);
-    pllsty(1);
-    plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
-    if (lo < 0 && hi > 0) {
-      pllsty(2);
-      pljoin(x0, 0.0, x1, 0.0);
-      pllsty(1);
-    }
-    char title[ULF_TXT + 16];
-    snprintf(title, sizeof title, "(%s) %s", pn->label, pn->title);
-    pllab(pn->xlabel, p->ylabel, title);
-    for (size_t c = 0; c < ncombo; ++c) {
-      Curve cv = curve_of(plan, nleg, c);
-      plcol0(cv.color);
-      pllsty(cv.style);
-      plwidth(1.6);
-      /* draw runs of finite points; failed points leave gaps */
-      size_t m = 0;
-      for (size_t i = 0; i <= nx; ++i) {
-        double v = i < nx ? ysc[c * nx + i] : NAN;
-        if (isfinite(v)) {
-          xs[m] = xa->numbers[i];
-          yy[m] = v;
-          ++m;
-        } else {
-          if (m > 1) plline((PLINT)m, xs, yy);
-          m = 0;
-        }
-      }
-      if (overlay && bplans && bys && bys[k]) {
-        const ulwPlan* bp = &bplans[k];
-        const ulwAxis* bx = &bp->axes[nleg];
-        pllsty(1);
-        plwidth(1.2);
-        for (int i = 0; i < bx->count; ++i) {
-          double v = bys[k][c * (size_t)bx->count + (size_t)i] * p->yscale;
-          if (!isfinite(v) || v < lo || v > hi) continue;
-          PLFLT px = bx->numbers[i], py = v;
-          plstring(1, &px, &py, "#(225)"); /* the legend's marker */
-        }
-      }
-    }
-    pllsty(1);
-    plwidth(1.0);
-    free(ysc);
-    free(xs);
-    free(yy);
   }
-
-  /* title and legend */
-  plvpor(0.0, 1.0, 0.0, 1.0);
-  plwind(0, 1, 0, 1);
-  plcol0(1);
-  plschr(0.0, 1.0);
-  plmtex("t", -1.5, 0.5, 0.5, p->title);
-  plschr(0.0, 0.85);
-
-  {
-    const ulwPlan* plan = &plans[0];
-    size_t ncombo = ulw_plan_total(plan) / (size_t)plan->axes[p->nlegend].count;
-    int n = (int)ncombo + (overlay ? 1 : 0);
-    PLINT* opts = calloc((size_t)n, sizeof *opts);
-    PLINT* colors = calloc((size_t)n, sizeof *colors);
-    PLINT* styles = calloc((size_t)n, sizeof *styles);
-    PLFLT* widths = calloc((size_t)n, sizeof *widths);
-    PLFLT* sscales = calloc((size_t)n, sizeof *sscales);
-    PLINT* snums = calloc((size_t)n, sizeof *snums);
-    PLINT* tcolors = calloc((size_t)n, sizeof *tcolors);
-    char(*texts)[160] = calloc((size_t)n, sizeof *texts);
-    const char** tptr = calloc((size_t)n, sizeof *tptr);
-    const char** syms = calloc((size_t)n, sizeof *syms);
-    if (opts && colors && styles && widths && sscales && snums && tcolors && texts && tptr && syms) {
-      for (size_t c = 0; c < ncombo; ++c) {
-        Curve cv = curve_of(plan, p->nlegend, c);
-        opts[c] = PL_LEGEND_LINE;
-        colors[c] = cv.color;
-        styles[c] = cv.style;
-        widths[c] = 1.6;
-        tcolors[c] = 1;
-        int vi[ULW_MAX_AXES] = {0};
-        size_t rest = c;
-        for (int i = p->nlegend - 1; i >= 0; --i) {
-          vi[i] = (int)(rest % (size_t)plan->axes[i].count);
-          rest /= (size_t)plan->axes[i].count;
-        }
-        texts[c][0] = '\0';
-        for (int i = 0; i < p->nlegend; ++i) {
-          size_t len = strlen(texts[c]);
-          snprintf(texts[c] + len, sizeof texts[c] - len, "%s%s", i ? " " : "",
-                   p->legend[i].names[vi[i]]);
-        }
-        tptr[c] = texts[c];
-        syms[c] = "";
-      }
-      if (overlay) {
-        int c = n - 1;
-        opts[c] = PL_LEGEND_SYMBOL;
-        colors[c] = 1;
-        tcolors[c] = 1;
-        sscales[c] = 1.0;
-        snums[c] = 1;
-        syms[c] = "#(225)"; /* Hershey marker, drawn with plstring like the points */
-        snprintf(texts[c], sizeof texts[c], "%s", overlay_label);
-        tptr[c] = texts[c];
-      }
-      PLFLT lw, lh;
-      plvpor(0.83, 0.99, 0.08, 0.90);
-      plwind(0, 1, 0, 1);
-      pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-               PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE | PL_POSITION_VIEWPORT,
-               0.0, 0.0, 0.25, 0, 1, 1, 0, 0, n, opts, 1.0, 0.8, 2.0, 0.0, tcolors, tptr, NULL,
-               NULL, NULL, NULL, colors, styles, widths, colors, sscales, snums, syms);
-    }
-    free(opts);
-    free(colors);
-    free(styles);
-    free(widths);
-    free(sscales);
-    free(snums);
-    free(tcolors);
-    free(texts);
-    free(tptr);
-    free(syms);
+  closedir(d);
+  qsort(names, (size_t)n, sizeof names[0], cmp_str);
+  size_t at = 0;
+  for (int i = 0; i < n; ++i) {
+    if (at < out_sz) at += (size_t)snprintf(out + at, out_sz - at, "%s%s", i ? " " : "", names[i]);
+    free(names[i]);
   }
-  plend();
-  FILE* f = fopen(out, "rb");
-  if (!f) return ul_fail(UL_ERR_BACKEND, err, err_sz, "%s: PLplot did not write the file", out);
-  fclose(f);
   return UL_OK;
-}
-#endif
-
-
-int ulf_have_plplot(void) {
-#ifdef UL_HAVE_PLPLOT
-  return 1;
-#else
-  return 0;
-#endif
-}
-
-ulStatus ulf_plot(const char* out, const ulfPreset* p, const ulwPlan* plans, double* const* ys,
-                  const ulwPlan* oplans, double* const* oys, const char* overlay_label, char* err,
-                  size_t err_sz) {
-#ifdef UL_HAVE_PLPLOT
-  return plot_figure(out, p, plans, ys, oplans, oys, overlay_label, err, err_sz);
-#else
-  (void)out;
-  (void)p;
-  (void)plans;
-  (void)ys;
-  (void)oplans;
-  (void)oys;
-  (void)overlay_label;
-  return ul_fail(UL_ERR_BACKEND, err, err_sz,
-                 "built without PLplot (install libplplot-dev plplot-driver-cairo and reconfigure)");
-#endif
 }
 
 /* ---- benchmark ------------------------------------------------------------------------------- */
