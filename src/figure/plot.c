@@ -623,7 +623,7 @@ static void draw(const Job* j) {
   plinit();
   set_col(COL_INK, 0x1f1f24);
   set_col(COL_GRID, 0xe4e4e4);
-  set_col(COL_BAND, 0xececec);
+  set_col(COL_BAND, 0xebeef2); /* a cool light grey: no blend of the inks gives it */
   set_col(COL_ZERO, 0x8c8c8c);
   set_col(COL_WARN, 0xD55E00);
   for (int i = 0; i < NPAL; ++i) set_col(COL_PAL + i, kPalette[i]);
