@@ -88,6 +88,14 @@ static const unsigned kPalette[] = {0x0072B2, 0xD55E00, 0x009E73, 0xCC79A7,
                                     0xE69F00, 0x56B4E9, 0x000000, 0xF0E442};
 #define NPAL ((int)(sizeof kPalette / sizeof kPalette[0]))
 
+/* PLplot scales its characters with the square root of the page area; line widths and
+ * dash lengths are absolute (pixels, micrometres): scale them the same way, so that a
+ * small figure looks like a large one scaled down. 1 at 1200 x 840. */
+static double g_page = 1.0;
+
+static void chr_size(double s) { plschr(0.0, s); }
+static void line_width(double w) { plwidth(w * g_page); }
+
 static void set_col(int i, unsigned rgb) {
   plscol0(i, (PLINT)((rgb >> 16) & 0xff), (PLINT)((rgb >> 8) & 0xff), (PLINT)(rgb & 0xff));
 }
@@ -102,7 +110,12 @@ static void set_style(int s) {
   if (nels[s] == 0) {
     pllsty(1);
   } else {
-    plstyl(nels[s], mark[s], space[s]);
+    PLINT m[2], sp[2];
+    for (int i = 0; i < nels[s]; ++i) {
+      m[i] = (PLINT)lround(mark[s][i] * g_page);
+      sp[i] = (PLINT)lround(space[s][i] * g_page);
+    }
+    plstyl(nels[s], m, sp);
   }
 }
 
@@ -156,7 +169,7 @@ static void pl_escape(const char* s, char* out, size_t sz) {
 
 static void mark(double x, double y, const char* glyph, double scale) {
   PLFLT px = x, py = y;
-  plschr(0.0, scale);
+  chr_size(scale);
   plstring(1, &px, &py, glyph);
 }
 
@@ -312,25 +325,25 @@ static void draw_panel(const ulfPreset* p, int k, const ulfSeries* s, const ulfS
 
   /* ---- main part: frame, grid, zero line ---- */
   const double tick_scale = 0.70;
-  plschr(0.0, tick_scale);
+  chr_size(tick_scale);
   plvpor(mainb.x0, mainb.x1, mainb.y0, mainb.y1);
   plwind(x0, x1, lo, hi);
   char xopt[16], yopt[16];
   snprintf(xopt, sizeof xopt, "bcst%s%s", band ? "" : "n", xlog ? "l" : "");
   snprintf(yopt, sizeof yopt, "bcnstv%s", ylog ? "lo" : "");
-  plwidth(0.6);
+  line_width(0.6);
   plcol0(COL_GRID);
   pllsty(1);
   plbox(xlog ? "gl" : "g", 0.0, 0, ylog ? "gl" : "g", ylog ? 1.0 : 0.0, 0);
   if (!ylog && lo < 0 && hi > 0) {
     plcol0(COL_ZERO);
-    plwidth(1.0);
+    line_width(1.0);
     set_style(1);
     pljoin(x0, 0.0, x1, 0.0);
     pllsty(1);
   }
   plcol0(COL_INK);
-  plwidth(1.0);
+  line_width(1.0);
   if (ylog) plslabelfunc(label_log, NULL);
   plbox(xopt, 0.0, 0, yopt, ylog ? 1.0 : 0.0, 0);
   if (ylog) plslabelfunc(NULL, NULL);
@@ -354,7 +367,7 @@ static void draw_panel(const ulfPreset* p, int k, const ulfSeries* s, const ulfS
       }
       plcol0(cv.color);
       if (sg.kind == ULF_POINT_FORWARD) {
-        plwidth(2.0);
+        line_width(2.0);
         set_style(cv.style);
         polyline(xs, ys, len, tx, ty);
         pllsty(1);
@@ -396,9 +409,9 @@ static void draw_panel(const ulfPreset* p, int k, const ulfSeries* s, const ulfS
     plvpor(bandb.x0, bandb.x1, bandb.y0, bandb.y1);
     plwind(x0, x1, -(double)bhi, -(double)blo);
     fill_box(x0, x1, -(double)bhi, -(double)blo, COL_BAND);
-    plschr(0.0, tick_scale);
+    chr_size(tick_scale);
     plcol0(COL_INK);
-    plwidth(1.0);
+    line_width(1.0);
     pllsty(1);
     double band_top = -(double)blo;
     plslabelfunc(label_band, &band_top);
@@ -423,7 +436,7 @@ static void draw_panel(const ulfPreset* p, int k, const ulfSeries* s, const ulfS
           ys[i] = v < 0 ? -log10(-v) : NAN;
         }
         plcol0(cv.color);
-        plwidth(1.4);
+        line_width(1.4);
         set_style(cv.style);
         polyline(xs, ys, len, tx, ty);
         pllsty(1);
@@ -448,18 +461,18 @@ static void draw_panel(const ulfPreset* p, int k, const ulfSeries* s, const ulfS
       }
     }
     plcol0(COL_INK);
-    plschr(0.0, 0.62);
+    chr_size(0.62);
     plmtex("r", 1.2, 0.5, 0.5, "reversed");
   }
 
   /* ---- title and axis labels over the whole panel ---- */
   plvpor(box.x0, box.x1, box.y0, box.y1);
   plcol0(COL_INK);
-  plschr(0.0, 0.80);
+  chr_size(0.80);
   char title[ULF_TXT + 16];
   snprintf(title, sizeof title, "(%s) %s", pn->label, pn->title);
   plmtex("t", 1.2, 0.5, 0.5, title);
-  plschr(0.0, 0.75);
+  chr_size(0.75);
   plmtex("b", 3.0, 0.5, 0.5, pn->xlabel);
   plmtex("l", 4.6, 0.5, 0.5, p->ylabel);
 }
@@ -533,29 +546,29 @@ static void draw_legend(const ulfPreset* p, const ulwPlan* plan, const char* ove
   plwind(0, 1, 0, 1);
   fill_box(0, 1, 0, 1, COL_BG);
   plcol0(COL_INK);
-  plwidth(0.8);
+  line_width(0.8);
   pllsty(1);
   plbox("bc", 0, 0, "bc", 0, 0);
   for (int i = 0; i < n; ++i) {
     const double y = 1.0 - (0.3 + i + 0.5) * dy / h;
-    plschr(0.0, 0.66);
+    chr_size(0.64);
     if (e[i].kind == 0) {
       plcol0(COL_INK);
-      plptex(0.05, y, 1.0, 0.0, 0.0, e[i].text);
+      plptex(0.04, y, 1.0, 0.0, 0.0, e[i].text);
       continue;
     }
     if (e[i].kind == 3) continue;
     plcol0(e[i].color);
     if (e[i].kind == 1 && e[i].style >= 0) {
-      plwidth(2.0);
+      line_width(2.0);
       set_style(e[i].style);
-      pljoin(0.05, y, 0.27, y);
+      pljoin(0.04, y, 0.25, y);
       pllsty(1);
     }
-    if (e[i].glyph) mark(0.16, y, e[i].glyph, e[i].gscale);
-    plschr(0.0, 0.66);
+    if (e[i].glyph) mark(0.145, y, e[i].glyph, e[i].gscale);
+    chr_size(0.64);
     plcol0(COL_INK);
-    plptex(0.32, y, 1.0, 0.0, 0.0, e[i].text);
+    plptex(0.30, y, 1.0, 0.0, 0.0, e[i].text);
   }
 }
 
@@ -615,6 +628,7 @@ static void draw(const Job* j) {
   const ulfPreset* p = j->p;
   char geom[64];
   snprintf(geom, sizeof geom, "%dx%d", j->o->width, j->o->height);
+  g_page = sqrt((double)j->o->width * (double)j->o->height / (1200.0 * 840.0));
   plsdev(devs[j->format]);
   plsfnam(j->tmp);
   plsetopt("geometry", geom);
@@ -631,7 +645,7 @@ static void draw(const Job* j) {
 
   /* caption lines first: they fix how low the panels may go */
   double chr_def = 0, chr_ht = 0;
-  plschr(0.0, 0.62);
+  chr_size(0.62);
   plgchr(&chr_def, &chr_ht);
   double sx0 = 0, sx1 = 0, sy0 = 0, sy1 = 0;
   plgspa(&sx0, &sx1, &sy0, &sy1); /* the page in mm */
@@ -679,13 +693,13 @@ static void draw(const Job* j) {
   plvpor(0.0, 1.0, 0.0, 1.0);
   plwind(0, 1, 0, 1);
   plcol0(COL_INK);
-  plschr(0.0, 1.0);
+  chr_size(1.0);
   plmtex("t", -1.6, 0.5, 0.5, p->title);
   draw_legend(p, j->panels[0].plan, j->o->overlay ? j->o->overlay_label : NULL, any_reversed,
               (Box){0.808, 0.995, bottom, top});
   plvpor(0.0, 1.0, 0.0, 1.0);
   plwind(0, 1, 0, 1);
-  plschr(0.0, 0.62);
+  chr_size(0.62);
   double y = cap_h - 0.006 - 0.5 * line_h;
   for (int i = 0; i < nl; ++i, y -= line_h) {
     char esc[1300];
@@ -889,6 +903,13 @@ ulStatus ulf_plot(const ulfPreset* p, const ulfSeries* panels, const ulfPlotOpts
     if (pl->axes[pl->naxes - 1].count < 2) {
       return ul_fail(UL_ERR_ARG, err, err_sz, "panel %s: a curve needs at least 2 points (got %d)",
                      p->panels[k].label, pl->axes[pl->naxes - 1].count);
+    }
+    const ulwAxis* xa = &pl->axes[pl->naxes - 1];
+    for (int i = 0; i < xa->count; ++i) {
+      if (!isfinite(xa->numbers[i]) || (xa->log && !(xa->numbers[i] > 0))) {
+        return ul_fail(UL_ERR_ARG, err, err_sz, "panel %s: x value '%s' is not a number to plot",
+                       p->panels[k].label, xa->values[i]);
+      }
     }
     if (o->overlay && (!o->overlay[k].plan || !o->overlay[k].y ||
                        o->overlay[k].plan->naxes != p->nlegend + 1)) {
