@@ -655,10 +655,10 @@ static void draw(const Job* j) {
   if (width < 40) width = 40;
   char text[2400];
   snprintf(text, sizeof text, "Fixed: %s.", j->fixed);
-  static char lines[8][600];
+  char lines[8][600];
   int nl = wrap(text, width, lines, 6);
   int nov = 0;
-  static char olines[3][600];
+  char olines[3][600];
   if (j->overrides[0]) {
     snprintf(text, sizeof text, "Made with overrides (not the committed settings): %s",
              j->overrides);

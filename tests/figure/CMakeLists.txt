@@ -11,10 +11,14 @@ if(PNG_FOUND)
   target_compile_definitions(test_figure PRIVATE UL_TEST_HAVE_PNG)
   target_link_libraries(test_figure PRIVATE PNG::PNG)
 endif()
+# Under UL_SANITIZE: the font and driver loaders' own leaks are suppressed (lsan.supp).
+set(UL_FIGURE_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
 add_test(NAME figure.lib COMMAND test_figure)
-set_tests_properties(figure.lib PROPERTIES LABELS "figure" TIMEOUT 120)
+set_tests_properties(figure.lib PROPERTIES LABELS "figure" TIMEOUT 120
+  ENVIRONMENT "${UL_FIGURE_TEST_ENV}")
 
 add_test(NAME figure.cli
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_figure_cli.sh $<TARGET_FILE:undulab>
           ${CMAKE_CURRENT_BINARY_DIR}/figure_cli_work)
-set_tests_properties(figure.cli PROPERTIES LABELS "figure" TIMEOUT 300 SKIP_RETURN_CODE 77)
+set_tests_properties(figure.cli PROPERTIES LABELS "figure" TIMEOUT 300 SKIP_RETURN_CODE 77
+  ENVIRONMENT "${UL_FIGURE_TEST_ENV}")
