@@ -6,7 +6,8 @@
  * from the next pair checks it. The exact law must agree with the limit to 0.05% in speed,
  * COT and power (speeds near zero on the scale 1e-3 L f), wherever the check agrees with
  * the limit to a fifth of that; points where it does not (the regulariser not yet in its
- * linear regime) are listed and not counted.
+ * linear regime) are listed and not counted, and the sample is drawn on until SAMPLES box
+ * points are counted (at most 3 x SAMPLES drawn).
  *
  *   test_coulomb_limit [SAMPLES [SEED]]    (defaults 30, 3)
  */
@@ -121,7 +122,8 @@ static unsigned long long g_seed = 3;
 
 static void test_box_sample(void) {
   unsigned long long s = 0x2545F4914F6CDD1Dull ^ g_seed;
-  for (int i = 0; i < g_samples; ++i) {
+  const int counted0 = g_counted;
+  for (int i = 0; g_counted - counted0 < g_samples && i < 3 * g_samples; ++i) {
     ulParams p = ul_params_default();
     p.env = UL_ENV_DRY;
     p.length = logu(&s, 0.05, 1.0);
@@ -141,6 +143,8 @@ static void test_box_sample(void) {
     snprintf(label, sizeof label, "box %2d L=%.3g M=%.3g k=%.3g b=%.2g", i, p.length, p.mass, k, b);
     check_point(label, &p);
   }
+  printf("    box sample: %d points counted (%d wanted)\n", g_counted - counted0, g_samples);
+  UL_CHECK(g_counted - counted0 >= g_samples);
 }
 
 int main(int argc, char** argv) {
