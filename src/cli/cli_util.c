@@ -414,13 +414,18 @@ void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const 
 
 /* ---- trajectory CSV ------------------------------------------------------------------------ */
 
-ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, char* err,
-                               size_t err_sz) {
+ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, int stick_slip,
+                               char* err, size_t err_sz) {
   int n = p->nlink;
+  stick_slip = stick_slip && p->env != UL_ENV_VISCOUS;
   fputs("t,u1,u2,com_x,com_y", f);
   for (int i = 1; i <= n; ++i) fprintf(f, ",theta_%d", i);
   for (int i = 0; i <= n; ++i) fprintf(f, ",x%d,y%d", i, i);
-  fputs(",work,diss_friction,diss_damping,energy\n", f);
+  fputs(",work,diss_friction,diss_damping,energy", f);
+  if (stick_slip) {
+    for (int i = 1; i <= n; ++i) fprintf(f, ",stick_t_%d,stick_n_%d", i, i);
+  }
+  fputc('\n', f);
   double pts[UL_MAX_LINKS + 1][2];
   for (size_t k = 0; k < tr->count; ++k) {
     const ulSample* s = &tr->samples[k];
@@ -428,7 +433,11 @@ ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* t
     fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g", s->t, s->u[0], s->u[1], s->com[0], s->com[1]);
     for (int i = 0; i < n; ++i) fprintf(f, ",%.17g", s->theta[i]);
     for (int i = 0; i <= n; ++i) fprintf(f, ",%.17g,%.17g", pts[i][0], pts[i][1]);
-    fprintf(f, ",%.17g,%.17g,%.17g,%.17g\n", s->work, s->diss_friction, s->diss_damping, s->energy);
+    fprintf(f, ",%.17g,%.17g,%.17g,%.17g", s->work, s->diss_friction, s->diss_damping, s->energy);
+    if (stick_slip) {
+      for (int i = 0; i < n; ++i) fprintf(f, ",%d,%d", s->stuck[i][0], s->stuck[i][1]);
+    }
+    fputc('\n', f);
   }
   if (fflush(f) != 0 || ferror(f)) {
     if (err && err_sz) snprintf(err, err_sz, "write error");

@@ -117,10 +117,12 @@ void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const 
 /* Writes a trajectory as CSV: a header line, then one row per sample with
  * t, u1, u2, com_x, com_y, theta_1..theta_N, x0, y0 .. xN, yN (joint points P_0..P_N),
  * work, diss_friction, diss_damping, energy (SI units, %.17g; the ledger columns are
- * totals since t = 0, not the window metrics of the same names). UL_ERR_IO if a write
- * fails (the stream is flushed, not closed). Nullable: err. */
-ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, char* err,
-                               size_t err_sz);
+ * totals since t = 0, not the window metrics of the same names); with stick_slip (an engine
+ * with the stick/slip ledger) on dry or hybrid ground also stick_t_i, stick_n_i per link
+ * (1: that component sticks at t). UL_ERR_IO if a write fails (the stream is flushed, not
+ * closed). Nullable: err. */
+ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, int stick_slip,
+                               char* err, size_t err_sz);
 
 /* ---- progress ------------------------------------------------------------------------------ */
 

@@ -33,7 +33,9 @@ static void usage(FILE* f) {
           "  --trajectory FILE.csv    write the sampled trajectory (every run.sample_dt):\n"
           "                           t, u1, u2, com_x, com_y, theta_1..theta_N, x0, y0 ..\n"
           "                           xN, yN (joint points), work, diss_friction,\n"
-          "                           diss_damping, energy (SI units)\n"
+          "                           diss_damping, energy (SI units); dry and hybrid\n"
+          "                           runs of the native engine add stick_t_i, stick_n_i\n"
+          "                           per link (1: that component sticks)\n"
           "  --engine NAME            engine to run:");
   for (int i = 0; i < ule_engine_count(); ++i) fprintf(f, "%s %s", i ? "," : "", ule_engine_at(i)->name);
   fprintf(f,
@@ -128,7 +130,7 @@ int ul_cmd_run(int argc, char** argv) {
     goto done;
   }
   if (tf) {
-    st = ul_cli_trajectory_csv(tf, &sc.params, &traj, err, sizeof err);
+    st = ul_cli_trajectory_csv(tf, &sc.params, &traj, engine->stick_slip, err, sizeof err);
     int close_rc = fclose(tf);
     tf = NULL;
     if (st != UL_OK || close_rc != 0) {

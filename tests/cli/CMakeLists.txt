@@ -121,7 +121,11 @@ add_test(NAME cli.deterministic_dry
 add_test(NAME cli.trajectory_csv
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/csv_check.sh 4 -- ${UNDULAB} run ${UL_SCENES}/base_viscous.ini
                  --set body.links=4 --set run.end=1 --trajectory ${CMAKE_CURRENT_BINARY_DIR}/traj4.csv)
+add_test(NAME cli.trajectory_csv_stick
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/csv_check.sh 3 stick -- ${UNDULAB} run --set run.end=2
+                 --quiet --trajectory ${CMAKE_CURRENT_BINARY_DIR}/traj_stick.csv)
 set_tests_properties(cli.deterministic_viscous cli.deterministic_dry cli.trajectory_csv
+                     cli.trajectory_csv_stick
                      PROPERTIES LABELS "cli" TIMEOUT 120)
 
 # --- the stick/slip keys of dry runs (after every other key), not in viscous runs --------------
