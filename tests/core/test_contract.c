@@ -3,7 +3,8 @@
  * at most 1e-6 (1e-8 on the shipped dry scenes, the exact Coulomb law's own target), on
  *   - every shipped scene (the .ini files of scenes/),
  *   - points of every panel of the figure presets (their scenes at the default settings; the
- *     presets themselves draw with run.rtol = 1e-5, a plot's accuracy),
+ *     presets themselves draw with run.rtol = 1e-6, a plot's accuracy: the error of that is
+ *     printed, relative to each value itself, not checked),
  *   - a seeded sample of the paper's parameter box: L 0.05-1 m, M 0.1-12 kg (log-uniform),
  *     k 0.5-8 N m/rad (log), b 0 or 0-1 N m s/rad, amplitude 10-40 deg, omega pi/2-8 pi
  *     rad/s (log), anisotropy mu_n/mu_t = c_n/c_t 2-42.8 with mu_t = c_t = 0.07; dry and
@@ -39,6 +40,10 @@ typedef struct Worst {
 } Worst;
 
 static Worst g_worst;
+static double g_plot_worst[2]; /* speed, COT at the presets' rtol, relative to their own value */
+static char g_plot_where[2][96];
+
+#define PLOT_RTOL 1e-6 /* the figure presets: set = run.rtol=1e-6 */
 
 static ulStatus run(const ulParams* p, ulResult* r, char* err, size_t n) {
   return ul_run(p, NULL, NULL, NULL, r, err, n);
@@ -64,7 +69,8 @@ static void errors(const ulParams* p, const ulResult* d, const ulResult* r, doub
   e[7] = a->residual;
 }
 
-static void check_point(const char* label, const ulParams* p, double residual_max) {
+static void check_point(const char* label, const ulParams* p, double residual_max,
+                        double plot_rtol) {
   ulResult d, r, r2;
   char err[512] = "";
   if (run(p, &d, err, sizeof err) != UL_OK) {
@@ -106,6 +112,27 @@ static void check_point(const char* label, const ulParams* p, double residual_ma
          ul_integrator_name(d.stats.method), d.stats.steps, worst, e[7], ok ? "" : "  <-- FAIL");
   if (!ok) g_worst.failed++;
   UL_CHECK(ok);
+  if (plot_rtol > 0.0) {
+    ulParams pp = *p;
+    pp.rtol = plot_rtol;
+    ulResult pr;
+    if (run(&pp, &pr, err, sizeof err) != UL_OK) {
+      fprintf(stderr, "    %s: the run at rtol %g failed: %s\n", label, plot_rtol, err);
+      UL_CHECK(0);
+      return;
+    }
+    const double es = fabs(pr.metrics.speed - r.metrics.speed) / fabs(r.metrics.speed);
+    const double ec2 = fabs(pr.metrics.cot - r.metrics.cot) / fabs(r.metrics.cot);
+    printf("    %-34s at rtol %g: speed %.1e COT %.1e of their values (steps %ld)\n", "", plot_rtol,
+           es, ec2, pr.stats.steps);
+    const double pe[2] = {es, ec2};
+    for (int k = 0; k < 2; ++k) {
+      if (pe[k] > g_plot_worst[k]) {
+        g_plot_worst[k] = pe[k];
+        snprintf(g_plot_where[k], sizeof g_plot_where[k], "%s", label);
+      }
+    }
+  }
   for (int k = 0; k < N_METRICS; ++k) {
     if (e[k] > g_worst.v[k]) {
       g_worst.v[k] = e[k];
@@ -125,7 +152,7 @@ static void test_shipped_scenes(void) {
     UL_CHECK(uls_scene_load(path, &sc, err, sizeof err) == UL_OK);
     UL_CHECK(uls_scene_finish(&sc, err, sizeof err) == UL_OK);
     const int dry = sc.params.env != UL_ENV_VISCOUS;
-    check_point(kScenes[i], &sc.params, dry ? 1e-8 : 1e-6);
+    check_point(kScenes[i], &sc.params, dry ? 1e-8 : 1e-6, 0.0);
   }
 }
 
@@ -163,7 +190,7 @@ static void test_figure_points(void) {
             snprintf(label, sizeof label, "fig8 %s %s a=%g w=%.3g", env ? "visc" : "dry",
                      axis ? "M" : "L", amps[c], omegas[1 - c]);
           }
-          check_point(label, &p, 1e-6);
+          check_point(label, &p, 1e-6, PLOT_RTOL);
         }
       }
     }
@@ -205,7 +232,7 @@ static void test_box_sample(void) {
     char label[96];
     snprintf(label, sizeof label, "box %2d %s L=%.3g M=%.3g k=%.3g b=%.2g", i,
              ul_env_name(p.env), p.length, p.mass, k, b);
-    check_point(label, &p, 1e-6);
+    check_point(label, &p, 1e-6, 0.0);
   }
 }
 
@@ -226,5 +253,7 @@ int main(int argc, char** argv) {
   for (int k = 0; k < N_METRICS; ++k) {
     printf("  worst %-16s %.2e  (%s)\n", kNames[k], g_worst.v[k], g_worst.where[k]);
   }
+  printf("figure presets at rtol %g (relative to the values): worst speed %.2e (%s), COT %.2e (%s)\n",
+         PLOT_RTOL, g_plot_worst[0], g_plot_where[0], g_plot_worst[1], g_plot_where[1]);
   return ul_test_finish();
 }

@@ -221,7 +221,7 @@ static void test_caption_fig4(void) {
   HAS(fixed, "\xcf\x89 = 2\xcf\x80 rad/s");
   HAS(fixed, "window [0, 2] s");
   HAS(fixed, "coulomb friction");
-  HAS(fixed, "rtol = 1e-5");
+  HAS(fixed, "rtol = 1e-6");
   HAS(fixed, "native engine");
   HAS(fixed, "3 points per curve");
   UL_CHECK(strstr(fixed, "k = ") == NULL); /* k and b are the legend's */
