@@ -3,7 +3,7 @@
  *
  * Every grid runs the built-in base case (figures 4/6/8: a = 30 deg, omega = 2 pi,
  * mu_n = c_n = 3, mu_t = c_t = 0.07, k = 1, b = 0.1, L = 0.5 m, M = 0.35 kg) with the
- * figure presets' run.rtol = 1e-5 and the default window [0, 20] s, except the gait
+ * figure presets' run.rtol = 1e-6 and the default window [0, 20] s, except the gait
  * grids (table 4), which use run.end = 10 s to stay fast (10 to 80 cycles).
  *
  * Where the model reproduces a statement the test asserts the statement. Where it
@@ -46,7 +46,7 @@ static int grid_run(Grid* g, const char* const* sets, const char* const* axes) {
   char err[512] = "";
   if (!base) return 0;
   uls_scene_default(base);
-  ulStatus st = uls_scene_set(base, "run.rtol=1e-5", err, sizeof err);
+  ulStatus st = uls_scene_set(base, "run.rtol=1e-6", err, sizeof err);
   for (int i = 0; st == UL_OK && sets && sets[i]; ++i) st = uls_scene_set(base, sets[i], err, sizeof err);
   if (st == UL_OK) ulw_plan_init(&g->plan, base);
   free(base);
