@@ -112,6 +112,10 @@ static int bench(const ulfPreset* p, const ulfArgs* a, const char* thread_list) 
     if (t1 == 0) t1 = b.wall;
     printf("%8d %12.2f %12.1f %10.2f   (%zu failed points)\n", threads, b.wall,
            (double)points / b.wall, t1 / b.wall, b.failed);
+    for (int k = 0; k < p->npanels; ++k) {
+      printf("%8s panel %s (%s): %.2f s\n", "", p->panels[k].label, p->panels[k].title,
+             b.panel_wall[k]);
+    }
     fflush(stdout);
   }
   return UL_EXIT_OK;

@@ -367,7 +367,9 @@ ulStatus ulf_bench(const ulfPreset* p, const ulfArgs* a, int threads, ulfBench* 
       break;
     }
     for (size_t i = 0; i < n; ++i) idx[i] = i;
+    const double wp = wall_now();
     st = ulw_run_list(&plans[k], idx, n, threads, count_row, &c, err, err_sz);
+    out->panel_wall[k] = wall_now() - wp;
     free(idx);
     out->points += n;
   }

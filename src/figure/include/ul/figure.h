@@ -205,7 +205,8 @@ ulStatus ulf_preset_names(const char* dir, char* out, size_t out_sz, char* err, 
 typedef struct ulfBench {
   size_t points;
   size_t failed;
-  double wall;
+  double wall;                     /* s, the whole study */
+  double panel_wall[ULF_MAX_PANELS]; /* s, each panel's sweep */
 } ulfBench;
 
 ulStatus ulf_bench(const ulfPreset* p, const ulfArgs* a, int threads, ulfBench* out, char* err,
