@@ -8,6 +8,11 @@
  *   undulab bench --window-study                how the measuring window moves the paper's
  *                                              section 3 numbers
  *   undulab bench --rtol-study                  metrics and residual against run.rtol
+ *   undulab bench --links-study [--repeat N]    cost against the number of links (N = 3 ... 128)
+ *                                              on the base viscous scene, with the default method
+ *                                              and with ros34pw2 throughout; the light filament
+ *   undulab bench --inertia-study               body.inertia on/off on every viscous scene, and
+ *                                              inertia on with M -> 0 against inertia off
  * Timings go to stdout as a table; nothing here is used by tests.
  */
 #include <math.h>
@@ -185,10 +190,176 @@ static int rtol_study(const char* dir) {
   return UL_EXIT_OK;
 }
 
+/* ---- the links study (issue 18) ------------------------------------------------------ */
+
+/* Best of `repeat` runs of p: the result of the last, the shortest wall time and the
+ * shortest processor time (s; clock(): on a shared machine the processor time of the run
+ * is the steadier measure, the wall time counts the other processes too). cpu may be NULL. */
+static int run_best(const ulParams* p, int repeat, ulResult* r, double* wall, double* cpu) {
+  *wall = INFINITY;
+  if (cpu) *cpu = INFINITY;
+  for (int k = 0; k < repeat; ++k) {
+    const double t0 = ul_cli_wall();
+    const clock_t c0 = clock();
+    const int code = run_native(p, r);
+    if (code) return code;
+    const clock_t c1 = clock();
+    *wall = fmin(*wall, ul_cli_wall() - t0);
+    if (cpu) *cpu = fmin(*cpu, (double)(c1 - c0) / CLOCKS_PER_SEC);
+  }
+  return UL_EXIT_OK;
+}
+
+static const int kLinks[] = {3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128};
+#define NLINKS (int)(sizeof kLinks / sizeof kLinks[0])
+
+/* Steps, evaluations, W factorisations and wall time of base_viscous over [0, 2] s for
+ * N = 3 ... 128, with run.integrator as the scene says (auto) and with ros34pw2 forced at
+ * every N (one method throughout: the fair measure of the cost per step); the ratio of the
+ * time per step to that at N = 3 against the target 2 N / 3 of issue 18. Then the light
+ * filament of issue 18 over its [0, 15] s, with inertia on (target < 10 s) and off. */
+static int links_study(const char* dir, int repeat) {
+  ulsScene sc;
+  int code = load(dir, "base_viscous.ini", &sc);
+  if (code) return code;
+  for (int m = 0; m < 2; ++m) {
+    const int forced = (m == 1);
+    printf("base_viscous.ini, window [0, 2] s, run.integrator = %s, best of %d\n",
+           forced ? "ros34pw2 at every N" : "the scene's (auto: the method chosen per run)",
+           repeat);
+    printf("| N | method | steps | rejected | f-evals | W / Jacobians | wall per run [ms] | "
+           "cpu per run [ms] | cpu per step [us] | per step / N = 3 | target 2N/3 |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    double per_step3 = 0.0;
+    for (int i = 0; i < NLINKS; ++i) {
+      ulParams p = sc.params;
+      p.nlink = kLinks[i];
+      p.protocol = UL_PROTOCOL_WINDOW;
+      p.t_start = 0.0;
+      p.t_end = 2.0;
+      if (forced) p.integrator = UL_INTEGRATOR_ROS34PW2;
+      ulResult r;
+      double wall, cpu;
+      if ((code = run_best(&p, repeat, &r, &wall, &cpu)) != 0) return code;
+      /* per attempted step: a rejected step costs what an accepted one does */
+      const double per_step = cpu / (double)(r.stats.steps + r.stats.rejected);
+      if (i == 0) per_step3 = per_step;
+      const double ratio = per_step / per_step3, target = 2.0 * kLinks[i] / 3.0;
+      printf("| %d | %s | %ld | %ld | %ld | %ld | %.1f | %.1f | %.2f | %.2f | %.1f%s |\n",
+             kLinks[i], ul_integrator_name(r.stats.method), r.stats.steps, r.stats.rejected,
+             r.stats.fevals, r.stats.jacobians, 1e3 * wall, 1e3 * cpu, 1e6 * per_step, ratio,
+             target, (forced && ratio > target) ? " (missed)" : "");
+      fflush(stdout);
+    }
+    printf("\n");
+  }
+  ulsScene lf;
+  if ((code = load(dir, "light_filament.ini", &lf)) != 0) return code;
+  printf("light_filament.ini (N = %d, M = %g kg, window [%g, %g] s; issue 18: under 10 s with "
+         "inertia on), best of %d\n", lf.params.nlink, lf.params.mass, lf.params.t_start,
+         lf.params.t_end, repeat);
+  printf("| inertia | method | steps | rejected | f-evals | W / Jacobians | wall [s] | cpu [s] | "
+         "speed [m/s] | power [W] |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int in = 1; in >= 0; --in) {
+    ulParams p = lf.params;
+    p.inertia = in;
+    ulResult r;
+    double wall, cpu;
+    if ((code = run_best(&p, repeat, &r, &wall, &cpu)) != 0) return code;
+    printf("| %s | %s | %ld | %ld | %ld | %ld | %.2f | %.2f | %.7g | %.7g |\n", in ? "on" : "off",
+           ul_integrator_name(r.stats.method), r.stats.steps, r.stats.rejected, r.stats.fevals,
+           r.stats.jacobians, wall, cpu, r.metrics.speed, r.metrics.power);
+    fflush(stdout);
+  }
+  return UL_EXIT_OK;
+}
+
+/* ---- inertia on / off (issue 18) ------------------------------------------------------ */
+
+static const char* const kViscous[] = {"base_viscous.ini", "celegans_a.ini", "celegans_b.ini",
+                                       "celegans_c.ini",   "celegans_d.ini", "celegans_e.ini",
+                                       "celegans_f.ini",   "light_filament.ini"};
+#define NVISCOUS (int)(sizeof kViscous / sizeof kViscous[0])
+
+/* Speed, COT, power and cost of every viscous scene (its own window) with body.inertia on
+ * (the paper's equations) and off (the inertialess limit); then inertia on with the mass
+ * scaled down by 10^-k against inertia off: the differences and their order in M. */
+static int inertia_study(const char* dir) {
+  printf("Every viscous scene over its own window: inertia on / off (relative difference "
+         "off/on - 1)\n");
+  printf("| scene | window [s] | inertia | speed [m/s] | COT [J/(kg m)] | power [W] | steps | "
+         "wall [s] |\n");
+  printf("|---|---|---|---|---|---|---|---|\n");
+  for (int s = 0; s < NVISCOUS; ++s) {
+    ulsScene sc;
+    int code = load(dir, kViscous[s], &sc);
+    if (code) return code;
+    ulResult r[2];
+    double wall[2];
+    for (int in = 1; in >= 0; --in) {
+      ulParams p = sc.params;
+      p.inertia = in;
+      if ((code = run_best(&p, 1, &r[in], &wall[in], NULL)) != 0) return code;
+    }
+    char win[64];
+    snprintf(win, sizeof win, "[%g, %g]", sc.params.t_start, sc.params.t_end);
+    for (int in = 1; in >= 0; --in) {
+      const ulMetrics* m = &r[in].metrics;
+      printf("| %s | %s | %s | %.7g | %.7g | %.7g | %ld | %.2f |\n", in ? kViscous[s] : "",
+             in ? win : "", in ? "on" : "off", m->speed, m->cot, m->power, r[in].stats.steps,
+             wall[in]);
+    }
+    const ulMetrics *on = &r[1].metrics, *off = &r[0].metrics;
+    printf("| | | off/on - 1 | %+.2e | %+.2e | %+.2e | %.2fx | %.2fx |\n",
+           off->speed / on->speed - 1, off->cot / on->cot - 1, off->power / on->power - 1,
+           (double)r[0].stats.steps / (double)r[1].stats.steps, wall[0] / wall[1]);
+    fflush(stdout);
+  }
+  /* M -> 0 */
+  static const char* const seq[] = {"base_viscous.ini", "celegans_e.ini", "light_filament.ini"};
+  static const int kmax[] = {6, 3, 3};
+  for (int s = 0; s < 3; ++s) {
+    ulsScene sc;
+    int code = load(dir, seq[s], &sc);
+    if (code) return code;
+    ulParams p = sc.params;
+    p.inertia = 0;
+    ulResult off;
+    if ((code = run_native(&p, &off)) != 0) return code;
+    printf("\n%s over [%g, %g] s: inertia on with M = M0 10^-k against inertia off (speed %.9g "
+           "m/s, power %.9g W)\n", seq[s], p.t_start, p.t_end, off.metrics.speed,
+           off.metrics.power);
+    printf("| M [kg] | speed [m/s] | on - off | order | power [W] | on - off | order | steps |\n");
+    printf("|---|---|---|---|---|---|---|---|\n");
+    double dv_prev = NAN, dp_prev = NAN;
+    for (int k = 0; k <= kmax[s]; ++k) {
+      p = sc.params;
+      p.mass = sc.params.mass * pow(10.0, -k);
+      ulResult r;
+      if ((code = run_native(&p, &r)) != 0) return code;
+      const double dv = r.metrics.speed - off.metrics.speed;
+      const double dp = r.metrics.power - off.metrics.power;
+      char ov[32] = "", op[32] = "";
+      if (k > 0) {
+        snprintf(ov, sizeof ov, "%.2f", log10(fabs(dv_prev / dv)));
+        snprintf(op, sizeof op, "%.2f", log10(fabs(dp_prev / dp)));
+      }
+      printf("| %.3g | %.9g | %+.3e | %s | %.9g | %+.3e | %s | %ld |\n", p.mass, r.metrics.speed,
+             dv, ov, r.metrics.power, dp, op, r.stats.steps);
+      fflush(stdout);
+      dv_prev = dv;
+      dp_prev = dp;
+    }
+  }
+  return UL_EXIT_OK;
+}
+
 static void usage(FILE* f) {
   fprintf(f,
           "usage: undulab bench [--repeat N] [--scenes DIR]\n"
           "       undulab bench --eps-study | --window-study | --rtol-study [--scenes DIR]\n"
+          "       undulab bench --links-study [--repeat N] | --inertia-study [--scenes DIR]\n"
           "\n"
           "Without a study: wall time per run (best of N, default 3), steps, steps per second\n"
           "and wall time per simulated second of every engine that is available (native and\n"
@@ -197,6 +368,13 @@ static void usage(FILE* f) {
           "--eps-study     speed, COT and power of the dry scenes against friction_eps\n"
           "--window-study  the section 3 cases over windows [0, T] and the periodic protocol\n"
           "--rtol-study    metrics, energy-balance residual and cost against run.rtol\n"
+          "--links-study   steps, evaluations, W factorisations, time per step and per run of\n"
+          "                base_viscous.ini over [0, 2] s for N = 3 ... 128, with the default\n"
+          "                method and with ros34pw2 at every N, against the target of issue 18\n"
+          "                (time per step at most 2 N/3 times that at N = 3); the light filament\n"
+          "                (light_filament.ini) with inertia on and off (best of --repeat, 3)\n"
+          "--inertia-study speed, COT, power and cost of every viscous scene with body.inertia\n"
+          "                on and off; inertia on with M -> 0 against inertia off\n"
           "--scenes DIR    where the scene files are (default: %s)\n"
           "Exit codes: 0 ok, 2 bad usage or input, 3 numeric failure.\n",
           UL_SCENES_DIR);
@@ -215,11 +393,13 @@ static int take_repeat(const char* cmd, const char* opt, const char* v, void* ta
 
 int ul_cmd_bench(int argc, char** argv) {
   const char* dir = UL_SCENES_DIR;
-  int repeat = 3, eps = 0, window = 0, rtol = 0;
+  int repeat = 3, eps = 0, window = 0, rtol = 0, links = 0, inertia = 0;
   const ulCliOpt opts[] = {
       {"--eps-study", UL_OPT_FLAG, &eps, NULL},
       {"--window-study", UL_OPT_FLAG, &window, NULL},
       {"--rtol-study", UL_OPT_FLAG, &rtol, NULL},
+      {"--links-study", UL_OPT_FLAG, &links, NULL},
+      {"--inertia-study", UL_OPT_FLAG, &inertia, NULL},
       {"--scenes", UL_OPT_TEXT, &dir, NULL},
       {"--repeat", UL_OPT_CALL, &repeat, take_repeat},
   };
@@ -234,6 +414,8 @@ int ul_cmd_bench(int argc, char** argv) {
     if (strcmp(argv[i], "--eps-study") == 0) return eps_study(dir);
     if (strcmp(argv[i], "--window-study") == 0) return window_study(dir);
     if (strcmp(argv[i], "--rtol-study") == 0) return rtol_study(dir);
+    if (strcmp(argv[i], "--links-study") == 0) return links_study(dir, repeat);
+    if (strcmp(argv[i], "--inertia-study") == 0) return inertia_study(dir);
   }
   return timings(dir, repeat);
 }
