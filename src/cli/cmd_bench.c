@@ -282,9 +282,15 @@ static const char* const kViscous[] = {"base_viscous.ini", "celegans_a.ini", "ce
                                        "celegans_f.ini",   "light_filament.ini"};
 #define NVISCOUS (int)(sizeof kViscous / sizeof kViscous[0])
 
+/* Mean power from the energy balance, (W - dU) / duration, W. */
+static double balance_power(const ulMetrics* m) { return (m->work - m->delta_u) / m->duration; }
+
 /* Speed, COT, power and cost of every viscous scene (its own window) with body.inertia on
  * (the paper's equations) and off (the inertialess limit); then inertia on with the mass
- * scaled down by 10^-k against inertia off: the differences and their order in M. */
+ * scaled down by 10^-k against inertia off: the differences and their order in M. The
+ * sequences take the power from the energy balance, (W - dU) / duration: the inertialess
+ * model's integrated dissipation drifts from it by a few 1e-6 at N = 32 (README, "Many
+ * links and the low-Reynolds limit"), which would show in the last differences. */
 static int inertia_study(const char* dir) {
   printf("Every viscous scene over its own window: inertia on / off (relative difference "
          "off/on - 1)\n");
@@ -328,8 +334,8 @@ static int inertia_study(const char* dir) {
     ulResult off;
     if ((code = run_native(&p, &off)) != 0) return code;
     printf("\n%s over [%g, %g] s: inertia on with M = M0 10^-k against inertia off (speed %.9g "
-           "m/s, power %.9g W)\n", seq[s], p.t_start, p.t_end, off.metrics.speed,
-           off.metrics.power);
+           "m/s, power (W - dU)/duration %.9g W)\n", seq[s], p.t_start, p.t_end, off.metrics.speed,
+           balance_power(&off.metrics));
     printf("| M [kg] | speed [m/s] | on - off | order | power [W] | on - off | order | steps |\n");
     printf("|---|---|---|---|---|---|---|---|\n");
     double dv_prev = NAN, dp_prev = NAN;
@@ -339,14 +345,14 @@ static int inertia_study(const char* dir) {
       ulResult r;
       if ((code = run_native(&p, &r)) != 0) return code;
       const double dv = r.metrics.speed - off.metrics.speed;
-      const double dp = r.metrics.power - off.metrics.power;
+      const double dp = balance_power(&r.metrics) - balance_power(&off.metrics);
       char ov[32] = "", op[32] = "";
       if (k > 0) {
         snprintf(ov, sizeof ov, "%.2f", log10(fabs(dv_prev / dv)));
         snprintf(op, sizeof op, "%.2f", log10(fabs(dp_prev / dp)));
       }
       printf("| %.3g | %.9g | %+.3e | %s | %.9g | %+.3e | %s | %ld |\n", p.mass, r.metrics.speed,
-             dv, ov, r.metrics.power, dp, op, r.stats.steps);
+             dv, ov, balance_power(&r.metrics), dp, op, r.stats.steps);
       fflush(stdout);
       dv_prev = dv;
       dp_prev = dp;
