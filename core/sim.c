@@ -863,13 +863,18 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
  * drag) but gains nothing on a lightly damped fast oscillation, which has to be followed
  * step by step either way, and which an L-stable method would damp. So: implicit when the
  * fastest damping rate lam_c would hold explicit steps (stability limit about 3.3 / lam)
- * below 1/400 of a cycle; then the exact-Jacobian Rosenbrock method for small bodies, the
- * O(N) W-method for large ones. The regularised friction (always RODAS4) and the
- * inertialess model are always stiff. */
+ * below 1/400 of a cycle: the O(N) W-method in viscous media and for large bodies, the
+ * exact-Jacobian Rosenbrock method for small bodies on dry ground. The regularised friction
+ * (always RODAS4) and the inertialess model are always stiff. */
 static ulIntegrator choose_method(ulSim* s) {
   const ulParams* p = &s->p;
   if (p->integrator != UL_INTEGRATOR_AUTO) return p->integrator;
-  const ulIntegrator implicit = (s->n <= 10) ? UL_INTEGRATOR_RODAS4 : UL_INTEGRATOR_ROS34PW2;
+  /* viscous drag varies slowly with the position: the chain's own W (ROS34PW2) is close to
+     the exact Jacobian and 2-12x cheaper than RODAS4's finite differences (celegans_d:
+     1.2 M against 22 M f-evaluations); with dry friction, RODAS4's exact Jacobian for small
+     bodies */
+  const ulIntegrator implicit = (p->env == UL_ENV_VISCOUS || s->n > 10) ? UL_INTEGRATOR_ROS34PW2
+                                                                        : UL_INTEGRATOR_RODAS4;
   if (!s->inertia) return implicit;
   /* the tanh law's force turns with the link on the scale friction_eps: a W without the
      position derivatives (ROS34PW2's) cuts its steps to microseconds on a 3-link body */
