@@ -54,15 +54,31 @@ if(UL_FUZZ)
 endif()
 
 find_package(PkgConfig REQUIRED)
+include(GNUInstallDirs)
 
-# Libraries and modules. The light libraries (core, engine registry, scene, compare,
-# sweep) are linked into `undulab`; the heavy parts (the Bullet twin, the renderer, the
-# figures, MPI) are shared libraries with a SONAME, or command modules, in lib/ of the
-# build tree, opened with dlopen only by the commands that need them (README "Start-up
-# and modules"). Every object is position independent, so that the static libraries
-# can be linked into those shared objects (and kept private there).
+# The version: UL_VERSION_MAJOR/MINOR/PATCH/STRING in <ul/version.h>, generated here,
+# seen by every target that uses ul_core and installed with the headers.
+configure_file(src/install/version.h.in ${CMAKE_BINARY_DIR}/include/ul/version.h @ONLY)
+
+# Where an install puts things relative to each other (the program and the libraries
+# find the modules and the scenes through these at run time; nothing absolute is
+# compiled in, so an install can be moved): LIBDIR from BINDIR, the scenes from LIBDIR.
+file(RELATIVE_PATH UL_REL_BIN_TO_LIB ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+file(RELATIVE_PATH UL_REL_LIB_TO_SCENES ${CMAKE_INSTALL_FULL_LIBDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/undulab/scenes)
+
+# Libraries and modules. Every library is a shared library with a SONAME in lib/ of the
+# build tree (LIBDIR of an install): the light ones (core, engine registry, scene,
+# compare, sweep) are linked by `undulab`, the Python module and programs built against
+# an install; the heavy parts (the Bullet twin, the renderer, the figures, MPI) are
+# opened with dlopen only by the commands that need them (README "Start-up and
+# modules"). Every object is position independent (the CLI's own static helpers are
+# linked into the command modules).
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+# installed RUNPATHs are relative ($ORIGIN, set in src/install), plus the directories of
+# dependencies outside the system's default ones
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 
 add_subdirectory(core)
 add_subdirectory(src/engine)
@@ -79,6 +95,11 @@ add_subdirectory(src/render)
 add_subdirectory(src/figure)
 
 add_subdirectory(src/cli)
+
+# The Python module `undulab` (Debian's /usr/bin/python3), then the install rules of
+# everything above: libraries, headers, pkg-config, CMake package, scenes, man page.
+add_subdirectory(src/python)
+add_subdirectory(src/install)
 
 if(UL_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,5 @@
 # ul_core: the reduced model in C11 (libm only).
-add_library(ul_core STATIC
+add_library(ul_core SHARED
   status.c
   params.c
   chain.c

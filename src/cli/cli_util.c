@@ -32,6 +32,23 @@ int ul_cli_exit_code(ulStatus s) {
   }
 }
 
+void ul_cli_wrap(FILE* f, const char* indent, const char* list, int width) {
+  int col = 0;
+  const char* s = list;
+  while (*s) {
+    const char* c = strstr(s, ", ");
+    int len = c ? (int)(c - s) + 1 : (int)strlen(s); /* the item with its comma */
+    if (col > 0 && col + 1 + len > width) {
+      fputc('\n', f);
+      col = 0;
+    }
+    col += fprintf(f, "%s%.*s", col ? " " : indent, len, s);
+    s += len;
+    while (*s == ' ') ++s;
+  }
+  fputc('\n', f);
+}
+
 double ul_cli_wall(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -151,8 +168,8 @@ int ul_cli_scene_path(const char* cmd, const char* arg, void* user) {
 int ul_cli_scene_load(const char* cmd, const ulCliSceneArgs* a, ulsScene* out) {
   char err[1024];
   err[0] = '\0';
-  ulStatus st = uls_scene_load(a->path, out, err, sizeof err);
-  for (int i = 0; st == UL_OK && i < a->nsets; ++i) st = uls_scene_set(out, a->sets[i], err, sizeof err);
+  /* a path or a shipped scene's name, then the overrides: the library's one path */
+  ulStatus st = uls_scene_open(a->path, a->sets, a->nsets, 0, out, err, sizeof err);
   if (st != UL_OK) {
     ul_cli_error(cmd, "%s", err[0] ? err : ul_status_str(st));
     return ul_cli_exit_code(st);
@@ -171,6 +188,17 @@ int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out
     return ul_cli_exit_code(st);
   }
   return UL_EXIT_OK;
+}
+
+const char* ul_cli_scenes_dir(void) {
+  static char dir[ULS_PATH_MAX]; /* found once; the same for the whole process */
+  static int done = 0;
+  if (!done) {
+    uls_scenes_dir(dir, sizeof dir);
+    if (!dir[0]) snprintf(dir, sizeof dir, "scenes");
+    done = 1;
+  }
+  return dir;
 }
 
 /* ---- engines ----------------------------------------------------------------------------------- */
@@ -197,135 +225,13 @@ const uleEngine* ul_cli_engine(const char* cmd, const char* spec, char* variant,
   return e;
 }
 
-/* ---- JSON ---------------------------------------------------------------------------------- */
+/* ---- JSON (the one writer: ulc_run_json, compare/run_output.c) ----------------------- */
 
-static void json_key(FILE* f, int* first, const char* key) {
-  fputs(*first ? "{\n  " : ",\n  ", f);
-  *first = 0;
-  ulc_json_string(f, key);
-  fputs(": ", f);
-}
-
-static void json_value(FILE* f, double v) {
-  if (isfinite(v)) {
-    fprintf(f, "%.17g", v);
-  } else {
-    fputs("null", f);
-  }
-}
-
-static void json_text(FILE* f, const char* v) {
-  if (v) {
-    ulc_json_string(f, v);
-  } else {
-    fputs("null", f);
-  }
-}
-
-/* A row of the metrics table is written for this run: the run JSON's keys, the
- * stick/slip ones only for dry and hybrid runs of an engine that keeps that ledger. */
-static int written(const ulMetricDef* m, const uleEngine* e, const ulParams* p) {
-  if (!(m->flags & UL_METRIC_RUN)) return 0;
-  if (m->flags & UL_METRIC_STICK_SLIP) return e->stick_slip && p->env != UL_ENV_VISCOUS;
-  return 1;
-}
-
-static void help_row(FILE* f, const char* key, const char* unit, const char* doc) {
-  char u[24] = "";
-  if (unit && unit[0]) snprintf(u, sizeof u, "[%s]", unit);
-  fprintf(f, "  %-17s %-10s %s\n", key, u, doc);
-}
-
-void ul_cli_result_json_help(FILE* f) {
-  int stick_header = 0;
-  for (int i = 0; i < ul_metric_count(); ++i) {
-    const ulMetricDef* m = ul_metric_at(i);
-    if (!(m->flags & UL_METRIC_RUN)) continue;
-    if ((m->flags & UL_METRIC_STICK_SLIP) && !stick_header) {
-      char names[256] = "";
-      size_t n = 0;
-      for (int k = 0; k < ule_engine_count(); ++k) {
-        if (!ule_engine_at(k)->stick_slip || n >= sizeof names) continue;
-        int w = snprintf(names + n, sizeof names - n, "%s%s", n ? ", " : "", ule_engine_at(k)->name);
-        if (w > 0) n += (size_t)w;
-      }
-      fprintf(f, "  with a dry or hybrid environment and an engine with a stick/slip ledger\n"
-                 "  (%s), also:\n", names);
-      stick_header = 1;
-    }
-    help_row(f, m->name, m->unit, m->doc);
-  }
-  for (int k = 0; k < ule_engine_count(); ++k) {
-    const uleEngine* e = ule_engine_at(k);
-    if (e->n_extras == 0) continue;
-    if (e->extras_note && e->extras_note[0]) {
-      fprintf(f, "  with --engine %s, also (%s):\n", e->name, e->extras_note);
-    } else {
-      fprintf(f, "  with --engine %s, also:\n", e->name);
-    }
-    for (int x = 0; x < e->n_extras; ++x) help_row(f, e->extras[x].name, e->extras[x].unit, e->extras[x].doc);
-  }
-}
+void ul_cli_result_json_help(FILE* f) { ulc_run_json_help(f); }
 
 void ul_cli_result_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
                         const uleInfo* info) {
-  const ulParams* p = &sc->params;
-  int first = 1;
-  for (int i = 0; i < ul_metric_count(); ++i) {
-    const ulMetricDef* m = ul_metric_at(i);
-    if (!written(m, e, p)) continue;
-    json_key(f, &first, m->name);
-    switch (m->type) {
-      case UL_METRIC_REAL: json_value(f, ul_metric_real(m, p, r)); break;
-      case UL_METRIC_INT:
-      case UL_METRIC_LONG: fprintf(f, "%ld", ul_metric_long(m, p, r)); break;
-      case UL_METRIC_NAME: json_text(f, ul_metric_text(m, p, r)); break;
-      case UL_METRIC_FLAG: {
-        const int v = ul_metric_flag(m, p, r);
-        fputs(v < 0 ? "null" : (v ? "true" : "false"), f);
-        break;
-      }
-      case UL_METRIC_PAIRS:
-        fputc('[', f);
-        for (int k = 0; k < p->nlink; ++k) {
-          fputs(k ? ", [" : "[", f);
-          json_value(f, ul_metric_pair(m, r, k, 0));
-          fputs(", ", f);
-          json_value(f, ul_metric_pair(m, r, k, 1));
-          fputc(']', f);
-        }
-        fputc(']', f);
-        break;
-      default: /* the writer's context */
-        if (strcmp(m->name, "engine") == 0) {
-          json_text(f, e->name);
-        } else if (strcmp(m->name, "scene") == 0) {
-          json_text(f, sc->path[0] ? sc->path : NULL);
-        } else if (strcmp(m->name, "title") == 0) {
-          json_text(f, sc->title);
-        } else if (strcmp(m->name, "expect") == 0) {
-          fputc('{', f);
-          for (int k = 0; k < sc->n_expect; ++k) {
-            if (k) fputs(", ", f);
-            ulc_json_string(f, sc->expect[k].name);
-            fprintf(f, ": %.17g", sc->expect[k].value);
-          }
-          fputc('}', f);
-        } else {
-          fputs("null", f);
-        }
-        break;
-    }
-  }
-  for (int x = 0; info && x < e->n_extras && x < ULE_MAX_EXTRAS; ++x) {
-    json_key(f, &first, e->extras[x].name);
-    if (e->extras[x].type == ULE_KEY_NUMBER) {
-      json_value(f, info->number[x]);
-    } else {
-      json_text(f, info->text[x]);
-    }
-  }
-  fputs("\n}\n", f);
+  ulc_run_json(f, e, sc, r, info);
 }
 
 /* ---- table -------------------------------------------------------------------------------- */
@@ -412,29 +318,11 @@ void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const 
   if (info && info->line[0]) fprintf(f, "%-12s %s\n", e->name, info->line);
 }
 
-/* ---- trajectory CSV ------------------------------------------------------------------------ */
+/* ---- trajectory CSV (the one writer: ulc_trajectory_csv) ---------------------------------- */
 
 ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, char* err,
                                size_t err_sz) {
-  int n = p->nlink;
-  fputs("t,u1,u2,com_x,com_y", f);
-  for (int i = 1; i <= n; ++i) fprintf(f, ",theta_%d", i);
-  for (int i = 0; i <= n; ++i) fprintf(f, ",x%d,y%d", i, i);
-  fputs(",work,diss_friction,diss_damping,energy\n", f);
-  double pts[UL_MAX_LINKS + 1][2];
-  for (size_t k = 0; k < tr->count; ++k) {
-    const ulSample* s = &tr->samples[k];
-    ul_body_points(p, s->u, s->theta, pts);
-    fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g", s->t, s->u[0], s->u[1], s->com[0], s->com[1]);
-    for (int i = 0; i < n; ++i) fprintf(f, ",%.17g", s->theta[i]);
-    for (int i = 0; i <= n; ++i) fprintf(f, ",%.17g,%.17g", pts[i][0], pts[i][1]);
-    fprintf(f, ",%.17g,%.17g,%.17g,%.17g\n", s->work, s->diss_friction, s->diss_damping, s->energy);
-  }
-  if (fflush(f) != 0 || ferror(f)) {
-    if (err && err_sz) snprintf(err, err_sz, "write error");
-    return UL_ERR_IO;
-  }
-  return UL_OK;
+  return ulc_trajectory_csv(f, p, tr, err, err_sz);
 }
 
 /* ---- progress ------------------------------------------------------------------------------ */

@@ -31,6 +31,10 @@ void ul_cli_error(const char* cmd, const char* fmt, ...)
 #endif
     ;
 
+/* Writes a comma-separated list ("a, b, c") on lines of at most width columns, each
+ * starting with indent, breaking after the commas; ends with a newline. */
+void ul_cli_wrap(FILE* f, const char* indent, const char* list, int width);
+
 /* Monotonic wall clock, s. */
 double ul_cli_wall(void);
 
@@ -87,6 +91,15 @@ int ul_cli_scene_load(const char* cmd, const ulCliSceneArgs* a, ulsScene* out);
 
 /* ul_cli_scene_load, then uls_scene_finish. */
 int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out);
+
+/* The directory of the shipped scenes, found at run time (uls_scenes_dir: DATADIR/
+ * undulab/scenes of an install, build/share/undulab/scenes -> scenes/ in the build tree;
+ * $UL_SCENE_PATH replaces it), "scenes" if there is none. UL_SCENES_DIR, which the
+ * commands use for their reference scenes and presets, is this call, not a path compiled
+ * into the program. */
+const char* ul_cli_scenes_dir(void);
+#undef UL_SCENES_DIR
+#define UL_SCENES_DIR ul_cli_scenes_dir()
 
 /* ---- engines ------------------------------------------------------------------------------ */
 

@@ -164,7 +164,8 @@ static void usage(FILE* f) {
           "share the runs, and an interrupted figure resumes where it stopped.\n"
           "\n"
           "options:\n"
-          "  --out FILE.png      output (default: renders/figures/NAME.png of the source tree)\n"
+          "  --out FILE.png      output (default: renders/figures/NAME.png of the source tree\n"
+          "                      from the build tree, NAME.png here from an install)\n"
           "  --points N          x points per curve instead of the preset's (coarser = faster)\n"
           "  --overlay N         also run another engine at N x points per curve and draw its\n"
           "                      values as markers on the native curves\n"
@@ -259,7 +260,15 @@ static int figure_main(int argc, char** argv) {
   if (dot) *dot = '\0';
   char out_buf[1200], dir_buf[1200];
   if (!out) {
-    snprintf(out_buf, sizeof out_buf, "%s/../renders/figures/%s.png", UL_SCENES_DIR, stem);
+    /* renders/figures/ of the source tree (from the build tree, whose scenes are a link
+       to the source tree's), else (an install) the current directory */
+    struct stat rst;
+    snprintf(out_buf, sizeof out_buf, "%s/../renders", UL_SCENES_DIR);
+    if (stat(out_buf, &rst) == 0 && S_ISDIR(rst.st_mode)) {
+      snprintf(out_buf, sizeof out_buf, "%s/../renders/figures/%s.png", UL_SCENES_DIR, stem);
+    } else {
+      snprintf(out_buf, sizeof out_buf, "%s.png", stem);
+    }
     out = out_buf;
   }
   snprintf(dir_buf, sizeof dir_buf, "%s", out);

@@ -17,6 +17,8 @@
 #define CMD "run"
 
 static void usage(FILE* f) {
+  char shipped[1024];
+  if (uls_scene_names(shipped, sizeof shipped) == 0) snprintf(shipped, sizeof shipped, "(none found)");
   fprintf(f,
           "usage: undulab run [SCENE] [--set section.key=value]... [--json]\n"
           "                   [--trajectory FILE.csv] [--engine NAME] [--quiet]\n"
@@ -24,6 +26,10 @@ static void usage(FILE* f) {
           "Runs one scene (an INI file, see scenes/README.md; without SCENE the built-in\n"
           "default: the paper's base case of figures 4/6/8 in the dry environment) and\n"
           "prints speed, cost of transport, power and the energy balance.\n"
+          "SCENE is a file, or the name of a shipped scene in\n"
+          "%s:\n", UL_SCENES_DIR);
+  ul_cli_wrap(f, "  ", shipped, 80);
+  fprintf(f,
           "\n"
           "options:\n"
           "  --set section.key=value  override one scene key, checked like a line of the\n"

@@ -5,7 +5,9 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_util.h" /* UL_SCENES_DIR */
 #include "ul/engine.h"
+#include "ul/version.h"
 
 typedef struct Command {
   const char* name;
@@ -62,8 +64,11 @@ static void usage(FILE* f) {
   }
   fprintf(f,
           "\n"
-          "'undulab COMMAND --help' describes a command. Exit codes: 0 ok, 1 outside\n"
-          "tolerance, 2 bad usage or input, 3 numeric or internal failure.\n");
+          "'undulab COMMAND --help' describes a command, 'undulab --version' prints the\n"
+          "version. A SCENE is a scene file or the name of a shipped scene (corn_snake for\n"
+          "corn_snake.ini in %s).\n"
+          "Exit codes: 0 ok, 1 outside tolerance, 2 bad usage or input, 3 numeric or\n"
+          "internal failure.\n", UL_SCENES_DIR);
 }
 
 int main(int argc, char** argv) {
@@ -76,7 +81,7 @@ int main(int argc, char** argv) {
     return UL_EXIT_OK;
   }
   if (strcmp(argv[1], "--version") == 0) {
-    printf("undulab 0.1.0\n");
+    printf("undulab %s\n", UL_VERSION_STRING);
     return UL_EXIT_OK;
   }
   return ul_cli_command(argc - 1, argv + 1);

@@ -1,9 +1,11 @@
 /* undulab engines: registry look-ups, section keys, running an engine, and the loader
  * of shared modules (ul/engine.h). The table itself is registry.c.
  */
+#define _GNU_SOURCE /* dladdr */
 #include "ul/engine.h"
 
 #include <dlfcn.h>
+#include <limits.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -149,6 +151,58 @@ static void exe_dir(char* out, size_t sz) {
   }
 }
 
+/* an address inside this library, for dladdr */
+static const char kAnchor = 0;
+
+/* The directory of the file holding this code ("" if unknown): LIBDIR of an install or
+ * build/lib for the shared library, the program's directory if linked in statically. */
+static void code_dir(char* out, size_t sz) {
+  Dl_info info;
+  memset(&info, 0, sizeof info);
+  out[0] = '\0';
+  if (!dladdr(&kAnchor, &info) || !info.dli_fname || info.dli_fname[0] != '/') {
+    return;
+  }
+  snprintf(out, sz, "%s", info.dli_fname);
+  char* slash = strrchr(out, '/');
+  if (slash) {
+    *slash = '\0';
+  } else {
+    out[0] = '\0';
+  }
+}
+
+#ifndef UL_REL_BIN_TO_LIB
+#define UL_REL_BIN_TO_LIB "../lib" /* LIBDIR relative to BINDIR of an install */
+#endif
+
+/* The directories searched without $UL_MODULE_PATH, in order, canonical and each once:
+ * next to this library (LIBDIR and LIBDIR/undulab of an install, build/lib), then
+ * relative to the program (lib/ next to it, then BINDIR/../lib/undulab and ../lib).
+ * Returns how many. */
+static int module_dirs(char (*dirs)[PATH_MAX], int max) {
+  char code[PATH_MAX], exe[PATH_MAX], cand[PATH_MAX + 64];
+  int n = 0;
+  code_dir(code, sizeof code);
+  exe_dir(exe, sizeof exe);
+  const char* const kCode[] = {"", "/undulab"};
+  const char* const kExe[] = {"/lib", "/" UL_REL_BIN_TO_LIB "/undulab", "/" UL_REL_BIN_TO_LIB};
+  for (int pass = 0; pass < 2; ++pass) {
+    const char* base = pass == 0 ? code : exe;
+    const char* const* rel = pass == 0 ? kCode : kExe;
+    const int nrel = pass == 0 ? 2 : 3;
+    for (int i = 0; base[0] && i < nrel && n < max; ++i) {
+      snprintf(cand, sizeof cand, "%s%s", base, rel[i]);
+      char canon[PATH_MAX];
+      if (!realpath(cand, canon)) continue; /* no such directory */
+      int dup = 0;
+      for (int k = 0; k < n; ++k) dup |= strcmp(dirs[k], canon) == 0;
+      if (!dup) snprintf(dirs[n++], PATH_MAX, "%s", canon);
+    }
+  }
+  return n;
+}
+
 /* Tries dir/file; on failure appends the loader's reason to why. */
 static void* try_open(const char* dir, const char* file, int flags, char* tried, size_t tried_sz,
                       char* why, size_t why_sz) {
@@ -197,13 +251,9 @@ void* ule_module_open(const char* file, int global, char* err, size_t err_sz) {
       s = c + 1;
     }
   } else {
-    char base[2048], dir[2100];
-    exe_dir(base, sizeof base);
-    static const char* const kRel[] = {"/lib", "/../lib/undulab", "/../lib"};
-    for (size_t i = 0; !h && base[0] && i < sizeof kRel / sizeof kRel[0]; ++i) {
-      snprintf(dir, sizeof dir, "%s%s", base, kRel[i]);
-      h = try_open(dir, file, flags, tried, sizeof tried, why, sizeof why);
-    }
+    static char dirs[8][PATH_MAX]; /* under g_lock */
+    const int n = module_dirs(dirs, 8);
+    for (int i = 0; !h && i < n; ++i) h = try_open(dirs[i], file, flags, tried, sizeof tried, why, sizeof why);
   }
   if (h && g_nmodules < MAX_MODULES) {
     snprintf(g_modules[g_nmodules].file, sizeof g_modules[g_nmodules].file, "%s", file);

@@ -5,7 +5,7 @@
 #                 module opened by the sweep command only under a launcher
 find_package(Threads REQUIRED)
 
-add_library(ul_sweep STATIC sweep.c)
+add_library(ul_sweep SHARED sweep.c)
 target_include_directories(ul_sweep PUBLIC include PRIVATE .)
 # strdup, strtok_r, sysconf
 target_compile_definitions(ul_sweep PRIVATE _POSIX_C_SOURCE=200809L)

@@ -275,6 +275,39 @@ ulStatus ulc_write_begin(FILE* f, ulcFormat fmt);
 ulStatus ulc_write_report(FILE* f, ulcFormat fmt, const ulcReport* r, int index);
 ulStatus ulc_write_end(FILE* f, ulcFormat fmt, int n_passed, int n_failed);
 
+/* ---- one run's outputs (run_output.c) ------------------------------------------------
+ * The run JSON of `undulab run --json` and the trajectory table of `undulab run
+ * --trajectory`: one writer for the program, the Python module and other programs, so
+ * that the same run gives the same bytes everywhere. */
+
+/* One JSON object (with a trailing newline) describing a run of engine e on scene sc:
+ * the keys of the metrics table in its order (ulc_run_json_help), then e's extra keys
+ * from info. Numbers are printed with %.17g (non-finite as null), so that reading them
+ * back gives the same doubles; nothing depends on the wall clock, so the same run gives
+ * the same bytes. Nullable: info (no extra keys). */
+void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
+                  const uleInfo* info);
+
+/* The keys of ulc_run_json with their SI units, one per line, for help texts: every key
+ * of the metrics table, then every engine's extra keys. */
+void ulc_run_json_help(FILE* f);
+
+/* The trajectory table of a run of p: ulc_trajectory_ncols(p) columns named (column c)
+ * t, u1, u2, com_x, com_y, theta_1..theta_N, x0, y0 .. xN, yN (joint points P_0..P_N),
+ * work, diss_friction, diss_damping, energy (SI units; the ledger columns are totals
+ * since t = 0, not the window metrics of the same names). ulc_trajectory_column: UL_OK,
+ * UL_ERR_ARG for c out of range, UL_ERR_RANGE if the name does not fit. */
+int ulc_trajectory_ncols(const ulParams* p);
+ulStatus ulc_trajectory_column(const ulParams* p, int c, char* out, size_t out_sz);
+
+/* The row of sample s: ulc_trajectory_ncols(p) doubles into row. */
+void ulc_trajectory_row(const ulParams* p, const ulSample* s, double* row);
+
+/* The table as CSV: a header line, then one row per sample (%.17g). UL_ERR_IO if a write
+ * fails (the stream is flushed, not closed). Nullable: err. */
+ulStatus ulc_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, char* err,
+                            size_t err_sz);
+
 #ifdef __cplusplus
 }
 #endif

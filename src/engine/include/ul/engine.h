@@ -186,8 +186,11 @@ ulStatus ule_run(const uleEngine* e, const ulParams* p, const void* opts, ulTraj
 /* ---- shared modules ------------------------------------------------------------------------ */
 
 /* Opens the shared module `file` (a file name such as "libul_bullet.so.0"): from the
- * directories of $UL_MODULE_PATH (colon-separated) if it is set, else from lib/ next to
- * the running program (the build tree), ../lib/undulab/ and ../lib/ (an install).
+ * directories of $UL_MODULE_PATH (colon-separated) if it is set, else from the directory
+ * of the library holding this registry and its undulab/ (LIBDIR and LIBDIR/undulab of an
+ * install, build/lib of the build tree: so that any program linked against the library,
+ * the Python module included, finds the modules of the same build), then lib/ next to
+ * the running program, ../lib/undulab/ and ../lib/.
  * global = 1 makes its symbols global (MPI needs that for its own plug-ins). The handle
  * is cached per file: a second call returns the same. NULL on failure with a message
  * naming the file, the places tried and the loader's reason. Thread-safe. Nullable: err. */

@@ -75,6 +75,41 @@ void uls_scene_default(ulsScene* out);
  * Call uls_scene_finish() after any uls_scene_set() overrides. Nullable: err. */
 ulStatus uls_scene_load(const char* path, ulsScene* out, char* err, size_t err_sz);
 
+/* ---- shipped scenes, scenes by name (scene_find.c) ------------------------------------
+ * The scene files that come with undulab live in DATADIR/undulab/scenes of an install
+ * (build/share/undulab/scenes in the build tree), found at run time relative to this
+ * library; $UL_SCENE_PATH (colon-separated directories) replaces that search. */
+
+#define ULS_PATH_MAX 512 /* a scene path, with the NUL (sizeof ulsScene.path) */
+
+/* The scene directories searched, in order, canonical (at most max). Returns how many. */
+int uls_scene_dirs(char (*dirs)[ULS_PATH_MAX], int max);
+
+/* The first existing scene directory into out ("" if none); returns out. */
+const char* uls_scenes_dir(char* out, size_t out_sz);
+
+/* A scene argument as the programs take it: a path, or the name of a shipped scene.
+ * arg is used as given if it contains '/' or names an existing file; otherwise the
+ * first DIR/arg or DIR/arg.ini among uls_scene_dirs() that is a file; otherwise as
+ * given (loading it then fails with the usual message). arg NULL gives "". UL_OK, or
+ * UL_ERR_RANGE if the result does not fit path_sz. */
+ulStatus uls_scene_locate(const char* arg, char* path, size_t path_sz);
+
+/* The names of the shipped scenes (files *.ini of uls_scenes_dir() without the
+ * extension), sorted, comma-separated into out (truncated to out_sz). Returns how many.
+ * Nullable: out. */
+size_t uls_scene_names(char* out, size_t out_sz);
+
+/* The scene a program runs: scene (a path or a shipped scene's name, uls_scene_locate;
+ * NULL: the built-in default) loaded, the "section.key=value" overrides sets[0..nsets-1]
+ * applied in order (uls_scene_set), then, if finish, uls_scene_finish. A bare name that
+ * matches no file and no shipped scene fails with the loader's message followed by the
+ * list of shipped scenes. The one path of the undulab command, the Python module and
+ * the examples, so that all give the same result and the same message. Nullable: sets
+ * (nsets 0), err. */
+ulStatus uls_scene_open(const char* scene, const char* const* sets, int nsets, int finish,
+                        ulsScene* out, char* err, size_t err_sz);
+
 /* Same as uls_scene_load, from an open stream; name is used in messages and stored
  * as ulsScene.path (may be NULL: "<stream>"). The stream is not closed. Nullable: name, err. */
 ulStatus uls_scene_read(FILE* f, const char* name, ulsScene* out, char* err, size_t err_sz);

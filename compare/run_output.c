@@ -1,0 +1,209 @@
+/* The outputs of one run: the run JSON of `undulab run --json` and the trajectory table
+ * of `undulab run --trajectory` (ul/compare.h, "one run's outputs"). One writer for the
+ * program, the Python module and programs linked against the library, so that all of
+ * them give the same bytes (and, read back, the same doubles) for the same run.
+ */
+#include "ul/compare.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "ul/metrics.h"
+
+/* ---- run JSON ----------------------------------------------------------------------- */
+
+static void json_key(FILE* f, int* first, const char* key) {
+  fputs(*first ? "{\n  " : ",\n  ", f);
+  *first = 0;
+  ulc_json_string(f, key);
+  fputs(": ", f);
+}
+
+static void json_value(FILE* f, double v) {
+  if (isfinite(v)) {
+    fprintf(f, "%.17g", v);
+  } else {
+    fputs("null", f);
+  }
+}
+
+static void json_text(FILE* f, const char* v) {
+  if (v) {
+    ulc_json_string(f, v);
+  } else {
+    fputs("null", f);
+  }
+}
+
+/* A row of the metrics table is written for this run: the run JSON's keys, the
+ * stick/slip ones only for dry and hybrid runs of an engine that keeps that ledger. */
+static int written(const ulMetricDef* m, const uleEngine* e, const ulParams* p) {
+  if (!(m->flags & UL_METRIC_RUN)) return 0;
+  if (m->flags & UL_METRIC_STICK_SLIP) return e->stick_slip && p->env != UL_ENV_VISCOUS;
+  return 1;
+}
+
+static void help_row(FILE* f, const char* key, const char* unit, const char* doc) {
+  char u[24] = "";
+  if (unit && unit[0]) snprintf(u, sizeof u, "[%s]", unit);
+  fprintf(f, "  %-17s %-10s %s\n", key, u, doc);
+}
+
+void ulc_run_json_help(FILE* f) {
+  int stick_header = 0;
+  for (int i = 0; i < ul_metric_count(); ++i) {
+    const ulMetricDef* m = ul_metric_at(i);
+    if (!(m->flags & UL_METRIC_RUN)) continue;
+    if ((m->flags & UL_METRIC_STICK_SLIP) && !stick_header) {
+      char names[256] = "";
+      size_t n = 0;
+      for (int k = 0; k < ule_engine_count(); ++k) {
+        if (!ule_engine_at(k)->stick_slip || n >= sizeof names) continue;
+        int w = snprintf(names + n, sizeof names - n, "%s%s", n ? ", " : "", ule_engine_at(k)->name);
+        if (w > 0) n += (size_t)w;
+      }
+      fprintf(f, "  with a dry or hybrid environment and an engine with a stick/slip ledger\n"
+                 "  (%s), also:\n", names);
+      stick_header = 1;
+    }
+    help_row(f, m->name, m->unit, m->doc);
+  }
+  for (int k = 0; k < ule_engine_count(); ++k) {
+    const uleEngine* e = ule_engine_at(k);
+    if (e->n_extras == 0) continue;
+    if (e->extras_note && e->extras_note[0]) {
+      fprintf(f, "  with --engine %s, also (%s):\n", e->name, e->extras_note);
+    } else {
+      fprintf(f, "  with --engine %s, also:\n", e->name);
+    }
+    for (int x = 0; x < e->n_extras; ++x) help_row(f, e->extras[x].name, e->extras[x].unit, e->extras[x].doc);
+  }
+}
+
+void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
+                  const uleInfo* info) {
+  const ulParams* p = &sc->params;
+  int first = 1;
+  for (int i = 0; i < ul_metric_count(); ++i) {
+    const ulMetricDef* m = ul_metric_at(i);
+    if (!written(m, e, p)) continue;
+    json_key(f, &first, m->name);
+    switch (m->type) {
+      case UL_METRIC_REAL: json_value(f, ul_metric_real(m, p, r)); break;
+      case UL_METRIC_INT:
+      case UL_METRIC_LONG: fprintf(f, "%ld", ul_metric_long(m, p, r)); break;
+      case UL_METRIC_NAME: json_text(f, ul_metric_text(m, p, r)); break;
+      case UL_METRIC_FLAG: {
+        const int v = ul_metric_flag(m, p, r);
+        fputs(v < 0 ? "null" : (v ? "true" : "false"), f);
+        break;
+      }
+      case UL_METRIC_PAIRS:
+        fputc('[', f);
+        for (int k = 0; k < p->nlink; ++k) {
+          fputs(k ? ", [" : "[", f);
+          json_value(f, ul_metric_pair(m, r, k, 0));
+          fputs(", ", f);
+          json_value(f, ul_metric_pair(m, r, k, 1));
+          fputc(']', f);
+        }
+        fputc(']', f);
+        break;
+      default: /* the writer's context */
+        if (strcmp(m->name, "engine") == 0) {
+          json_text(f, e->name);
+        } else if (strcmp(m->name, "scene") == 0) {
+          json_text(f, sc->path[0] ? sc->path : NULL);
+        } else if (strcmp(m->name, "title") == 0) {
+          json_text(f, sc->title);
+        } else if (strcmp(m->name, "expect") == 0) {
+          fputc('{', f);
+          for (int k = 0; k < sc->n_expect; ++k) {
+            if (k) fputs(", ", f);
+            ulc_json_string(f, sc->expect[k].name);
+            fprintf(f, ": %.17g", sc->expect[k].value);
+          }
+          fputc('}', f);
+        } else {
+          fputs("null", f);
+        }
+        break;
+    }
+  }
+  for (int x = 0; info && x < e->n_extras && x < ULE_MAX_EXTRAS; ++x) {
+    json_key(f, &first, e->extras[x].name);
+    if (e->extras[x].type == ULE_KEY_NUMBER) {
+      json_value(f, info->number[x]);
+    } else {
+      json_text(f, info->text[x]);
+    }
+  }
+  fputs("\n}\n", f);
+}
+
+/* ---- trajectory table ------------------------------------------------------------------ */
+
+int ulc_trajectory_ncols(const ulParams* p) {
+  const int n = p->nlink;
+  return 5 + n + 2 * (n + 1) + 4;
+}
+
+ulStatus ulc_trajectory_column(const ulParams* p, int c, char* out, size_t out_sz) {
+  static const char* const kHead[] = {"t", "u1", "u2", "com_x", "com_y"};
+  static const char* const kTail[] = {"work", "diss_friction", "diss_damping", "energy"};
+  const int n = p->nlink;
+  if (!out || out_sz == 0 || c < 0 || c >= ulc_trajectory_ncols(p)) return UL_ERR_ARG;
+  int w;
+  if (c < 5) {
+    w = snprintf(out, out_sz, "%s", kHead[c]);
+  } else if (c < 5 + n) {
+    w = snprintf(out, out_sz, "theta_%d", c - 5 + 1);
+  } else if (c < 5 + n + 2 * (n + 1)) {
+    const int k = c - 5 - n;
+    w = snprintf(out, out_sz, "%c%d", k % 2 ? 'y' : 'x', k / 2);
+  } else {
+    w = snprintf(out, out_sz, "%s", kTail[c - 5 - n - 2 * (n + 1)]);
+  }
+  return (w < 0 || (size_t)w >= out_sz) ? UL_ERR_RANGE : UL_OK;
+}
+
+void ulc_trajectory_row(const ulParams* p, const ulSample* s, double* row) {
+  const int n = p->nlink;
+  double pts[UL_MAX_LINKS + 1][2];
+  ul_body_points(p, s->u, s->theta, pts);
+  int c = 0;
+  row[c++] = s->t;
+  row[c++] = s->u[0];
+  row[c++] = s->u[1];
+  row[c++] = s->com[0];
+  row[c++] = s->com[1];
+  for (int i = 0; i < n; ++i) row[c++] = s->theta[i];
+  for (int i = 0; i <= n; ++i) {
+    row[c++] = pts[i][0];
+    row[c++] = pts[i][1];
+  }
+  row[c++] = s->work;
+  row[c++] = s->diss_friction;
+  row[c++] = s->diss_damping;
+  row[c++] = s->energy;
+}
+
+ulStatus ulc_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, char* err,
+                            size_t err_sz) {
+  const int ncols = ulc_trajectory_ncols(p);
+  char name[32];
+  for (int c = 0; c < ncols; ++c) {
+    ulc_trajectory_column(p, c, name, sizeof name);
+    fprintf(f, "%s%s", c ? "," : "", name);
+  }
+  fputc('\n', f);
+  double row[5 + UL_MAX_LINKS + 2 * (UL_MAX_LINKS + 1) + 4];
+  for (size_t k = 0; k < tr->count; ++k) {
+    ulc_trajectory_row(p, &tr->samples[k], row);
+    for (int c = 0; c < ncols; ++c) fprintf(f, c ? ",%.17g" : "%.17g", row[c]);
+    fputc('\n', f);
+  }
+  if (fflush(f) != 0 || ferror(f)) return ul_fail(UL_ERR_IO, err, err_sz, "write error");
+  return UL_OK;
+}

@@ -1,0 +1,1 @@
+# the Python module (filled in below)
