@@ -18,6 +18,7 @@ PROGRAMS := $(O)/run_scene $(O)/sweep_key $(O)/two_engines
 all: $(PROGRAMS)
 
 $(O)/%: %.c
+	@mkdir -p $(O)
 	$(CC) -std=c11 $(CFLAGS) $(UL_CFLAGS) -o $@ $< $(UL_LIBS) -Wl,-rpath,$(UL_LIBDIR) -lm
 
 clean:
