@@ -31,7 +31,7 @@ if(UL_BULLET_FOUND)
   target_link_libraries(ul_bullet PUBLIC ul_core PRIVATE PkgConfig::BULLET)
   # ul/engine.h (uleInfo) for the registry's entry point; the registry is not linked in
   target_include_directories(ul_bullet PRIVATE $<TARGET_PROPERTY:ul_engine,INTERFACE_INCLUDE_DIRECTORIES>)
-  # the static libraries linked in (core) stay private to the module
+  # any static library linked in stays private to the module (core is shared: one copy)
   target_link_options(ul_bullet PRIVATE "LINKER:--exclude-libs,ALL")
   target_compile_features(ul_bullet PRIVATE cxx_std_17)
   target_compile_definitions(ul_engine PRIVATE "ULB_MODULE=\"$<TARGET_SONAME_FILE_NAME:ul_bullet>\"")

@@ -27,7 +27,7 @@ target_link_libraries(undulab_figure PRIVATE ul_cli_util ul_figure)
 foreach(_m undulab_render undulab_figure)
   string(REPLACE "_" "-" _file ${_m})
   set_target_properties(${_m} PROPERTIES PREFIX "" OUTPUT_NAME ${_file})
-  # the static libraries linked in stay private to the module
+  # the static helpers linked in (ul_cli_util) stay private to the module
   target_link_options(${_m} PRIVATE "LINKER:--exclude-libs,ALL")
 endforeach()
 

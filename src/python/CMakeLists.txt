@@ -10,7 +10,13 @@
 # The extension links the shared libraries (RUNPATH $ORIGIN/../../.. installed), so it
 # runs the same code as the program; it finds the engine modules and the scenes relative
 # to those libraries.
-option(UL_WITH_PYTHON "Build the Python module (needs python3-dev)" ON)
+# (not in fuzzing builds: their instrumentation is for the libFuzzer harnesses)
+if(UL_FUZZ)
+  set(_ul_py_default OFF)
+else()
+  set(_ul_py_default ON)
+endif()
+option(UL_WITH_PYTHON "Build the Python module (needs python3-dev)" ${_ul_py_default})
 set(UL_PYTHON_FOUND OFF)
 if(UL_WITH_PYTHON)
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)

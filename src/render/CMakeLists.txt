@@ -17,7 +17,7 @@ add_library(ul_render SHARED
   video.c
   bench.c)
 set_target_properties(ul_render PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
-# the static libraries linked in (core) stay private to the library
+# any static library linked in stays private to the library (core is shared: one copy)
 target_link_options(ul_render PRIVATE "LINKER:--exclude-libs,ALL")
 target_include_directories(ul_render PUBLIC include PRIVATE .)
 target_compile_definitions(ul_render PRIVATE _XOPEN_SOURCE=700)

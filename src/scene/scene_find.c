@@ -42,11 +42,12 @@ static void add_dir(char (*dirs)[ULS_PATH_MAX], int* n, int max, const char* dir
   char canon[PATH_MAX];
   if (*n >= max || !dir[0]) return;
   if (!realpath(dir, canon)) snprintf(canon, sizeof canon, "%s", dir);
-  if (strlen(canon) >= ULS_PATH_MAX) return;
+  const size_t len = strlen(canon);
+  if (len >= ULS_PATH_MAX) return;
   for (int i = 0; i < *n; ++i) {
     if (strcmp(dirs[i], canon) == 0) return;
   }
-  snprintf(dirs[(*n)++], ULS_PATH_MAX, "%s", canon);
+  memcpy(dirs[(*n)++], canon, len + 1);
 }
 
 int uls_scene_dirs(char (*dirs)[ULS_PATH_MAX], int max) {

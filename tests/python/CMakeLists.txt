@@ -35,3 +35,16 @@ foreach(t run errors sweep compare threads docs)
   set_tests_properties(python.${t} PROPERTIES LABELS "python" TIMEOUT 300 SKIP_RETURN_CODE 77
                        ENVIRONMENT "${_env}")
 endforeach()
+
+# the README's session (run, sweep, matplotlib plot) still runs: python3-matplotlib
+execute_process(COMMAND ${UL_PYTHON} -c "import matplotlib, numpy"
+                RESULT_VARIABLE _ul_mpl OUTPUT_QUIET ERROR_QUIET)
+if(_ul_mpl EQUAL 0)
+  add_test(NAME python.session
+    COMMAND ${UL_PYTHON} ${CMAKE_SOURCE_DIR}/src/examples/python_session.py
+            ${CMAKE_CURRENT_BINARY_DIR}/python_session.png)
+else()
+  add_test(NAME python.session COMMAND sh -c "echo 'python3-matplotlib missing'; exit 77")
+endif()
+set_tests_properties(python.session PROPERTIES LABELS "python" TIMEOUT 300 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "${_env}")

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "ul/scene.h"
@@ -122,8 +123,11 @@ static void test_threads_bit_identical_and_in_order(void) {
   for (size_t i = 0; i < a.n && i < b.n; ++i) {
     UL_CHECK(a.order[i] == idx[i] && b.order[i] == idx[i]);
     UL_CHECK(strcmp(a.row[i], b.row[i]) == 0);
+    /* the fields bit for bit (not the struct's tail padding, whose bytes are whatever
+       the memory held: they differ between threads under ASan) */
     UL_CHECK(memcmp(&a.pt[i].eng[0].result.metrics, &b.pt[i].eng[0].result.metrics,
-                    sizeof(ulMetrics)) == 0);
+                    offsetof(ulMetrics, mode)) == 0);
+    UL_CHECK(a.pt[i].eng[0].result.metrics.mode == b.pt[i].eng[0].result.metrics.mode);
   }
   /* the CSV fields read back to the metrics bit for bit */
   int col = ulw_csv_column(&p, ULW_ENGINE_NATIVE, "cot");
