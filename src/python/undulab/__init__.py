@@ -154,7 +154,8 @@ def run(scene=None, *, engine="native", overrides=None, trajectory=False):
     trajectory
         also return the sampled trajectory (every ``run.sample_dt``), ``--trajectory
         FILE.csv``: ``result["trajectory"]`` is a dict of 1-D numpy float64 arrays, one per
-        column of the CSV, with the same names and values: {columns}.
+        column of the CSV, with the same names and values:
+{columns}.
 
     Returns a dict with exactly the keys and values of the program's ``--json`` output
     (SI units; the numbers bit-identical to the program's; ``null`` is None), in this
@@ -220,7 +221,8 @@ def sweep(scene=None, *, vary, overrides=None, threads=None, engines=("native",)
     Returns one dict per grid point, in grid order, with the columns of the program's
     CSV (same names, same values: numbers as floats, ``index`` and ``E.steps`` as ints,
     statuses, modes and the message as str, an empty field as None): ``index``, one per
-    axis (its KEY text), ``status`` (ok/failed), then per engine E: ``E.status``, {columns};
+    axis (its KEY text), ``status`` (ok/failed), then per engine E: ``E.status``,
+{columns};
     last ``message`` (why a point failed). A point that fails is a row with status
     ``"failed"``, as in the program; bad input raises :class:`InputError`. ``--out``,
     ``--resume``, ``--count``, ``--quiet`` and ``--bench-fig4`` belong to the program's
@@ -319,6 +321,20 @@ def scenes():
 
 # ---- the docstrings name what the libraries know ----------------------------------------------
 
+def _wrap(text, indent, width=88):
+    """A comma-separated list on lines of at most width columns, breaking after commas."""
+    pad = " " * indent
+    lines, line = [], pad
+    for item in text.split(", "):
+        piece = item if line == pad else " " + item
+        if len(line) + len(piece) + 1 > width and line != pad:
+            lines.append(line)
+            line, piece = pad, item
+        line += piece + ","
+    lines.append(line.rstrip(","))
+    return "\n".join(lines)
+
+
 def _fill_docs():
     reg = _undulab.engines()
     plain = ", ".join(e[0] for e in reg)
@@ -329,8 +345,8 @@ def _fill_docs():
     cols = ", ".join("E.%s%s" % (n, " [%s]" % u if u and u != "1" else "")
                      for n, u in _undulab.sweep_columns())
     if run.__doc__:  # (python -OO drops docstrings)
-        run.__doc__ = run.__doc__.format(engines=plain, columns=traj, keys=keys)
-        sweep.__doc__ = sweep.__doc__.format(engines=plain, columns=cols)
+        run.__doc__ = run.__doc__.format(engines=plain, columns=_wrap(traj, 8), keys=keys)
+        sweep.__doc__ = sweep.__doc__.format(engines=plain, columns=_wrap(cols, 4))
         compare.__doc__ = compare.__doc__.format(engines=specs)
 
 
