@@ -19,11 +19,20 @@ endif()
 set(_san 0)
 if(UL_SANITIZE)
   set(_san 1)
+  # the interpreter is not instrumented: it gets the ASan runtime first (LD_PRELOAD), if
+  # the compiler has a shared one (gcc); otherwise the Python part is left out
+  execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT (IS_ABSOLUTE "${_asan}" AND EXISTS "${_asan}"))
+    set(_py "")
+    set(_asan "")
+  endif()
 endif()
 add_test(NAME install.prefix
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
           "" "${_py}" "${_pydir}" ${_bullet} ${_san})
-set_tests_properties(install.prefix PROPERTIES LABELS "install" TIMEOUT 600)
+set_tests_properties(install.prefix PROPERTIES LABELS "install" TIMEOUT 600
+                     ENVIRONMENT "UL_ASAN_RUNTIME=${_asan}")
 
 add_test(NAME install.man_page
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/man_check.sh $<TARGET_FILE:undulab> ${UL_MAN_PAGE})

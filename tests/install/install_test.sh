@@ -150,7 +150,7 @@ if [ -n "$PY" ]; then
   step "$PY with the installed module ($P/$PYDIR)"
   pyenv="PYTHONPATH=$P/$PYDIR PYTHONDONTWRITEBYTECODE=1"
   if [ "$SAN" = 1 ]; then
-    pyenv="$pyenv LD_PRELOAD=$(cc -print-file-name=libasan.so)"
+    pyenv="$pyenv LD_PRELOAD=${UL_ASAN_RUNTIME:?the ASan runtime to preload}"
   fi
   [ -d "$P/$PYDIR/undulab" ] || fail "no Python module in $P/$PYDIR"
   # shellcheck disable=SC2086
