@@ -23,6 +23,18 @@ def options(text):
         set(re.findall(r"\[(--[a-z][a-z0-9-]*)", text))
 
 
+def test_every_command_has_a_function_or_a_reason(cli):
+    text = cli("--help", check=True).stdout
+    block = text.split("commands:\n", 1)[1].split("\n\n", 1)[0]
+    commands = re.findall(r"^  ([a-z][a-z0-9_-]*) ", block, re.M)
+    assert "run" in commands
+    for c in commands:
+        assert c in undulab.CLI_OPTIONS or c in undulab.CLI_COMMANDS_WITHOUT_PYTHON, \
+            "undulab %s has no Python function (add one, or say why in CLI_COMMANDS_WITHOUT_PYTHON)" % c
+        if c in undulab.CLI_OPTIONS:
+            assert callable(getattr(undulab, c))
+
+
 @pytest.mark.parametrize("cmd", sorted(FUNCS))
 def test_every_option_is_mapped(cli, cmd):
     table = undulab.CLI_OPTIONS[cmd]

@@ -352,6 +352,15 @@ def _fill_docs():
 
 _fill_docs()
 
+#: The program's commands that have no function here, and why. Every other command of
+#: ``undulab --help`` must have one (tests/python/test_docs.py): ``optimize`` gets
+#: ``undulab.optimize(...)`` mirroring its options once src/optimize is merged (TODO).
+CLI_COMMANDS_WITHOUT_PYTHON = {
+    "bench": "timings of this machine, printed as a table",
+    "render": "pictures and videos written to files (use matplotlib on run(trajectory=True))",
+    "figure": "the paper's figures written to files (sweep() gives their data)",
+}
+
 #: How the program's options map onto the functions' parameters, per command: a
 #: parameter name, or None with the reason it has no counterpart (tests/python/test_docs.py
 #: checks this against ``undulab COMMAND --help`` and the docstrings).
