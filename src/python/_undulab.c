@@ -695,19 +695,23 @@ static PyObject* py_sweep_columns(PyObject* self, PyObject* noargs) {
   return list;
 }
 
-/* The engines of the registry: (name, label, summary, available, why, variants). */
-static PyObject* py_engines(PyObject* self, PyObject* noargs) {
+/* The engines of the registry: (name, label, summary, available, why, variants).
+ * probe = 0: available is None and no module is opened (for the docstrings at import). */
+static PyObject* py_engines(PyObject* self, PyObject* args) {
   (void)self;
-  (void)noargs;
+  int probe = 1;
+  if (!PyArg_ParseTuple(args, "|p:engines", &probe)) return NULL;
   const int n = ule_engine_count();
   PyObject* list = PyList_New(n);
   for (int i = 0; list && i < n; ++i) {
     const uleEngine* e = ule_engine_at(i);
     char why[1024] = "";
-    int ok;
-    Py_BEGIN_ALLOW_THREADS /* may open the engine's module */
-    ok = ule_engine_available(e, why, sizeof why);
-    Py_END_ALLOW_THREADS
+    int ok = -1;
+    if (probe) {
+      Py_BEGIN_ALLOW_THREADS /* may open the engine's module */
+      ok = ule_engine_available(e, why, sizeof why);
+      Py_END_ALLOW_THREADS
+    }
     PyObject* variants = PyList_New(0);
     for (int k = 0; variants && e->variant_key && k < e->n_keys; ++k) {
       const uleKey* key = &e->keys[k];
@@ -722,8 +726,9 @@ static PyObject* py_engines(PyObject* self, PyObject* noargs) {
         Py_DECREF(v);
       }
     }
-    PyObject* item = variants ? Py_BuildValue("(sssOsN)", e->name, e->label, e->summary,
-                                              ok ? Py_True : Py_False, ok ? "" : why, variants)
+    PyObject* avail = ok < 0 ? Py_None : (ok ? Py_True : Py_False);
+    PyObject* item = variants ? Py_BuildValue("(sssOsN)", e->name, e->label, e->summary, avail,
+                                              ok ? "" : why, variants)
                               : NULL;
     if (!item) {
       Py_CLEAR(list);
@@ -752,7 +757,7 @@ static PyMethodDef kMethods[] = {
      "compare(scenes, sets, engines, tolerances, dt_levels) -> json_text"},
     {"run_json_help", py_run_json_help, METH_NOARGS, "the keys of the run JSON, as in `undulab run --help`"},
     {"sweep_columns", py_sweep_columns, METH_NOARGS, "the per-engine metric columns of a sweep CSV"},
-    {"engines", py_engines, METH_NOARGS, "the engines of the registry"},
+    {"engines", py_engines, METH_VARARGS, "engines(probe=True): the engines of the registry"},
     {"scenes", py_scenes, METH_NOARGS, "(the shipped scenes' directory, their names)"},
     {NULL, NULL, 0, NULL}};
 

@@ -136,3 +136,21 @@ def test_bad_arguments_are_type_errors():
         undulab.run(overrides=[1, 2])
     with pytest.raises(TypeError):
         undulab.run(engine=3)
+
+
+def test_lean_import():
+    """import undulab and a native run load no heavy library (as tests/engine/lean_start.sh
+    for the program): Bullet only when the twin runs."""
+    import re
+    import subprocess
+    import sys
+    heavy = re.compile(r"libBullet|libLinearMath|libOSMesa|libLLVM|libgallium|libav(codec|format|util)|"
+                       r"libswscale|libplplot|libcairo|libmpi|libopen-pal|libul_(bullet|render|figure|mpi)")
+    prog = "import undulab; undulab.run(overrides={'run.end': 0.01}); undulab.sweep(vary=['body.length=0.3'], " \
+           "overrides=['run.end=0.01'])"
+    p = subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True,
+                       env=dict(os.environ, LD_DEBUG="libs"), check=True)
+    loaded = [l.split("calling init: ")[1] for l in p.stderr.splitlines() if "calling init: " in l]
+    assert any("libul_core" in l for l in loaded)
+    bad = [l for l in loaded if heavy.search(l)]
+    assert not bad, bad

@@ -336,7 +336,7 @@ def _wrap(text, indent, width=88):
 
 
 def _fill_docs():
-    reg = _undulab.engines()
+    reg = _undulab.engines(False)  # (names only: no module is opened at import)
     plain = ", ".join(e[0] for e in reg)
     specs = ", ".join([e[0] for e in reg] + [v for e in reg for v in e[5]])
     keys = "".join("    " + line + "\n" for line in _undulab.run_json_help().splitlines())
