@@ -57,10 +57,14 @@ foreach(t IN LISTS UL_INSTALL_LIBRARIES)
     continue()
   endif()
   string(REGEX REPLACE "^ul_" "" _name ${t})
+  # RUNPATH $ORIGIN in the build tree too (build/lib holds them all, as LIBDIR does): no
+  # absolute path, and no install-time rewrite, whose padding (a trailing ':', an empty
+  # entry = the current directory) would make the loader look for libc & co. in cwd
   set_target_properties(${t} PROPERTIES
     VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
     EXPORT_NAME ${_name}
-    INSTALL_RPATH "$ORIGIN")
+    INSTALL_RPATH "$ORIGIN"
+    BUILD_WITH_INSTALL_RPATH ON)
   add_library(undulab::${_name} ALIAS ${t})
   # include directories: the folders' include/ in the build tree, INCLUDEDIR installed;
   # the headers of those folders go to INCLUDEDIR/ul
@@ -108,7 +112,9 @@ set_target_properties(undulab PROPERTIES INSTALL_RPATH "$ORIGIN/${UL_REL_BIN_TO_
 install(TARGETS undulab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 foreach(t IN LISTS UL_INSTALL_PLUGINS)
   if(TARGET ${t})
-    set_target_properties(${t} PROPERTIES INSTALL_RPATH "$ORIGIN/..")
+    # LIBDIR from LIBDIR/undulab installed, from build/lib in the build tree: both, no rewrite
+    set_target_properties(${t} PROPERTIES INSTALL_RPATH "$ORIGIN/..;$ORIGIN"
+                                          BUILD_WITH_INSTALL_RPATH ON)
     install(TARGETS ${t} LIBRARY DESTINATION ${UL_PLUGIN_INSTALL_DIR})
   endif()
 endforeach()
