@@ -135,6 +135,25 @@ ulStatus ulc_native_law_parse(const char* name, ulcNativeLaw* out) {
   return UL_ERR_RANGE;
 }
 
+int ulc_pair_groups(const ulsScene* sc, ulcNativeLaw c, const ulcEngine* const* engines, int n,
+                    int* group) {
+  for (int i = 0; i < n; ++i) group[i] = 0;
+  ulFrictionLaw whole;
+  if (c != ULC_NATIVE_PAIRED ||
+      ulc_native_law_for(sc, c, engines + 1, n - 1, &whole, NULL, 0) == UL_OK) {
+    return 1;
+  }
+  ulFrictionLaw first = UL_FRICTION_LAW_COUNT;
+  for (int i = 1; i < n; ++i) {
+    ulFrictionLaw l = UL_FRICTION_LAW_COUNT;
+    if (engines[i]->native_law) engines[i]->native_law(engines[i], sc, &l, NULL, 0);
+    if (l == UL_FRICTION_LAW_COUNT) continue;
+    if (first == UL_FRICTION_LAW_COUNT) first = l;
+    group[i] = (l == first) ? 0 : 1;
+  }
+  return 2;
+}
+
 ulStatus ulc_native_law_for(const ulsScene* sc, ulcNativeLaw c, const ulcEngine* const* engines,
                             int n, ulFrictionLaw* law, char* err, size_t err_sz) {
   *law = sc->params.friction_law;

@@ -863,18 +863,17 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
  * drag) but gains nothing on a lightly damped fast oscillation, which has to be followed
  * step by step either way, and which an L-stable method would damp. So: implicit when the
  * fastest damping rate lam_c would hold explicit steps (stability limit about 3.3 / lam)
- * below 1/400 of a cycle: the O(N) W-method in viscous media and for large bodies, the
- * exact-Jacobian Rosenbrock method for small bodies on dry ground. The regularised friction
- * (always RODAS4) and the inertialess model are always stiff. */
+ * below 1/400 of a cycle: the exact-Jacobian Rosenbrock method for small bodies, the O(N)
+ * W-method for large ones. The regularised friction (always RODAS4) and the inertialess
+ * model are always stiff. ROS34PW2 with the chain's W (no position derivatives of the drag)
+ * is not used for small viscous bodies although it is 2-12x cheaper there (celegans_d:
+ * 1.2 M against 22 M f-evaluations): its embedded estimate misses its error by orders of
+ * magnitude at rtol 1e-8 (celegans_d 3.8e-4, a figure-8 point 7.1e-4 against the rtol
+ * 1e-10 reference; tests/core/test_contract.c). */
 static ulIntegrator choose_method(ulSim* s) {
   const ulParams* p = &s->p;
   if (p->integrator != UL_INTEGRATOR_AUTO) return p->integrator;
-  /* viscous drag varies slowly with the position: the chain's own W (ROS34PW2) is close to
-     the exact Jacobian and 2-12x cheaper than RODAS4's finite differences (celegans_d:
-     1.2 M against 22 M f-evaluations); with dry friction, RODAS4's exact Jacobian for small
-     bodies */
-  const ulIntegrator implicit = (p->env == UL_ENV_VISCOUS || s->n > 10) ? UL_INTEGRATOR_ROS34PW2
-                                                                        : UL_INTEGRATOR_RODAS4;
+  const ulIntegrator implicit = (s->n <= 10) ? UL_INTEGRATOR_RODAS4 : UL_INTEGRATOR_ROS34PW2;
   if (!s->inertia) return implicit;
   /* the tanh law's force turns with the link on the scale friction_eps: a W without the
      position derivatives (ROS34PW2's) cuts its steps to microseconds on a 3-link body */

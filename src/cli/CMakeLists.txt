@@ -11,8 +11,8 @@ find_package(Threads REQUIRED)
 add_library(ul_cli_util STATIC cli_util.c sweep_file.c)
 target_include_directories(ul_cli_util PUBLIC .)
 # clock_gettime, isatty, fileno (progress line on stderr)
-target_compile_definitions(ul_cli_util PUBLIC _POSIX_C_SOURCE=200809L
-  UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
+# (the shipped scenes are found at run time: UL_SCENES_DIR in cli_util.h)
+target_compile_definitions(ul_cli_util PUBLIC _POSIX_C_SOURCE=200809L)
 target_link_libraries(ul_cli_util PUBLIC ul_sweep ul_compare ul_scene ul_engine ul_core)
 target_include_directories(ul_cli_util PRIVATE ${CMAKE_SOURCE_DIR}/src/sweep/include)
 if(TARGET ul_mpi)
@@ -27,7 +27,7 @@ target_link_libraries(undulab_figure PRIVATE ul_cli_util ul_figure)
 foreach(_m undulab_render undulab_figure)
   string(REPLACE "_" "-" _file ${_m})
   set_target_properties(${_m} PROPERTIES PREFIX "" OUTPUT_NAME ${_file})
-  # the static libraries linked in stay private to the module
+  # the static helpers linked in (ul_cli_util) stay private to the module
   target_link_options(${_m} PRIVATE "LINKER:--exclude-libs,ALL")
 endforeach()
 

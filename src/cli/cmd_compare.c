@@ -217,29 +217,6 @@ static int take_native_law(const char* cmd, const char* opt, const char* v, void
   return 0;
 }
 
-/* The engines of one report: the reference and the others that pair with the same native
- * friction law. With the default pairing, engines that pair with different laws (bullet
- * and bullet:contact on dry ground) make one report each. Returns the number of groups
- * (1 or 2); group[i] = 0 or 1 for each engine (the reference is in both). */
-static int pair_groups(const ulsScene* sc, ulcNativeLaw c, const ulcEngine* const* engines, int n,
-                       int* group) {
-  for (int i = 0; i < n; ++i) group[i] = 0;
-  ulFrictionLaw whole;
-  if (c != ULC_NATIVE_PAIRED ||
-      ulc_native_law_for(sc, c, engines + 1, n - 1, &whole, NULL, 0) == UL_OK) {
-    return 1;
-  }
-  ulFrictionLaw first = UL_FRICTION_LAW_COUNT;
-  for (int i = 1; i < n; ++i) {
-    ulFrictionLaw l = UL_FRICTION_LAW_COUNT;
-    if (engines[i]->native_law) engines[i]->native_law(engines[i], sc, &l, NULL, 0);
-    if (l == UL_FRICTION_LAW_COUNT) continue;
-    if (first == UL_FRICTION_LAW_COUNT) first = l;
-    group[i] = (l == first) ? 0 : 1;
-  }
-  return 2;
-}
-
 int ul_cmd_compare(int argc, char** argv) {
   Paths ps;
   ps.n = 0;
@@ -338,7 +315,7 @@ int ul_cmd_compare(int argc, char** argv) {
     const char* name = scenes[s].path[0] ? scenes[s].path : "default scene";
     if (progress) fprintf(stderr, "undulab compare: [%d/%d] %s ...\n", s + 1, n_scenes, name);
     int group[ULC_MAX_ENGINES];
-    const int ng = pair_groups(&scenes[s], native_law, engines, n_eng, group);
+    const int ng = ulc_pair_groups(&scenes[s], native_law, engines, n_eng, group);
     for (int g = 0; g < ng; ++g) {
       const ulcEngine* sub[ULC_MAX_ENGINES];
       int m = 0;

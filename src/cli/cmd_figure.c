@@ -198,7 +198,8 @@ static void usage(FILE* f) {
           "\n"
           "options:\n"
           "  --out FILE          output; the extension chooses the format: .png, .svg or .pdf\n"
-          "                      (default: renders/figures/NAME.png of the source tree)\n"
+          "                      (default: renders/figures/NAME.png of the source tree from\n"
+          "                      the build tree, NAME.png here from an install)\n"
           "  --all               every preset (--list) as renders/figures/NAME.png (or in --dir)\n"
           "  --dir DIR           with --all: the output directory\n"
           "  --size WxH          page size in pixels (PNG) or points (SVG, PDF), default 1200x840\n"
@@ -271,6 +272,16 @@ static int preset_path(const char* name, char* path, size_t sz) {
 }
 
 /* One figure: the preset at preset_path, every panel's sweep, the file out. */
+/* renders/figures of the source tree if the scenes are the source tree's (the build tree
+   links them), 0 otherwise (an install) */
+static int renders_dir(char* buf, size_t sz) {
+  struct stat rst;
+  snprintf(buf, sz, "%s/../renders", UL_SCENES_DIR);
+  if (stat(buf, &rst) != 0 || !S_ISDIR(rst.st_mode)) return 0;
+  snprintf(buf, sz, "%s/../renders/figures", UL_SCENES_DIR);
+  return 1;
+}
+
 static int draw_one(const char* preset_file, const char* out, const Common* cm) {
   ulfPreset* p = malloc(sizeof *p);
   if (!p) return UL_EXIT_NUMERIC;
@@ -460,7 +471,14 @@ static int figure_main(int argc, char** argv) {
     char* dot = strstr(stem, ".ini");
     if (dot) *dot = '\0';
     if (!out) {
-      snprintf(out_buf, sizeof out_buf, "%s/../renders/figures/%s.png", UL_SCENES_DIR, stem);
+      /* renders/figures/ of the source tree (from the build tree, whose scenes are a link
+         to the source tree's), else (an install) the current directory */
+      if (renders_dir(out_buf, sizeof out_buf)) {
+        size_t n = strlen(out_buf);
+        snprintf(out_buf + n, sizeof out_buf - n, "/%s.png", stem);
+      } else {
+        snprintf(out_buf, sizeof out_buf, "%s.png", stem);
+      }
       out = out_buf;
     }
     return draw_one(preset_file, out, &cm);
@@ -471,7 +489,11 @@ static int figure_main(int argc, char** argv) {
     return UL_EXIT_NUMERIC;
   }
   char dir[1024];
-  snprintf(dir, sizeof dir, "%s", out_dir ? out_dir : UL_SCENES_DIR "/../renders/figures");
+  if (out_dir) {
+    snprintf(dir, sizeof dir, "%s", out_dir);
+  } else if (!renders_dir(dir, sizeof dir)) {
+    snprintf(dir, sizeof dir, ".");
+  }
   char* save = NULL;
   for (char* t = strtok_r(names, " ", &save); t && rc == UL_EXIT_OK; t = strtok_r(NULL, " ", &save)) {
     char file[1200], out_file[1200];
