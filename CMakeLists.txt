@@ -74,6 +74,7 @@ add_subdirectory(src/bullet)
 add_subdirectory(src/scene)
 add_subdirectory(compare)
 add_subdirectory(src/sweep)
+add_subdirectory(src/optimize)
 # Outputs: each folder decides whether its dependency is present.
 add_subdirectory(src/render)
 add_subdirectory(src/figure)

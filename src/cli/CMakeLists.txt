@@ -32,8 +32,8 @@ foreach(_m undulab_render undulab_figure)
 endforeach()
 
 # the program
-add_executable(undulab main.c cmd_run.c cmd_bench.c cmd_compare.c cmd_sweep.c)
-target_link_libraries(undulab PRIVATE ul_cli_util)
+add_executable(undulab main.c cmd_run.c cmd_bench.c cmd_compare.c cmd_sweep.c cmd_optimize.c)
+target_link_libraries(undulab PRIVATE ul_cli_util ul_optimize)
 target_compile_definitions(undulab PRIVATE
   "UL_MODULE_RENDER=\"$<TARGET_FILE_NAME:undulab_render>\""
   "UL_MODULE_FIGURE=\"$<TARGET_FILE_NAME:undulab_figure>\"")

@@ -25,6 +25,7 @@ int ul_cmd_run(int argc, char** argv);
 int ul_cmd_bench(int argc, char** argv);
 int ul_cmd_compare(int argc, char** argv);
 int ul_cmd_sweep(int argc, char** argv);
+int ul_cmd_optimize(int argc, char** argv);
 
 /* Runs subcommand argv[0] by name, whether linked in or a command module (main.c).
  * A command module that cannot be opened: message, UL_EXIT_NUMERIC. */

@@ -21,6 +21,7 @@ static const Command kCommands[] = {
   {"render", NULL, UL_MODULE_RENDER, "draw a run off-screen: PNG frames, an MP4 video, a strobe figure"},
   {"compare", ul_cmd_compare, NULL, "run engines on the same scene(s), report discrepancies, check tolerances"},
   {"sweep", ul_cmd_sweep, NULL, "run a grid of scenes (any keys, threads, MPI) into one CSV"},
+  {"optimize", ul_cmd_optimize, NULL, "minimise a metric or fit targets over scene keys (NLopt)"},
   {"figure", NULL, UL_MODULE_FIGURE, "plot the paper's figures 4-9 (COT, efficiency vs length and mass)"},
 };
 

@@ -63,6 +63,7 @@ typedef enum KeyId {
   K_MU_N,
   K_C_T,
   K_C_N,
+  K_RATIO,
   K_GRAVITY,
   K_FRICTION_EPS,
   K_FRICTION_LAW,
@@ -141,6 +142,8 @@ static const KeyDef kKeys[K_COUNT] = {
                 "must be >= 0 (dimensionless)"},
     [K_C_T] = {S_ENVIRONMENT, "c_t", KT_NUMBER, G_NONE, 1, R_GE, 0, 0, "must be >= 0 N s/m^2"},
     [K_C_N] = {S_ENVIRONMENT, "c_n", KT_NUMBER, G_NONE, 1, R_GE, 0, 0, "must be >= 0 N s/m^2"},
+    [K_RATIO] = {S_ENVIRONMENT, "ratio", KT_NUMBER, G_NONE, 1, R_GT, 0, 0,
+                 "must be > 0 (dimensionless)"},
     [K_GRAVITY] = {S_ENVIRONMENT, "gravity", KT_NUMBER, G_NONE, 1, R_GT, 0, 0,
                    "must be > 0 m/s^2"},
     [K_FRICTION_EPS] = {S_ENVIRONMENT, "friction_eps", KT_NUMBER, G_NONE, 1, R_GT, 0, 0,
@@ -395,6 +398,7 @@ static double* number_field(ulsScene* sc, int key) {
     case K_MU_N: return &p->mu_n;
     case K_C_T: return &p->c_t;
     case K_C_N: return &p->c_n;
+    case K_RATIO: return &sc->ratio;
     case K_GRAVITY: return &p->gravity;
     case K_FRICTION_EPS: return &p->friction_eps;
     case K_AMPLITUDE: case K_AMPLITUDE_DEG: return &p->amplitude;
@@ -1116,6 +1120,40 @@ static ulStatus resolve_joint_list(const ulsScene* sc, int key, double* values, 
                   place, kSections[kd->section], kd->name, given, sc->params.nlink, lp, nj);
 }
 
+/* environment.ratio R for one pair of coefficients (tangential t, normal n): n = R t.
+ * A normal coefficient given explicitly must agree with R t (relative 1e-9: a file may
+ * print R t to 10 digits), unless it comes from an older source than R or t (the file,
+ * when R or t is set by --set): then it is replaced, as any --set replaces the file's
+ * value. So `--set environment.c_t=...` (or `--vary`) on a scene with a ratio keeps the
+ * ratio. Every key is (re)set when a scene is made from its text and overrides, so this
+ * runs once per finished scene. */
+static ulStatus resolve_ratio(ulsScene* sc, int kt, int kn, const double* t, double* n, char* err,
+                              size_t err_sz) {
+  const int* line = sc->src.line;
+  if (line[K_RATIO] == 0) return UL_OK;
+  double want = sc->ratio * *t;
+  int older = line[kn] > 0 && (line[K_RATIO] == ULS_LINE_SET || line[kt] == ULS_LINE_SET);
+  if (line[kn] == 0 || older) {
+    *n = want;
+    return UL_OK;
+  }
+  if (fabs(*n - want) <= 1e-9 * fmax(fabs(*n), fabs(want))) return UL_OK;
+  char place[600], where_r[32], where_t[32];
+  key_place(sc, kn, place, sizeof place);
+  describe_source(line[K_RATIO], where_r, sizeof where_r);
+  if (line[kt] != 0) {
+    describe_source(line[kt], where_t, sizeof where_t);
+  } else {
+    snprintf(where_t, sizeof where_t, "default");
+  }
+  return ul_fail(UL_ERR_RANGE, err, err_sz,
+                 "%senvironment.%s = %.10g contradicts environment.ratio = %.10g (%s): with "
+                 "environment.%s = %.10g (%s) the ratio gives %s = %.10g; give the ratio or "
+                 "%s, not both",
+                 place, kKeys[kn].name, *n, sc->ratio, where_r, kKeys[kt].name, *t, where_t,
+                 kKeys[kn].name, want, kKeys[kn].name);
+}
+
 ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
   if (!sc) return ul_fail(UL_ERR_ARG, err, err_sz, "uls_scene_finish: sc is NULL");
   ulParams* p = &sc->params;
@@ -1129,6 +1167,12 @@ ulStatus uls_scene_finish(ulsScene* sc, char* err, size_t err_sz) {
   if (st != UL_OK) return st;
   int theta_key = sc->src.line[K_THETA_DEG] != 0 ? K_THETA_DEG : K_THETA;
   st = resolve_joint_list(sc, theta_key, p->init_theta, sc->src.n_theta, 0, err, err_sz);
+  if (st != UL_OK) return st;
+
+  /* environment.ratio: the normal coefficients follow the tangential ones */
+  st = resolve_ratio(sc, K_MU_T, K_MU_N, &p->mu_t, &p->mu_n, err, err_sz);
+  if (st != UL_OK) return st;
+  st = resolve_ratio(sc, K_C_T, K_C_N, &p->c_t, &p->c_n, err, err_sz);
   if (st != UL_OK) return st;
 
   /* measuring window */
@@ -1340,6 +1384,7 @@ ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
 
   fprintf(f, "\n[environment]\nkind = %s\nmu_t = %s\nmu_n = %s\nc_t = %s\nc_n = %s\n",
           ul_env_name(p->env), num(a, p->mu_t), num(b, p->mu_n), num(c, p->c_t), num(d, p->c_n));
+  if (sc->src.line[K_RATIO] != 0) fprintf(f, "ratio = %s\n", num(a, sc->ratio));
   fprintf(f, "gravity = %s\nfriction_law = %s\n", num(a, p->gravity),
           ul_friction_law_name(p->friction_law));
   if (p->friction_law == UL_FRICTION_TANH) fprintf(f, "friction_eps = %s\n", num(b, p->friction_eps));

@@ -64,6 +64,9 @@ typedef struct ulsScene {
   ulsEntry tolerance[ULS_MAX_ENTRIES]; /* [tolerance]: relative tolerance per metric */
   int n_tolerance;
   ulsSection engine[ULE_MAX_ENGINES]; /* engine sections, by registry index (ule_engine_at) */
+  double ratio;                      /* environment.ratio, the paper's "frictional coefficient
+                                        ratio" (dimensionless): where set (> 0), uls_scene_finish
+                                        makes mu_n = ratio mu_t and c_n = ratio c_t; 0 = not set */
   ulsProvenance src;                 /* where each key came from (loader bookkeeping) */
 } ulsScene;
 

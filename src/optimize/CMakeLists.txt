@@ -1,0 +1,13 @@
+# ul_optimize: minimise / maximise a metric or fit targets over scene keys (header
+# ul/optimize.h), with NLopt's derivative-free local methods (BOBYQA, COBYLA) from seeded
+# low-discrepancy starting points, the starts on threads. Scenes are run through the one
+# scene -> engine path (uls_scene_run), as sweeps run them. NLopt is linked here only.
+find_package(Threads REQUIRED)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+
+add_library(ul_optimize STATIC optimize.c)
+target_include_directories(ul_optimize PUBLIC include PRIVATE .)
+# strdup, sysconf
+target_compile_definitions(ul_optimize PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(ul_optimize PUBLIC ul_scene ul_engine ul_core
+  PRIVATE PkgConfig::NLOPT Threads::Threads m)
