@@ -645,10 +645,8 @@ int ul_cmd_optimize(int argc, char** argv) {
   }
   if (fflush(stdout) != 0) rc = UL_EXIT_NUMERIC;
   if (rc == UL_EXIT_OK && (!res.feasible || (pb.goal == ULO_TARGET && target_missed(&pb, &res, cnt.target_tol)))) {
-    if (!quiet) {
-      ul_cli_error(CMD, "%s", !res.feasible ? "a constraint is not met at the best point"
-                                            : "a target is missed by more than --target-tol");
-    }
+    ul_cli_error(CMD, "%s", !res.feasible ? "a constraint is not met at the best point"
+                                          : "a target is missed by more than --target-tol");
     rc = UL_EXIT_TOLERANCE;
   }
 done:

@@ -894,7 +894,7 @@ static void run_start(StartCtx* c) {
   }
   for (int i = 0; i < d; ++i) c->st.x0[i] = ulo_var_value(&pb->var[i], u[i]);
   double h = 0.5 / pow((double)sh->nstarts, 1.0 / d);
-  h = h < 1e-3 ? 1e-3 : (h > 0.25 ? 0.25 : h);
+  h = h < 1e-3 ? 1e-3 : (h > 0.1 ? 0.1 : h);
   for (int i = 0; i < d; ++i) {
     lb[i] = 0;
     ub[i] = 1;

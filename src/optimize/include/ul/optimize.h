@@ -19,7 +19,7 @@
  * point s of a Halton sequence whose digits are scrambled by random permutations drawn
  * from the seed (start 0 may be given instead: uloOptions.x0), and is refined by NLopt's
  * LN_BOBYQA (bound constraints only) or LN_COBYLA (with constraints), in u, with an
- * initial step of 0.5 / starts^(1/d) (clamped to [0.001, 0.25]), until a step moves every
+ * initial step of 0.5 / starts^(1/d) (clamped to [0.001, 0.1]), until a step moves every
  * u by less than xtol or the start's share of the evaluation budget is spent. The best
  * point is taken over every evaluation of every start: a successful run before a failed
  * one, one that meets every constraint before one that does not (then the smaller total
