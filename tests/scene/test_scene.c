@@ -191,8 +191,8 @@ static void test_celegans_rows(void) {
       {'c', 1.92e-10, 0.1943e-3, 58.16e-12}, {'d', 2.27e-8, 0.024e-3, 713.12e-12},
       {'e', 5.96e-13, 0.0024e-3, 11.86e-12}, {'f', 4.42e-13, 0.00166e-3, 11.86e-12},
   };
-  /* Gray-Hancock slender-body coefficient with mu = 1e-3 Pa s, L = 1.15 mm, D = 80 um */
-  double ct = 2 * UL_PI * 1.0e-3 / (log(2 * 1.15e-3 / 80e-6) - 0.5);
+  /* c_t fitted from table 1 (README "Optimisation", `undulab optimize`), c_n by the ratio */
+  double ct = 0.04927;
   for (size_t i = 0; i < sizeof rows / sizeof rows[0]; ++i) {
     char name[32];
     snprintf(name, sizeof name, "celegans_%c.ini", rows[i].row);
@@ -206,13 +206,15 @@ static void test_celegans_rows(void) {
     UL_CHECK(p->damping[0] == 4.34e-13);
     UL_CHECK_NEAR(p->omega, 4 * UL_PI, 0, 1e-15);
     UL_CHECK_NEAR(p->amplitude, 11 * UL_PI / 100, 0, 1e-15);
-    UL_CHECK_NEAR(p->c_t, ct, 0, 1e-10);
-    UL_CHECK_NEAR(p->c_n / p->c_t, 4.1, 0, 1e-10);
+    UL_CHECK(p->c_t == ct && sc.ratio == 4.1);
+    UL_CHECK_NEAR(p->c_n / p->c_t, 4.1, 0, 1e-15);
     const ulsEntry* s = uls_scene_expect(&sc, "speed");
     const ulsEntry* w = uls_scene_expect(&sc, "power");
-    UL_CHECK(s && w);
+    const ulsEntry* j = uls_scene_expect(&sc, "energy_per_cycle"); /* the same number in J */
+    UL_CHECK(s && w && j);
     if (s) UL_CHECK_NEAR(s->value, rows[i].speed, 0, 1e-12);
     if (w) UL_CHECK_NEAR(w->value, rows[i].power, 0, 1e-12);
+    if (j) UL_CHECK_NEAR(j->value, rows[i].power, 0, 1e-12);
   }
 }
 
