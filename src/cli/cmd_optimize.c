@@ -137,8 +137,8 @@ typedef struct Counts {
 } Counts;
 
 static int take_starts(const char* cmd, const char* opt, const char* v, void* target) {
-  if (ul_cli_parse_long(v, 1, 100000, &((Counts*)target)->starts) != 0) {
-    ul_cli_error(cmd, "%s: expected an integer 1..100000, got '%s'", opt, v);
+  if (ul_cli_parse_long(v, 1, 10000, &((Counts*)target)->starts) != 0) {
+    ul_cli_error(cmd, "%s: expected an integer 1..10000, got '%s'", opt, v);
     return -1;
   }
   return 0;

@@ -616,11 +616,10 @@ typedef struct StartCtx {
   int have_ref, have_seen;
   double ref, seen_lo, seen_hi;
   /* scratch and best-so-far results, nscenes each */
-  ulsScene* cur_scene;
+  ulsScene* cur_scene;   /* scratch while the start runs (run_start allocates and frees) */
   ulResult* cur_run;
   uleInfo* cur_info;
-  ulsScene* best_scene;
-  ulResult* best_run;
+  ulResult* best_run;    /* the start's best so far, kept until the reduction */
   uleInfo* best_info;
   char* row;
   char* cols;
@@ -651,6 +650,20 @@ static void internal_fail(StartCtx* c, ulStatus st, const char* msg) {
   c->stop = 1;
 }
 
+/* Scene s at the point whose values are the texts val (one per key), finished. */
+static ulStatus make_scene(const uloProblem* pb, int s, char val[][ULO_VALUE_MAX], ulsScene* sc,
+                           char* m, size_t m_sz) {
+  *sc = *pb->scene[s];
+  ulStatus st = UL_OK;
+  for (int i = 0; i < pb->nvar && st == UL_OK; ++i) {
+    char assign[640];
+    snprintf(assign, sizeof assign, "%s=%s", pb->var[i].key, val[i]);
+    st = uls_scene_set(sc, assign, m, m_sz);
+  }
+  if (st == UL_OK) st = uls_scene_finish(sc, m, m_sz);
+  return st;
+}
+
 /* Runs the point u (scaled) on every scene, records the evaluation and sets last_merit /
  * last_con for NLopt. */
 static void evaluate(StartCtx* c, const double* u) {
@@ -674,15 +687,8 @@ static void evaluate(StartCtx* c, const double* u) {
   double con[ULO_MAX_CONSTRAINTS * ULO_MAX_SCENES];
   for (int s = 0; s < ns; ++s) {
     ulsScene* sc = &c->cur_scene[s];
-    *sc = *pb->scene[s];
     char m[512] = "";
-    ulStatus st = UL_OK;
-    for (int i = 0; i < nv && st == UL_OK; ++i) {
-      char assign[640];
-      snprintf(assign, sizeof assign, "%s=%s", pb->var[i].key, val[i]);
-      st = uls_scene_set(sc, assign, m, sizeof m);
-    }
-    if (st == UL_OK) st = uls_scene_finish(sc, m, sizeof m);
+    ulStatus st = make_scene(pb, s, val, sc, m, sizeof m);
     if (st == UL_OK) {
       st = uls_scene_run(sc, pb->engine ? pb->engine : ule_engine_at(0), pb->variant[0] ? pb->variant : NULL,
                          NULL, NULL, NULL, NULL, &c->cur_run[s], &c->cur_info[s], m, sizeof m);
@@ -815,7 +821,6 @@ static void evaluate(StartCtx* c, const double* u) {
   if (c->st.best < 0 || eval_better(pb, &e, &c->ev[c->st.best])) {
     c->st.best = c->nev;
     if (e.status != ULO_EVAL_FAILED) {
-      memcpy(c->best_scene, c->cur_scene, (size_t)ns * sizeof *c->best_scene);
       memcpy(c->best_run, c->cur_run, (size_t)ns * sizeof *c->best_run);
       memcpy(c->best_info, c->cur_info, (size_t)ns * sizeof *c->best_info);
     }
@@ -881,6 +886,18 @@ static const char* stop_name(nlopt_result r) {
   }
 }
 
+static void scratch_free(StartCtx* c) {
+  free(c->cur_scene);
+  free(c->cur_run);
+  free(c->cur_info);
+  free(c->row);
+  free(c->cols);
+  c->cur_scene = NULL;
+  c->cur_run = NULL;
+  c->cur_info = NULL;
+  c->row = c->cols = NULL;
+}
+
 static void run_start(StartCtx* c) {
   Shared* sh = c->sh;
   const uloProblem* pb = sh->pb;
@@ -900,10 +917,19 @@ static void run_start(StartCtx* c) {
     ub[i] = 1;
     step[i] = h;
   }
+  int ns = pb->nscenes;
+  c->cur_scene = malloc((size_t)ns * sizeof *c->cur_scene);
+  c->cur_run = calloc((size_t)ns, sizeof *c->cur_run);
+  c->cur_info = calloc((size_t)ns, sizeof *c->cur_info);
+  c->row = malloc(ROW_MAX);
+  c->cols = malloc(ROW_MAX);
   nlopt_algorithm alg = pb->ncon > 0 ? NLOPT_LN_COBYLA : NLOPT_LN_BOBYQA;
-  c->opt = nlopt_create(alg, (unsigned)d);
+  c->opt = c->cur_scene && c->cur_run && c->cur_info && c->row && c->cols
+               ? nlopt_create(alg, (unsigned)d)
+               : NULL;
   if (!c->opt) {
-    internal_fail(c, UL_ERR_NOMEM, "NLopt: out of memory");
+    internal_fail(c, UL_ERR_NOMEM, "out of memory (a start's scratch)");
+    scratch_free(c);
     return;
   }
   int ok = nlopt_set_lower_bounds(c->opt, lb) > 0 && nlopt_set_upper_bounds(c->opt, ub) > 0 &&
@@ -936,6 +962,7 @@ static void run_start(StartCtx* c) {
   }
   nlopt_destroy(c->opt);
   c->opt = NULL;
+  scratch_free(c);
   pthread_mutex_lock(&sh->lock);
   sh->starts_done++;
   pthread_mutex_unlock(&sh->lock);
@@ -963,11 +990,14 @@ static void ctx_free(StartCtx* c) {
   free(c->cur_scene);
   free(c->cur_run);
   free(c->cur_info);
-  free(c->best_scene);
   free(c->best_run);
   free(c->best_info);
   free(c->row);
   free(c->cols);
+  c->cur_scene = NULL;
+  c->cur_run = NULL;
+  c->cur_info = NULL;
+  c->row = c->cols = NULL;
 }
 
 void ulo_result_destroy(uloResult* r) {
@@ -1000,8 +1030,8 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
   int starts = o->starts > 0 ? o->starts : ulo_default_starts(d);
   long budget = o->max_evals > 0 ? o->max_evals : ulo_default_max_evals(d, starts);
   long min_per = 2L * d + 3;
-  if (o->starts < 0 || starts > 100000) {
-    set_err(err, err_sz, "--starts %d: expected 1..100000", o->starts);
+  if (o->starts < 0 || starts > 10000) {
+    set_err(err, err_sz, "--starts %d: expected 1..10000", o->starts);
     return UL_ERR_ARG;
   }
   if (!(o->xtol > 0) || !(o->xtol < 1)) {
@@ -1055,19 +1085,13 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
   }
   pthread_mutex_init(&sh.lock, NULL);
 
-  /* scratch per start, allocated when the start runs would save memory; starts are few */
+  /* the best results of every start are kept until the reduction (about 10 kB per start and
+     scene); the scratch of a start lives while it runs (run_start) */
   for (int s = 0; s < starts; ++s) {
     StartCtx* c = &sh.ctx[s];
-    c->cur_scene = malloc((size_t)ns * sizeof *c->cur_scene);
-    c->cur_run = calloc((size_t)ns, sizeof *c->cur_run);
-    c->cur_info = calloc((size_t)ns, sizeof *c->cur_info);
-    c->best_scene = malloc((size_t)ns * sizeof *c->best_scene);
     c->best_run = calloc((size_t)ns, sizeof *c->best_run);
     c->best_info = calloc((size_t)ns, sizeof *c->best_info);
-    c->row = malloc(ROW_MAX);
-    c->cols = malloc(ROW_MAX);
-    if (!c->cur_scene || !c->cur_run || !c->cur_info || !c->best_scene || !c->best_run ||
-        !c->best_info || !c->row || !c->cols) {
+    if (!c->best_run || !c->best_info) {
       st = UL_ERR_NOMEM;
       set_err(err, err_sz, "out of memory (%d starts x %d scenes)", starts, ns);
       break;
@@ -1149,7 +1173,14 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
       res->objective = b->objective;
       res->feasible = b->status == ULO_EVAL_OK;
       res->converged = c->st.converged;
-      memcpy(res->scene, c->best_scene, (size_t)ns * sizeof *res->scene);
+      /* the finished scenes again from the point's texts (each reads back to x exactly) */
+      char val[ULO_MAX_VARS][ULO_VALUE_MAX];
+      for (int i = 0; i < d; ++i) format_double(b->x[i], val[i], sizeof val[i]);
+      for (int s = 0; s < ns && st == UL_OK; ++s) {
+        char m[512] = "";
+        st = make_scene(pb, s, val, &res->scene[s], m, sizeof m);
+        if (st != UL_OK) set_err(err, err_sz, "internal: the best point's scene: %s", m);
+      }
       memcpy(res->run, c->best_run, (size_t)ns * sizeof *res->run);
       memcpy(res->info, c->best_info, (size_t)ns * sizeof *res->info);
     }
