@@ -21,6 +21,31 @@
 
 #define CMD "optimize"
 
+/* Prints text wrapped at about 88 columns, continuation lines indented by indent. */
+static void wrapped(FILE* f, const char* text, int col, const char* indent) {
+  int first = 1;
+  for (const char* p = text; *p;) {
+    while (*p == ' ') ++p;
+    int n = 0;
+    while (p[n] && p[n] != ' ') ++n;
+    if (n == 0) break;
+    if (!first && col + 1 + n > 88) {
+      fprintf(f, "\n%s", indent);
+      col = (int)strlen(indent);
+      first = 1;
+    }
+    if (!first) {
+      fputc(' ', f);
+      ++col;
+    }
+    fprintf(f, "%.*s", n, p);
+    col += n;
+    first = 0;
+    p += n;
+  }
+  fputc('\n', f);
+}
+
 static void usage(FILE* f) {
   char list[1024];
   ulo_metric_list(list, sizeof list);
@@ -70,9 +95,9 @@ static void usage(FILE* f) {
           "  --json                   one JSON object instead of the table\n"
           "  --quiet                  no progress (with ETA) or summary on stderr\n"
           "  -h, --help               this text\n");
+  fputs("\nMETRIC (a numeric key of `undulab run --json`): ", f);
+  wrapped(f, list, 47, "  ");
   fprintf(f,
-          "\n"
-          "METRIC: %s.\n"
           "\n"
           "Method: the box is mapped onto [0,1]^d (log keys through log x). Start s begins at\n"
           "point s of a Halton sequence with digits scrambled by the seed, and is refined by\n"
@@ -91,8 +116,7 @@ static void usage(FILE* f) {
           "  0  done\n"
           "  1  a constraint is not met, or a target missed by more than --target-tol\n"
           "  2  bad usage or input (unknown metric or key, LO >= HI, log scale with LO <= 0)\n"
-          "  3  every run failed, the engine is not available, or an internal failure\n",
-          list);
+          "  3  every run failed, the engine is not available, or an internal failure\n");
 }
 
 /* ---- options ---------------------------------------------------------------------------- */
