@@ -142,7 +142,7 @@ ulStatus ulo_problem_add_var(uloProblem* pb, const char* spec, char* err, size_t
     set_err(err, err_sz, "--vary %s: '%s' is not a scene key (section.key)", spec, key);
     return UL_ERR_PARSE;
   }
-  snprintf(v.key, sizeof v.key, "%s", key);
+  memcpy(v.key, key, strlen(key) + 1); /* shorter than ULO_KEY_MAX: checked above */
   for (int i = 0; i < pb->nvar; ++i) {
     if (strcmp(pb->var[i].key, v.key) == 0) {
       set_err(err, err_sz, "--vary %s: %s is varied twice", spec, v.key);

@@ -10,6 +10,7 @@
 #   design    the design example (stiffness and damping, COT, speed >= 0.5 m/s) and its grid
 # Default: all of them (about 25 min on 2 cores). Run from the repository root:
 #   sh tests/optimize/readme_numbers.sh build > numbers.md
+#   KEEP=/tmp/n sh tests/optimize/readme_numbers.sh build optima   (keep the JSON and CSV files)
 # Needs Debian's /usr/bin/python3 (JSON and CSV parsing only).
 set -u
 B=${1:-build}
@@ -18,8 +19,13 @@ U="$B/undulab"
 PY=/usr/bin/python3
 [ -x "$U" ] || { echo "readme_numbers.sh: $U not found (build first)" >&2; exit 2; }
 sections=${*:-inertia fit rows optima design}
-tmp=$(mktemp -d) || exit 1
-trap 'rm -rf "$tmp"' EXIT
+if [ -n "${KEEP:-}" ]; then # KEEP=DIR keeps every output there
+  tmp=$KEEP
+  mkdir -p "$tmp" || exit 1
+else
+  tmp=$(mktemp -d) || exit 1
+  trap 'rm -rf "$tmp"' EXIT
+fi
 
 # run NAME CMD...: runs CMD (an undulab command), stdout to $tmp/NAME, echoes it on stderr.
 # Exit 1 (a target missed, a constraint not met) is an answer, not an error.
@@ -87,13 +93,12 @@ inertia() {
 import json, sys, os
 d = sys.argv[1]
 print("\n### body.inertia = off against on (scenes' c_t, window [0, 20] s)\n")
-print("| row | c_t | speed (on) | speed: off vs on | energy per cycle: off vs on | steps on / off |")
-print("|---|---|---|---|---|---|")
+print("| row | speed (on) [m/s] | speed: off vs on | energy per cycle: off vs on | steps on / off |")
+print("|---|---|---|---|---|")
 for r in "abcdef":
     a = json.load(open(os.path.join(d, "in_%s_on" % r)))
     b = json.load(open(os.path.join(d, "in_%s_off" % r)))
-    ct = None
-    print("| %s | | %.5g | %+.3f%% | %+.4f%% | %d / %d |" % (r, a["speed"],
+    print("| %s | %.5g | %+.3f%% | %+.4f%% | %d / %d |" % (r, a["speed"],
           100 * (b["speed"] / a["speed"] - 1), 100 * (b["energy_per_cycle"] / a["energy_per_cycle"] - 1),
           a["steps"], b["steps"]))
 EOF
@@ -102,6 +107,8 @@ EOF
 # ---- rows b and d at the scenes' value -----------------------------------------------------------
 rows() {
   for r in $ROWS; do run "row_$r" "$U" run scenes/celegans_$r.ini --json --quiet; done
+  # the rigid-body limit of the energy per cycle: row a with a joint stiffness 400x row d's
+  run rigid "$U" run scenes/celegans_a.ini --set body.stiffness=1e-5 --set body.inertia=off --json --quiet
   $PY - "$tmp" <<'EOF'
 import json, sys, os
 d = sys.argv[1]
@@ -116,6 +123,9 @@ for r in "abcdef":
         r, k[r], j["speed"], e["speed"], 100 * (j["speed"] / e["speed"] - 1),
         j["energy_per_cycle"], e["energy_per_cycle"], 100 * (j["energy_per_cycle"] / e["energy_per_cycle"] - 1),
         j["power"], 100 * (j["power"] / e["power"] - 1)))
+j = json.load(open(os.path.join(d, "rigid")))
+print("\nrigid body (row a, k = 1e-5 N m/rad, inertia off): speed %.3g m/s, energy per cycle %.5g J" % (
+      j["speed"], j["energy_per_cycle"]))
 EOF
 }
 
@@ -163,6 +173,12 @@ optima() {
     grid "t4a_$w" environment.kind=dry run.end=10 gait.omega=$w -- gait.amplitude_deg=10,20,30,40
     opt "t4a_$w" environment.kind=dry run.end=10 gait.omega=$w -- gait.amplitude_deg=10:40
   done
+  # the same beyond the grid's box where its optimum is on the box's edge
+  for w in 1.5707963267948966 3.1415926535897931; do
+    opt "t4a_wide_$w" environment.kind=dry run.end=10 gait.omega=$w -- gait.amplitude_deg=10:90
+  done
+  opt t2a_wide_1 environment.kind=dry body.damping=0 body.length=1 -- body.stiffness=0.05:8:log
+  opt t2d_wide_dry_8 environment.kind=dry body.stiffness=8 body.damping=0 -- body.mass=0.1:100:log
   grid t4b environment.kind=viscous body.length=1 run.end=10 -- gait.amplitude_deg=10,20,30,40 \
     gait.omega=1.5707963267948966,3.1415926535897931,12.566370614359172,25.132741228718345
   opt t4b environment.kind=viscous body.length=1 run.end=10 -- gait.amplitude_deg=10:40 \
@@ -178,7 +194,9 @@ def gbest(name):
     return ", ".join("%s = %s" % (k.split(".")[1], b[k]) for k in keys), float(b["native.cot"]), len(rows)
 def obest(name):
     j = json.load(open(os.path.join(d, name + ".json")))
-    x = ", ".join("%s = %.4g" % (k.split(".")[1], v) for k, v in j["best"].items())
+    x = ", ".join("%s = %.4g" % (k.split(".")[1], v if abs(v) > 1e-12 else 0) for k, v in j["best"].items())
+    if not j["feasible"]:
+        x += " (INFEASIBLE)"
     return x, j["objective"], j["evaluations"], j["metrics"]["speed"], j["feasible"]
 rows = [
     ("T2 dry, b = 0, L = 0.1 m: optimum stiffness", "t2a_0.1"),
@@ -203,6 +221,13 @@ for label, n in rows:
     gx, gc, gn = gbest(n)
     ox, oc, oe, osp, feas = obest(n)
     print("| %s | %d | %s | %.4g | %s (%d) | %.4g | %+.1f%% |" % (label, gn, gx, gc, ox, oe, oc, 100 * (oc / gc - 1)))
+print("\nwider boxes where the optimum is on the grid's edge:\n")
+for label, n in (("T4 dry, ω = π/2, amplitude 10-90°", "t4a_wide_1.5707963267948966"),
+                 ("T4 dry, ω = π, amplitude 10-90°", "t4a_wide_3.1415926535897931"),
+                 ("T2 dry, b = 0, L = 1 m, k 0.05-8", "t2a_wide_1"),
+                 ("T2 dry, k = 8, b = 0, M 0.1-100 kg", "t2d_wide_dry_8")):
+    ox, oc, oe, osp, feas = obest(n)
+    print("- %s: %s, COT %.4g (%d evaluations)" % (label, ox, oc, oe))
 EOF
 }
 
@@ -210,6 +235,8 @@ EOF
 design() {
   run design.json "$U" optimize --vary body.stiffness=0.1:20:log --vary body.damping=0:2 \
     --minimize cot --constraint "speed>=0.5" --threads 2 --quiet --json
+  run design1.json "$U" optimize --vary body.stiffness=0.1:20:log --vary body.damping=0:2 \
+    --minimize cot --constraint "speed>=1" --threads 2 --quiet --json
   run design.csv "$U" sweep --vary body.stiffness=0.1:20:25:log --vary body.damping=0:2:21 \
     --threads 2 --quiet
   $PY - "$tmp" <<'EOF'
@@ -229,7 +256,16 @@ print("| optimiser (%s, %d starts) | %.4g | %.4g | %.4g | %.4g | %.4g | %d |" % 
 print("| grid 25 x 21 (best with speed >= 0.5) | %.4g | %.4g | %.4g | %.4g | %.4g | %d |" % (
       float(b["body.stiffness"]), float(b["body.damping"]), float(b["native.cot"]), float(b["native.speed"]),
       float(b["native.efficiency"]), len(rows)))
-base = [r for r in rows if abs(float(r["body.stiffness"]) - 1) < 1e-9]
+j1 = json.load(open(os.path.join(d, "design1.json")))
+m1 = j1["metrics"]
+feas1 = [r for r in rows if float(r["native.speed"]) >= 1]
+b1 = min(feas1, key=lambda r: float(r["native.cot"]))
+print("| optimiser, speed >= 1 m/s (%s, %d starts) | %.4g | %.4g | %.4g | %.6g | %.4g | %d |" % (j1["algorithm"],
+      j1["starts"], j1["best"]["body.stiffness"], j1["best"]["body.damping"], j1["objective"], m1["speed"],
+      m1["efficiency"], j1["evaluations"]))
+print("| grid, best with speed >= 1 m/s | %.4g | %.4g | %.4g | %.4g | %.4g | %d |" % (
+      float(b1["body.stiffness"]), float(b1["body.damping"]), float(b1["native.cot"]), float(b1["native.speed"]),
+      float(b1["native.efficiency"]), len(rows)))
 print("\nlocal searches: " + "; ".join("start %d: %.4g at k = %.4g, b = %.4g (%s)" % (
       s["start"], s["objective"] if s["objective"] is not None else float("nan"),
       s["x"]["body.stiffness"], s["x"]["body.damping"], s["stop"]) for s in j["local"] if s["x"]))
