@@ -67,9 +67,11 @@ static void celegans_on_off(void) {
       /* measured: at most 6.7e-4 (row c, speed) */
       UL_CHECK(fabs(dv) < 1e-3 && fabs(dc) < 1e-3 && fabs(dp) < 1e-3);
     } else {
-      /* measured: power 2.6e-4 / 2.0e-4; speed -4.5e-2 / -6.0e-2: inertia (mass_to_zero) */
-      UL_CHECK(fabs(dp) < 1e-3);
-      UL_CHECK(fabs(dv) > 1e-2 && fabs(dv) < 0.1);
+      /* measured (c_t fitted from table 1): power -2.5e-6 / -1.9e-6; speed -1.18e-3 /
+         -1.59e-3, inertia (mass_to_zero): the floppy rows' speed, a small residue of a
+         nearly reciprocal stroke, feels it 500x more than their power */
+      UL_CHECK(fabs(dp) < 1e-4);
+      UL_CHECK(fabs(dv) > 5e-4 && fabs(dv) < 5e-3);
     }
   }
 }
@@ -118,7 +120,7 @@ static void mass_sequence(const char* name, double t_start, double t_end, int k0
 }
 
 static void mass_to_zero(void) {
-  mass_sequence("celegans_e.ini", 0.5, 1.0, 0, 3);
+  mass_sequence("celegans_e.ini", 0.5, 1.0, 0, 2); /* at 1e-3 the power difference, 3e-9, is at the integrator's level */
   mass_sequence("light_filament.ini", 1.0, 2.0, 0, 2);
   mass_sequence("base_viscous.ini", 0.0, 2.0, 4, 6);
 }

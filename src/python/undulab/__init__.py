@@ -359,9 +359,10 @@ def _fill_docs():
 _fill_docs()
 
 #: The program's commands that have no function here, and why. Every other command of
-#: ``undulab --help`` must have one (tests/python/test_docs.py): ``optimize`` gets
-#: ``undulab.optimize(...)`` mirroring its options once src/optimize is merged (TODO).
+#: ``undulab --help`` must have one (tests/python/test_docs.py).
 CLI_COMMANDS_WITHOUT_PYTHON = {
+    "optimize": "not bound yet: run the program, `undulab optimize ... --json`, and json.loads "
+                "its stdout (the library is ul/optimize.h)",
     "bench": "timings of this machine, printed as a table",
     "render": "pictures and videos written to files (use matplotlib on run(trajectory=True))",
     "figure": "the paper's figures written to files (sweep() gives their data)",
