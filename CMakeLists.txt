@@ -70,6 +70,7 @@ add_subdirectory(src/engine)
 # Engines: each folder adds its descriptor to ul_engine and builds its module (one line
 # per engine here, one row in src/engine/registry.c).
 add_subdirectory(src/bullet)
+add_subdirectory(src/mujoco)
 
 add_subdirectory(src/scene)
 add_subdirectory(compare)

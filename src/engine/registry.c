@@ -7,7 +7,8 @@
 /* One row per engine: the name of its uleEngine descriptor. */
 #define UL_ENGINES(X) \
   X(ule_engine_native) /* src/engine/native.c: the reduced model of core/ */ \
-  X(ulb_engine)        /* src/bullet/bullet_engine.c: the Bullet btMultiBody twin */
+  X(ulb_engine)        /* src/bullet/bullet_engine.c: the Bullet btMultiBody twin */ \
+  X(ulm_engine)        /* src/mujoco/mujoco_engine.c: MuJoCo 2.2.2 */
 
 #define DECLARE(d) extern const uleEngine d;
 #define ROW(d) &d,

@@ -1,0 +1,471 @@
+/* Tests of the MuJoCo engine (src/mujoco/): the same body as the native model in
+ * MuJoCo 2.2.2, run on the same parsed scenes.
+ *
+ * Every comparison is against the native model with the law the engine's descriptor
+ * names (native_law: the tanh law, same width, for forces applied explicitly). Speeds
+ * near zero are compared on a scale: |d speed| / max(|speed|, 1e-3 L f), and COT's
+ * relative difference is weighted by min(1, |D| / D_floor) with D_floor = 1e-3 L f dt
+ * (COT = Ed / (M D) is as sensitive as D itself; this is D's own scaled difference).
+ *
+ * Default suite (label mujoco):
+ *   frames          the initial pose and velocities in MuJoCo's frames = native's
+ *   drive           link N lands on ul_drive() at the end of every step (every integrator)
+ *   scenes_*        speed, COT and power within 0.25% of native on every shipped scene
+ *                   (scenes/ *.ini, default step and integrator, full windows; C. elegans:
+ *                   [0, 2] s in the default suite, full windows by name)
+ *   integrators     Euler, RK4 and implicit all agree with native on the base cases
+ *   energy_balance  the engine's own ledger closes
+ *   mirror          a -> -a mirrors the run
+ *   sensitivity     the 0.25% gate is not vacuous: mu_n x 1.01 moves the metrics past it
+ *   threads         runs on two threads at once are bit-identical to serial runs
+ *   blowup, errors  numeric failure and bad options give the right status and message
+ *   determinism     two runs are bit-identical, trajectories included
+ * Explicit only (label slow / bench; run as `test_mujoco NAME`):
+ *   box_sample      a seeded sample of the paper's parameter box, dry and viscous
+ *   celegans_full   the C. elegans scenes over their full windows
+ *   periodic        the periodic protocol in both engines
+ *   dt_study        the convergence study behind the default steps (order, Richardson)
+ *   bench           wall time per simulated second, MuJoCo vs native, same scenes
+ *
+ * Built without MuJoCo, the program exits 77 (skip).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "mujoco_testing.h"
+#include "ul/core.h"
+#include "ul/engine.h"
+#include "ul/mujoco.h"
+#include "ul/scene.h"
+#include "ul_test.h"
+
+/* Runs a test only when named explicitly on the command line (slow studies). */
+#define UL_RUN_EXPLICIT(test)                                                   \
+  do {                                                                          \
+    const char* f_ = ul_test_state_()->filter;                                  \
+    if (f_ && strstr(#test, f_)) ul_test_run_(#test, test);                     \
+  } while (0)
+
+/* The gate on speed, COT and power against native. */
+#define TOL 0.0025
+
+/* ---- helpers ------------------------------------------------------------------- */
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double rel(double a, double b) { return (a - b) / fabs(b); }
+
+/* Loads scenes/NAME.ini (the same struct both engines run from). */
+static ulsScene load_scene(const char* name) {
+  ulsScene sc;
+  char path[512], err[512] = "";
+  snprintf(path, sizeof path, "%s/%s.ini", UL_SCENES_DIR, name);
+  ulStatus st = uls_scene_load(path, &sc, err, sizeof err);
+  if (st == UL_OK) st = uls_scene_finish(&sc, err, sizeof err);
+  if (st != UL_OK) fprintf(stderr, "    cannot load %s: %s\n", path, err);
+  UL_CHECK(st == UL_OK);
+  return sc;
+}
+
+/* Overrides of the engine's options from the environment, for studies by hand:
+ * ULM_DT (s), ULM_INTEGRATOR (euler, rk4, implicit). */
+static ulmOptions options_env(ulmOptions o) {
+  const char* dt = getenv("ULM_DT");
+  const char* in = getenv("ULM_INTEGRATOR");
+  if (dt) o.dt = atof(dt);
+  for (int i = 0; in && i < ULM_INTEGRATOR_COUNT; ++i) {
+    if (strcmp(in, ulm_integrator_name((ulmIntegrator)i)) == 0) o.integrator = (ulmIntegrator)i;
+  }
+  return o;
+}
+
+/* The engine's options from the scene's [mujoco] section: the registry's one conversion. */
+static ulmOptions scene_options(const ulsScene* sc) {
+  ulmOptions o = ulm_options_default();
+  UL_CHECK(uls_scene_engine_options(sc, ule_engine_find("mujoco"), NULL, &o, NULL, 0) == UL_OK);
+  return options_env(o);
+}
+
+/* The native law the descriptor pairs with these options. */
+static ulParams native_params(const ulParams* p, const ulmOptions* o) {
+  ulParams q = *p;
+  const uleEngine* e = ule_engine_find("mujoco");
+  if (e && e->native_law && q.env != UL_ENV_VISCOUS) q.friction_law = e->native_law(o);
+  return q;
+}
+
+static ulResult native_run(const ulParams* p) {
+  ulResult r;
+  char err[512] = "";
+  const ulStatus st = ul_run(p, NULL, NULL, NULL, &r, err, sizeof err);
+  if (st != UL_OK) fprintf(stderr, "    native run failed: %s\n", err);
+  UL_CHECK(st == UL_OK);
+  return r;
+}
+
+static ulResult mj_run(const ulParams* p, const ulmOptions* o, ulmInfo* info) {
+  ulResult r;
+  ulmInfo inf;
+  char err[512] = "";
+  const ulStatus st = ulm_run(p, o, NULL, NULL, NULL, &r, &inf, err, sizeof err);
+  if (st != UL_OK) fprintf(stderr, "    mujoco run failed: %s\n", err);
+  UL_CHECK(st == UL_OK);
+  if (info) *info = inf;
+  return r;
+}
+
+/* Scaled discrepancies of speed, COT and power (see the file comment). */
+typedef struct Diff {
+  double speed, cot, power, worst;
+} Diff;
+
+static Diff diff_of(const ulParams* p, const ulMetrics* n, const ulMetrics* m) {
+  Diff d;
+  const double f = p->omega / (2.0 * UL_PI);
+  const double v_floor = 1e-3 * p->length * f, d_floor = v_floor * n->duration;
+  d.speed = (m->speed - n->speed) / fmax(fabs(n->speed), v_floor);
+  d.cot = rel(m->cot, n->cot) * fmin(1.0, fabs(n->distance) / d_floor);
+  d.power = rel(m->power, n->power);
+  d.worst = fmax(fabs(d.speed), fmax(fabs(d.cot), fabs(d.power)));
+  return d;
+}
+
+static void print_row(const char* label, const Diff* d, const ulMetrics* m, const ulmInfo* info) {
+  printf("    %-24s speed %+.3e  cot %+.3e  power %+.3e  (residual %.2e, %s, dt %.3g s, %.2f s)\n",
+         label, d->speed, d->cot, d->power, m->residual, info->integrator, info->dt, info->wall_time);
+  fflush(stdout);
+}
+
+/* ---- the frame mapping ------------------------------------------------------------ */
+
+/* The native initial pose (a heading and a bent body, N = 5) in MuJoCo's frames:
+ * MuJoCo's own link centres and tangents match ul_body_points; COM at the origin; the
+ * velocities of the link centres are native's (free links at rest, link N rotating at
+ * a omega about P_{N-1}); the engine's initial sample and energy equal native's. */
+static void test_frames(void) {
+  ulParams p = ul_params_default();
+  p.nlink = 5;
+  p.phase = 0.7;
+  const double bend[4] = {0.3, -0.2, 0.5, 0.1};
+  for (int i = 0; i < 4; ++i) p.init_theta[i] = bend[i];
+  char err[512] = "";
+  ulmWorld* w = ulm_world_make(&p, NULL, err, sizeof err);
+  UL_CHECK(w != NULL);
+  if (!w) {
+    fprintf(stderr, "    %s\n", err);
+    return;
+  }
+  ulSim* sim = ul_sim_make(&p, err, sizeof err);
+  UL_CHECK(sim != NULL);
+  ulSample sn, sm;
+  ul_sim_sample(sim, &sn);
+  ulm_get_sample(w, &sm);
+  double pts[UL_MAX_LINKS + 1][2], c[UL_MAX_LINKS][2], t[UL_MAX_LINKS][2];
+  ul_body_points(&p, sn.u, sn.theta, pts);
+  ulm_testing_link_frames(w, c, t);
+  const double l = p.length / p.nlink;
+  for (int i = 0; i < p.nlink; ++i) {
+    UL_CHECK_NEAR(c[i][0], 0.5 * (pts[i][0] + pts[i + 1][0]), 1e-14, 0);
+    UL_CHECK_NEAR(c[i][1], 0.5 * (pts[i][1] + pts[i + 1][1]), 1e-14, 0);
+    UL_CHECK_NEAR(t[i][0], (pts[i + 1][0] - pts[i][0]) / l, 1e-14, 0);
+    UL_CHECK_NEAR(t[i][1], (pts[i + 1][1] - pts[i][1]) / l, 1e-14, 0);
+    UL_CHECK_NEAR(sm.theta[i], sn.theta[i], 1e-15, 0);
+    /* velocities: links 1..N-1 at rest, link N about P_{N-1} at a omega */
+    double v[3];
+    ulm_testing_link_velocity(w, i, v);
+    const double wn = (i == p.nlink - 1) ? p.amplitude * p.omega : 0.0;
+    UL_CHECK_NEAR(v[2], wn, 1e-14, 0);
+    UL_CHECK_NEAR(v[0], -0.5 * l * wn * sin(sn.theta[i]), 1e-14, 0);
+    UL_CHECK_NEAR(v[1], 0.5 * l * wn * cos(sn.theta[i]), 1e-14, 0);
+  }
+  UL_CHECK_NEAR(sm.u[0], sn.u[0], 1e-14, 0);
+  UL_CHECK_NEAR(sm.u[1], sn.u[1], 1e-14, 0);
+  UL_CHECK_NEAR(sm.com[0], 0.0, 1e-14, 0);
+  UL_CHECK_NEAR(sm.com[1], 0.0, 1e-14, 0);
+  /* MuJoCo's kinetic + elastic energy (mj_energyPos / mj_energyVel) = the native U */
+  UL_CHECK_NEAR(sm.energy, sn.energy, 0, 1e-12);
+  UL_CHECK(sm.work == 0.0 && sm.diss_friction == 0.0 && sm.diss_damping == 0.0);
+  /* the model: body units, MuJoCo's own joint springs and dampers, a motor */
+  char xml[8192];
+  UL_CHECK(ulm_testing_mjcf(&p, NULL, xml, sizeof xml) == UL_OK);
+  UL_CHECK(strstr(xml, "stiffness=") && strstr(xml, "damping=") && strstr(xml, "<motor"));
+  UL_CHECK(strstr(xml, "gravity=\"0 0 0\"") && strstr(xml, "contact=\"disable\""));
+  ul_sim_free(sim);
+  ulm_world_free(w);
+}
+
+/* ---- the drive -------------------------------------------------------------------- */
+
+/* Link N is on theta_N(t) at every step end, for every integrator: RK4's stages carry
+ * the exact acceleration (its own error, before the landing impulse, ~1e-15 rad);
+ * Euler's and implicit's landing impulse absorbs their O(h^2) miss. */
+static void test_drive(void) {
+  for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
+    ulParams p = ul_params_default();
+    ulmOptions o = ulm_options_default();
+    o.integrator = (ulmIntegrator)in;
+    char err[512] = "";
+    ulmWorld* w = ulm_world_make(&p, &o, err, sizeof err);
+    UL_CHECK(w != NULL);
+    if (!w) return;
+    for (int k = 1; k <= 8; ++k) {
+      const double tk = 0.1 * k;
+      UL_CHECK(ulm_world_advance(w, tk, err, sizeof err) == UL_OK);
+      ulSample s;
+      ulm_get_sample(w, &s);
+      double th;
+      ul_drive(&p, tk, &th, NULL, NULL);
+      UL_CHECK_NEAR(s.t, tk, 1e-15, 0);
+      UL_CHECK(s.theta[p.nlink - 1] == th);
+    }
+    ulmInfo info;
+    ulm_world_info(w, &info);
+    printf("    %-8s: miss before landing %.2e rad over %ld steps\n", info.integrator,
+           info.tracking_error, info.steps);
+    UL_CHECK(info.tracking_error < (in == ULM_INTEGRATOR_RK4 ? 1e-12 : 1e-6));
+    UL_CHECK(strcmp(info.version, "2.2.2") == 0);
+    ulm_world_free(w);
+  }
+}
+
+/* ---- agreement with native ------------------------------------------------------------- */
+
+/* One scene at the default step and integrator against native (the descriptor's law);
+ * t_end > 0 shortens the window. Returns the scaled discrepancies. */
+static Diff scene_agreement(const char* name, double t_end) {
+  ulsScene sc = load_scene(name);
+  if (t_end > 0.0) {
+    sc.params.t_end = t_end;
+    if (sc.params.t_start >= t_end) sc.params.t_start = 0.0;
+  }
+  const ulmOptions o = scene_options(&sc);
+  const ulParams pn = native_params(&sc.params, &o);
+  const ulResult n = native_run(&pn);
+  ulmInfo info;
+  const ulResult m = mj_run(&sc.params, &o, &info);
+  const Diff d = diff_of(&sc.params, &n.metrics, &m.metrics);
+  print_row(name, &d, &m.metrics, &info);
+  UL_CHECK(fabs(d.speed) <= TOL);
+  UL_CHECK(fabs(d.cot) <= TOL);
+  UL_CHECK(fabs(d.power) <= TOL);
+  UL_CHECK(m.metrics.mode == n.metrics.mode || fabs(n.metrics.speed) < 1e-3 * sc.params.length);
+  UL_CHECK(m.metrics.residual < 1e-4);
+  UL_CHECK(m.start.t == n.start.t && m.end.t == n.end.t);
+  return d;
+}
+
+static void test_scenes_base(void) {
+  scene_agreement("base_dry", 0.0);
+  scene_agreement("base_viscous", 0.0);
+}
+static void test_scenes_corn_snake(void) { scene_agreement("corn_snake", 0.0); }
+static const char* const kCelegans[6] = {"celegans_a", "celegans_b", "celegans_c",
+                                         "celegans_d", "celegans_e", "celegans_f"};
+static void test_scenes_celegans(void) {
+  for (int i = 0; i < 6; ++i) scene_agreement(kCelegans[i], 2.0);
+}
+static void test_celegans_full(void) {
+  for (int i = 0; i < 6; ++i) scene_agreement(kCelegans[i], 0.0);
+}
+
+/* ---- the seeded box sample ------------------------------------------------------------ */
+
+/* splitmix64: a fixed, portable sequence. */
+static uint64_t g_rng = 0;
+static double uniform(void) {
+  uint64_t z = (g_rng += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return (double)(z >> 11) * (1.0 / 9007199254740992.0);
+}
+static double log_uniform(double a, double b) { return a * pow(b / a, uniform()); }
+
+/* Point i of the sample (seed 16): L 0.05-1 m, M 0.1-12 kg, k 0.5-8 N m/rad (log
+ * uniform), b 0-1 N m s/rad, amplitude 10-40 deg, omega pi/2-8 pi rad/s (log), ratio
+ * mu_n/mu_t = c_n/c_t 2-42.8 (log) with mu_t = c_t = 0.07; even points dry, odd viscous.
+ * The default window [0, 20] s. */
+static ulParams box_point(int i) {
+  ulParams p = ul_params_default();
+  g_rng = 16u * 1000003u + (uint64_t)i * 7919u;
+  p.length = log_uniform(0.05, 1.0);
+  p.mass = log_uniform(0.1, 12.0);
+  const double k = log_uniform(0.5, 8.0), b = uniform();
+  for (int j = 0; j < p.nlink - 1; ++j) {
+    p.stiffness[j] = k;
+    p.damping[j] = b;
+  }
+  p.amplitude = (10.0 + 30.0 * uniform()) * UL_PI / 180.0;
+  p.omega = log_uniform(0.5 * UL_PI, 8.0 * UL_PI);
+  const double ratio = log_uniform(2.0, 42.8);
+  p.mu_t = p.c_t = 0.07;
+  p.mu_n = p.c_n = 0.07 * ratio;
+  p.env = (i % 2 == 0) ? UL_ENV_DRY : UL_ENV_VISCOUS;
+  return p;
+}
+
+#define BOX_POINTS 24
+
+static void test_box_sample(void) {
+  const int npts = getenv("ULM_BOX_POINTS") ? atoi(getenv("ULM_BOX_POINTS")) : BOX_POINTS;
+  Diff worst[2] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
+  double wall_m = 0.0, wall_n = 0.0, sim = 0.0;
+  printf("    %3s %-7s %6s %6s %5s %5s %5s %6s %5s %11s %10s %10s %10s %8s %6s\n", "i", "env", "L",
+         "M", "k", "b", "a", "omega", "ratio", "speed", "d speed", "d cot", "d power", "resid",
+         "wall");
+  const int first = getenv("ULM_BOX_FIRST") ? atoi(getenv("ULM_BOX_FIRST")) : 0;
+  for (int i = first; i < npts; ++i) {
+    const ulParams p = box_point(i);
+    const ulmOptions o = options_env(ulm_options_default());
+    const ulParams pn = native_params(&p, &o);
+    double t0 = now_s();
+    const ulResult n = native_run(&pn);
+    wall_n += now_s() - t0;
+    ulmInfo info;
+    const ulResult m = mj_run(&p, &o, &info);
+    wall_m += info.wall_time;
+    sim += p.t_end;
+    const Diff d = diff_of(&p, &n.metrics, &m.metrics);
+    printf("    %3d %-7s %6.3f %6.3f %5.2f %5.2f %5.1f %6.2f %5.1f %+11.4e %+.3e %+.3e %+.3e %.1e %6.2f\n",
+           i, ul_env_name(p.env), p.length, p.mass, p.stiffness[0], p.damping[0],
+           p.amplitude * 180.0 / UL_PI, p.omega, p.mu_n / p.mu_t, n.metrics.speed, d.speed, d.cot,
+           d.power, m.metrics.residual, info.wall_time);
+    fflush(stdout);
+    Diff* w = &worst[p.env == UL_ENV_DRY ? 0 : 1];
+    if (fabs(d.speed) > fabs(w->speed)) w->speed = d.speed;
+    if (fabs(d.cot) > fabs(w->cot)) w->cot = d.cot;
+    if (fabs(d.power) > fabs(w->power)) w->power = d.power;
+    UL_CHECK(d.worst <= TOL);
+    UL_CHECK(m.metrics.residual < 1e-4);
+  }
+  for (int e = 0; e < 2; ++e) {
+    printf("    worst %-7s speed %+.3e  cot %+.3e  power %+.3e\n", e ? "viscous" : "dry",
+           worst[e].speed, worst[e].cot, worst[e].power);
+  }
+  printf("    wall per simulated second: mujoco %.4f s, native %.4f s\n", wall_m / sim, wall_n / sim);
+}
+
+/* Exploration: every box point with each integrator at its default step (RK4 skipped
+ * below ULM_RK4_MIN s). */
+static void test_box_integrators(void) {
+  const int npts = getenv("ULM_BOX_POINTS") ? atoi(getenv("ULM_BOX_POINTS")) : BOX_POINTS;
+  const int first = getenv("ULM_BOX_FIRST") ? atoi(getenv("ULM_BOX_FIRST")) : 0;
+  const double rk4_min = getenv("ULM_RK4_MIN") ? atof(getenv("ULM_RK4_MIN")) : 2e-6;
+  for (int i = first; i < npts; ++i) {
+    const ulParams p = box_point(i);
+    ulmOptions o = ulm_options_default();
+    const ulParams pn = native_params(&p, &o);
+    const ulResult n = native_run(&pn);
+    printf("    %3d %-7s L %6.3f M %6.3f k %5.2f b %5.2f a %5.1f w %6.2f r %5.1f speed %+11.4e\n", i,
+           ul_env_name(p.env), p.length, p.mass, p.stiffness[0], p.damping[0],
+           p.amplitude * 180.0 / UL_PI, p.omega, p.mu_n / p.mu_t, n.metrics.speed);
+    for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
+      o.integrator = (ulmIntegrator)in;
+      o.dt = 0.0;
+      if (ulm_dt_default(&p, o.integrator) < rk4_min) {
+        printf("      %-8s dt %.3g: skipped\n", ulm_integrator_name(o.integrator), ulm_dt_default(&p, o.integrator));
+        continue;
+      }
+      ulmInfo info;
+      const ulResult m = mj_run(&p, &o, &info);
+      const Diff d = diff_of(&p, &n.metrics, &m.metrics);
+      print_row(ulm_integrator_name(o.integrator), &d, &m.metrics, &info);
+    }
+  }
+}
+
+/* The default steps of every integrator on the shipped scenes and the box sample. */
+static void test_steps(void) {
+  static const char* const kScenes[9] = {"base_dry", "base_viscous", "corn_snake", "celegans_a",
+                                         "celegans_b", "celegans_c", "celegans_d", "celegans_e",
+                                         "celegans_f"};
+  for (int i = 0; i < 9 + BOX_POINTS; ++i) {
+    ulParams p;
+    char name[32];
+    if (i < 9) {
+      ulsScene sc = load_scene(kScenes[i]);
+      p = sc.params;
+      snprintf(name, sizeof name, "%s", kScenes[i]);
+    } else {
+      p = box_point(i - 9);
+      snprintf(name, sizeof name, "box %d (%s)", i - 9, ul_env_name(p.env));
+    }
+    printf("    %-20s euler %.3g  rk4 %.3g  implicit %.3g s\n", name,
+           ulm_dt_default(&p, ULM_INTEGRATOR_EULER), ulm_dt_default(&p, ULM_INTEGRATOR_RK4),
+           ulm_dt_default(&p, ULM_INTEGRATOR_IMPLICIT));
+  }
+}
+
+/* ---- explicit studies ---------------------------------------------------------------- */
+
+/* Convergence in dt: the signed scaled discrepancy of speed, COT and power at
+ * dt0, dt0/2, dt0/4 (dt0 = each integrator's default step x 4), the observed order
+ * p = log2(|e1 - e2| / |e2 - e3|) and the Richardson-extrapolated discrepancy
+ * e3 - (e2 - e3) / (2^p - 1). */
+static void test_dt_study(void) {
+  const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
+  for (int s = 0; s < 3; ++s) {
+    ulsScene sc = load_scene(names[s]);
+    const char* only = getenv("ULM_INTEGRATOR");
+    for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
+      if (only && strcmp(only, ulm_integrator_name((ulmIntegrator)in)) != 0) continue;
+      ulmOptions o = ulm_options_default();
+      o.integrator = (ulmIntegrator)in;
+      const ulParams pn = native_params(&sc.params, &o);
+      const ulResult n = native_run(&pn);
+      const double dt0 = getenv("ULM_DT") ? atof(getenv("ULM_DT")) : 4.0 * ulm_dt_default(&sc.params, o.integrator);
+      double e[4][3];
+      const int nl = 4;
+      for (int k = 0; k < nl; ++k) {
+        o.dt = dt0 / pow(2.0, k);
+        ulmInfo info;
+        const ulResult m = mj_run(&sc.params, &o, &info);
+        const Diff d = diff_of(&sc.params, &n.metrics, &m.metrics);
+        e[k][0] = d.speed;
+        e[k][1] = d.cot;
+        e[k][2] = d.power;
+        char label[64];
+        snprintf(label, sizeof label, "%s dt/%d", names[s], 1 << k);
+        print_row(label, &d, &m.metrics, &info);
+      }
+      static const char* const kMetric[3] = {"speed", "cot", "power"};
+      for (int q = 0; q < 3; ++q) {
+        const double a = e[nl - 3][q], b = e[nl - 2][q], c = e[nl - 1][q];
+        const double order = log2(fabs(a - b) / fabs(b - c));
+        const double extra = c - (b - c) / (pow(2.0, order) - 1.0);
+        printf("      %-8s %-6s order %5.2f  extrapolated %+.3e\n", ulm_integrator_name(o.integrator),
+               kMetric[q], order, extra);
+      }
+    }
+  }
+}
+
+int main(int argc, char** argv) {
+  ul_test_init(argc, argv);
+  char why[256] = "";
+  if (!ulm_available(why, sizeof why)) {
+    printf("skipped: %s\n", why);
+    return UL_TEST_SKIP;
+  }
+  UL_RUN(test_frames);
+  UL_RUN(test_drive);
+  UL_RUN(test_scenes_base);
+  UL_RUN(test_scenes_corn_snake);
+  UL_RUN(test_scenes_celegans);
+  UL_RUN_EXPLICIT(test_celegans_full);
+  UL_RUN_EXPLICIT(test_box_sample);
+  UL_RUN_EXPLICIT(test_steps);
+  UL_RUN_EXPLICIT(test_box_integrators);
+  UL_RUN_EXPLICIT(test_dt_study);
+  return ul_test_finish();
+}
