@@ -123,6 +123,12 @@ struct ulmWorld {
   mjData* aux;           /* scratch data for samples (kinematics, energy at the state) */
   int body[UL_MAX_LINKS];         /* MuJoCo body of native link i (0-based) */
   int dof_drive;                  /* the driven hinge */
+  int fl;                /* ULM_FRICTION_FRICTIONLOSS: links are root bodies (hinge, slides
+                            along the link's tangent and normal with MuJoCo's frictionloss)
+                            joined by connect constraints; the drive is a joint equality */
+  int eq_drive;          /* frictionloss: index of the drive's equality */
+  double w_constraint;   /* frictionloss: work of the connect constraints, J (not in the
+                            ledger: it shows in the residual) */
 
   /* state and ledger (SI) */
   double t;              /* s */
@@ -258,6 +264,12 @@ static ulStatus check_options(const ulParams* p, const ulmOptions* o, char* err,
                    "mujoco.friction = frictionloss needs a dry environment (got %s)",
                    ul_env_name(p->env));
   }
+  if (o->friction == ULM_FRICTION_FRICTIONLOSS && o->integrator != ULM_INTEGRATOR_EULER) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "mujoco.friction = frictionloss runs with mujoco.integrator = euler (its "
+                   "constraint references are deadbeat for semi-implicit Euler; got %s)",
+                   ulm_integrator_name(o->integrator));
+  }
   if (!(isfinite(o->test_scale_mu_n) && o->test_scale_mu_n >= 0.0)) {
     return ul_fail(UL_ERR_RANGE, err, err_sz, "test_scale_mu_n must be finite and >= 0 (got %g)",
                    o->test_scale_mu_n);
@@ -319,6 +331,66 @@ static int write_mjcf(const ulParams* p, const ulmOptions* o, double h, Text* t)
                       "    <motor name=\"drive\" joint=\"drive\" gear=\"1\"/>\n"
                       "  </actuator>\n"
                       "</mujoco>\n");
+  return ok;
+}
+
+/* Solver impedance of every constraint of the frictionloss model: MuJoCo's hardest. */
+#define FL_SOLIMP "0.9999 0.9999 0.001 0.5 2"
+
+/* The MJCF text of the frictionloss experiment (body units, rest configuration straight
+ * along +x): every link a root body with a hinge (its absolute angle) and two slides
+ * along its own tangent and normal (the hinge comes first, so the slides turn with it),
+ * frictionloss mu m g on each slide (the paper's per-component law with the load m g);
+ * connect equalities at the joint points; the joint springs and dampers as fixed tendons
+ * on the relative angles; the drive as a joint equality on link N's hinge. The solver
+ * references are set per step (direct format, deadbeat: FL_SOLIMP with B = 1/h, K = 1/h^2). */
+static int write_mjcf_fl(const ulParams* p, double h, Text* t) {
+  const int n = p->nlink;
+  const double l = 1.0 / n, m = 1.0 / n, jz = m * l * l / 12.0;
+  const double g = p->gravity / (p->length * p->omega * p->omega); /* body units */
+  const double e_unit = p->mass * p->length * p->length * p->omega * p->omega;
+  int ok = text_add(t,
+                    "<mujoco model=\"undulab-frictionloss\">\n"
+                    "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\"/>\n"
+                    "  <option timestep=\"%.17g\" integrator=\"Euler\" gravity=\"0 0 0\" "
+                    "iterations=\"200\" tolerance=\"1e-14\">\n"
+                    "    <flag contact=\"disable\" energy=\"enable\"/>\n"
+                    "  </option>\n"
+                    "  <worldbody>\n",
+                    h);
+  for (int i = 0; i < n; ++i) {
+    ok = ok && text_add(t,
+                        "    <body name=\"link%d\" pos=\"%.17g 0 0\">\n"
+                        "      <joint name=\"h%d\" type=\"hinge\" axis=\"0 0 1\"/>\n"
+                        "      <joint name=\"t%d\" type=\"slide\" axis=\"1 0 0\" frictionloss=\"%.17g\" "
+                        "solreffriction=\"-1 -1\" solimpfriction=\"" FL_SOLIMP "\"/>\n"
+                        "      <joint name=\"n%d\" type=\"slide\" axis=\"0 1 0\" frictionloss=\"%.17g\" "
+                        "solreffriction=\"-1 -1\" solimpfriction=\"" FL_SOLIMP "\"/>\n"
+                        "      <inertial pos=\"0 0 0\" mass=\"%.17g\" diaginertia=\"%.17g %.17g %.17g\"/>\n"
+                        "    </body>\n",
+                        i + 1, (i + 0.5) * l - 0.5, i + 1, i + 1, p->mu_t * m * g, i + 1, p->mu_n * m * g,
+                        m, 0.01 * jz, jz, jz);
+  }
+  ok = ok && text_add(t, "  </worldbody>\n  <equality>\n");
+  for (int i = 0; i + 1 < n; ++i) {
+    ok = ok && text_add(t,
+                        "    <connect body1=\"link%d\" body2=\"link%d\" anchor=\"%.17g 0 0\" "
+                        "solref=\"-1 -1\" solimp=\"" FL_SOLIMP "\"/>\n",
+                        i + 1, i + 2, 0.5 * l);
+  }
+  ok = ok && text_add(t,
+                      "    <joint joint1=\"h%d\" polycoef=\"0 0 0 0 0\" solref=\"-1 -1\" "
+                      "solimp=\"" FL_SOLIMP "\"/>\n"
+                      "  </equality>\n  <tendon>\n",
+                      n);
+  for (int j = 0; j + 1 < n; ++j) {
+    const double kj = p->stiffness[j] / e_unit, bj = p->damping[j] / (e_unit / p->omega);
+    ok = ok && text_add(t,
+                        "    <fixed stiffness=\"%.17g\" damping=\"%.17g\" springlength=\"0\">"
+                        "<joint joint=\"h%d\" coef=\"1\"/><joint joint=\"h%d\" coef=\"-1\"/></fixed>\n",
+                        kj, bj, j + 2, j + 1);
+  }
+  ok = ok && text_add(t, "  </tendon>\n</mujoco>\n");
   return ok;
 }
 
@@ -393,6 +465,7 @@ static int guarded(void (*fn)(ulmWorld*), ulmWorld* w, char* msg, size_t msg_sz)
  * from MuJoCo's velocity of the link frame), added to qfrc_passive; the powers of the
  * environment and of MuJoCo's joint dampers at this evaluation. */
 static void passive_forces(ulmWorld* w) {
+  if (w->fl) return; /* the environment is MuJoCo's own frictionloss */
   const mjModel* m = w->m;
   mjData* d = w->d;
   const int s = w->stage;
@@ -431,6 +504,11 @@ static void passive_forces(ulmWorld* w) {
  * (nothing else acts), so lambda = (thdd - (M^-1 f)_N) / (M^-1)_NN. Exact for RK4's
  * stages; Euler and implicit are landed exactly after the step (step()). */
 static void drive_torque(ulmWorld* w) {
+  if (w->fl) { /* the drive is a joint equality */
+    w->stage++;
+    w->fevals++;
+    return;
+  }
   const mjModel* m = w->m;
   mjData* d = w->d;
   const int nv = w->nv, dn = w->dof_drive;
@@ -588,7 +666,7 @@ static double dt_of(const ulParams* p, ulmIntegrator integ, double lambda_b, dou
        on a link of effective mass >= m makes RK4 unstable beyond 2.785 eps / (mu g) */
     double dt = period * ULM_RK4_PERIOD_FRACTION;
     const double rate = lambda_b + omega_k + drag;
-    if (rate > 0.0) dt = fmin(dt, ULM_RK4_STABILITY / rate);
+    if (rate > 0.0) dt = fmin(dt, ULM_RK4_RATE / rate);
     if (p->env != UL_ENV_VISCOUS) {
       dt = fmin(dt, ULM_RK4_FRICTION * p->friction_eps / (fmax(p->mu_n, p->mu_t) * p->gravity));
     }
@@ -646,6 +724,71 @@ static void set_initial_state(ulmWorld* w) {
   d->time = 0.0;
 }
 
+/* The frictionloss model's initial state: each link's body placed at its centre
+ * (body_pos, slides at 0), hinges at the absolute angles, link N rotating about P_{N-1}. */
+static void set_initial_state_fl(ulmWorld* w) {
+  const ulParams* p = &w->p;
+  const int n = w->n;
+  double th[UL_MAX_LINKS], thd0 = 0.0;
+  for (int i = 0; i < n - 1; ++i) th[i] = p->phase + p->init_theta[i];
+  ul_drive(p, 0.0, &th[n - 1], &thd0, NULL);
+  double u[2] = {0.0, 0.0}, com[2];
+  ul_body_com(p, u, th, com);
+  u[0] = -com[0];
+  u[1] = -com[1];
+  double pts[UL_MAX_LINKS + 1][2];
+  ul_body_points(p, u, th, pts);
+  mjData* d = w->d;
+  mj_resetData(w->m, d);
+  for (int i = 0; i < n; ++i) {
+    mjtNum* bp = w->m->body_pos + 3 * w->body[i];
+    bp[0] = 0.5 * (pts[i][0] + pts[i + 1][0]) / w->un.len;
+    bp[1] = 0.5 * (pts[i][1] + pts[i + 1][1]) / w->un.len;
+    d->qpos[3 * i] = th[i];
+  }
+  /* link N: centre velocity (l/2) a omega along its normal */
+  d->qvel[3 * (n - 1)] = thd0 * w->un.time;
+  d->qvel[3 * (n - 1) + 2] = 0.5 * w->l * thd0 / w->un.vel;
+  d->time = 0.0;
+}
+
+/* Frictionloss model, before each step: each body's frame is put back on its slides'
+ * origin (body_pos = the link centre, slides at 0, their velocities turned into the
+ * link's own frame), so that the slides' velocities are the centre's tangential and
+ * normal velocities, on which MuJoCo's frictionloss acts. The physical state does not
+ * change. */
+static void reanchor(ulmWorld* w) {
+  mjData* d = w->d;
+  for (int i = 0; i < w->n; ++i) {
+    mjtNum* q = d->qpos + 3 * i;
+    mjtNum* v = d->qvel + 3 * i;
+    mjtNum* bp = w->m->body_pos + 3 * w->body[i];
+    const double c = cos(q[0]), s = sin(q[0]), st = q[1], sn = q[2];
+    bp[0] += c * st - s * sn;
+    bp[1] += s * st + c * sn;
+    q[1] = q[2] = 0.0;
+    v[1] -= v[0] * sn;
+    v[2] += v[0] * st;
+  }
+}
+
+/* Frictionloss model: deadbeat references for the step h (body units): friction rows
+ * B = 1/h (stick within the step), equalities B = 1/h, K I = 1/h^2 (land the position
+ * error within the step); the drive's target theta_N(t + h). */
+static void set_references(ulmWorld* w, double h, double target) {
+  mjModel* m = w->m;
+  const double dmax = 0.9999;
+  for (int i = 0; i < m->nv; ++i) {
+    m->dof_solref[2 * i] = -1.0;
+    m->dof_solref[2 * i + 1] = -dmax / h;
+  }
+  for (int e = 0; e < m->neq; ++e) {
+    m->eq_solref[2 * e] = -dmax / (h * h);
+    m->eq_solref[2 * e + 1] = -dmax / h;
+  }
+  m->eq_data[mjNEQDATA * w->eq_drive] = target;
+}
+
 static ulStatus world_make(const ulParams* p, const ulmOptions* o_in, int validate, ulmWorld** out,
                            char* err, size_t err_sz) {
   *out = NULL;
@@ -654,11 +797,6 @@ static ulStatus world_make(const ulParams* p, const ulmOptions* o_in, int valida
   if (validate && (st = ul_params_validate(p, err, err_sz)) != UL_OK) return st;
   ulmOptions o = o_in ? *o_in : ulm_options_default();
   if ((st = check_options(p, &o, err, err_sz)) != UL_OK) return st;
-  if (o.friction != ULM_FRICTION_APPLIED) {
-    return ul_fail(UL_ERR_RANGE, err, err_sz,
-                   "mujoco.friction = %s is not available (README: the dry-friction experiment)",
-                   ulm_friction_name(o.friction));
-  }
   pthread_once(&g_once, install_handlers);
 
   ulmWorld* w = (ulmWorld*)calloc(1, sizeof *w);
@@ -680,8 +818,16 @@ static ulStatus world_make(const ulParams* p, const ulmOptions* o_in, int valida
   w->pf = *p;
   w->pf.friction_law = UL_FRICTION_TANH;
   w->pf.mu_n = p->mu_n * o.test_scale_mu_n;
-  w->dof_drive = 2;
-  for (int k = 0; k < w->n; ++k) w->body[w->n - 1 - k] = 1 + k;
+  w->fl = (o.friction == ULM_FRICTION_FRICTIONLOSS);
+  if (w->fl) {
+    w->nv = 3 * p->nlink;
+    w->dof_drive = 3 * (p->nlink - 1);
+    w->eq_drive = p->nlink - 1;
+    for (int i = 0; i < w->n; ++i) w->body[i] = 1 + i;
+  } else {
+    w->dof_drive = 2;
+    for (int k = 0; k < w->n; ++k) w->body[w->n - 1 - k] = 1 + k;
+  }
 
   const size_t nv = (size_t)w->nv;
   w->v0 = (mjtNum*)calloc(nv, sizeof(mjtNum));
@@ -693,7 +839,7 @@ static ulStatus world_make(const ulParams* p, const ulmOptions* o_in, int valida
   Text t = {NULL, 0, 0};
   const double h_xml = (o.dt > 0.0 ? o.dt : 2.0 * UL_PI / p->omega * ULM_RK4_PERIOD_FRACTION) / w->un.time;
   if (!w->v0 || !w->q_env || !w->vec || !w->vec2 || !w->dense || !w->dense2 ||
-      !write_mjcf(p, &o, h_xml, &t)) {
+      !(w->fl ? write_mjcf_fl(&w->pf, h_xml, &t) : write_mjcf(p, &o, h_xml, &t))) {
     free(t.s);
     world_free(w);
     return ul_fail(UL_ERR_NOMEM, err, err_sz, "mujoco: out of memory");
@@ -704,7 +850,8 @@ static ulStatus world_make(const ulParams* p, const ulmOptions* o_in, int valida
     world_free(w);
     return UL_ERR_BACKEND;
   }
-  if (w->m->nv != w->nv || w->m->nq != w->nv || w->m->nu != 1 || w->m->nbody != w->n + 1) {
+  if (w->m->nv != w->nv || w->m->nq != w->nv || w->m->nu != (w->fl ? 0 : 1) ||
+      w->m->nbody != w->n + 1) {
     world_free(w);
     return ul_fail(UL_ERR_BACKEND, err, err_sz, "mujoco: the compiled model has an unexpected layout");
   }
@@ -715,12 +862,22 @@ static ulStatus world_make(const ulParams* p, const ulmOptions* o_in, int valida
     return ul_fail(UL_ERR_NOMEM, err, err_sz, "mujoco: MuJoCo could not allocate its data%s%s",
                    msg[0] ? ": " : "", msg);
   }
-  if (!guarded(do_rates, w, msg, sizeof msg)) {
-    world_free(w);
-    return ul_fail(UL_ERR_BACKEND, err, err_sz, "mujoco: MuJoCo error: %s", msg);
+  if (w->fl) {
+    /* redundant coordinates: the rates of a single link (Euler; tendon dampers explicit) */
+    const double jc = w->mass * w->l * w->l / 12.0;
+    for (int j = 0; j < w->n - 1; ++j) {
+      w->omega_k = fmax(w->omega_k, sqrt(p->stiffness[j] / jc) + p->damping[j] / jc);
+    }
+    if (w->o.dt == 0.0) w->o.dt = dt_of(p, ULM_INTEGRATOR_EULER, 0.0, w->omega_k);
+    set_initial_state_fl(w);
+  } else {
+    if (!guarded(do_rates, w, msg, sizeof msg)) {
+      world_free(w);
+      return ul_fail(UL_ERR_BACKEND, err, err_sz, "mujoco: MuJoCo error: %s", msg);
+    }
+    if (w->o.dt == 0.0) w->o.dt = dt_of(p, w->o.integrator, w->lambda_b, w->omega_k);
+    set_initial_state(w);
   }
-  if (w->o.dt == 0.0) w->o.dt = dt_of(p, w->o.integrator, w->lambda_b, w->omega_k);
-  set_initial_state(w);
   w->u0 = energy_now(w);
   w->e_scale = ul_energy_scale(p);
   *out = w;
@@ -762,6 +919,53 @@ static int drive_response(ulmWorld* w, double h, mjtNum* x) {
 
 static void sample(const ulmWorld* w, ulSample* out);
 
+static void count_step(ulmWorld* w, double h_si) {
+  w->steps++;
+  w->h_min = (w->steps == 1) ? h_si : fmin(w->h_min, h_si);
+  w->h_max = fmax(w->h_max, h_si);
+}
+
+/* Frictionloss model, after MuJoCo's step: the ledger from the constraint forces of the
+ * step (MuJoCo's efc_force, from the solve at the start of the step) times their rows'
+ * velocities at the midpoint of the step: friction rows -> environment, the drive's
+ * equality -> actuator work, connect rows -> w_constraint (ideally 0); the tendon dampers
+ * (explicit in Euler) at the start of the step. The drive's miss is the equality's. */
+static ulStatus ledger_fl(ulmWorld* w, double h, double h_si, double target, char* err,
+                          size_t err_sz) {
+  const mjModel* m = w->m;
+  mjData* d = w->d;
+  const int nv = w->nv, nefc = d->nefc;
+  w->track_err = fmax(w->track_err, fabs(target - d->qpos[w->dof_drive]));
+  mjtNum* vbar = w->vec;
+  for (int i = 0; i < nv; ++i) vbar[i] = 0.5 * (w->v0[i] + d->qvel[i]);
+  mjtNum* jv = w->dense; /* nefc <= nv x nv rows here: 2N friction + 2(N-1) + 1 equality */
+  if (nefc > nv * nv) return ul_fail(UL_ERR_BACKEND, err, err_sz, "mujoco: %d constraint rows", nefc);
+  mj_mulJacVec(m, d, jv, vbar);
+  double work = 0.0, diss_f = 0.0, w_c = 0.0, diss_d = 0.0;
+  for (int r = 0; r < nefc; ++r) {
+    const double pw = h * d->efc_force[r] * jv[r];
+    if (d->efc_type[r] == mjCNSTR_FRICTION_DOF) {
+      diss_f -= pw;
+    } else if (d->efc_type[r] == mjCNSTR_EQUALITY && d->efc_id[r] == w->eq_drive) {
+      work += pw;
+    } else {
+      w_c += pw;
+    }
+  }
+  for (int j = 0; j + 1 < w->n; ++j) {
+    const double b = m->tendon_damping[j];
+    const double r0 = w->v0[3 * (j + 1)] - w->v0[3 * j];
+    const double rb = vbar[3 * (j + 1)] - vbar[3 * j];
+    diss_d += h * b * r0 * rb;
+  }
+  w->work += work * w->un.energy;
+  w->diss_f += diss_f * w->un.energy;
+  w->diss_d += diss_d * w->un.energy;
+  w->w_constraint += w_c * w->un.energy;
+  count_step(w, h_si);
+  return UL_OK;
+}
+
 /* One step of h seconds: MuJoCo's step (forces and drive torque in the callbacks), the
  * landing impulse on the driven joint, the ledger. */
 static ulStatus step(ulmWorld* w, double h_si, char* err, size_t err_sz) {
@@ -771,6 +975,12 @@ static ulStatus step(ulmWorld* w, double h_si, char* err, size_t err_sz) {
   const double h = h_si / w->un.time;
   m->opt.timestep = h;
   d->time = w->t / w->un.time;
+  double target = 0.0;
+  ul_drive(&w->p, w->t + h_si, &target, NULL, NULL);
+  if (w->fl) {
+    reanchor(w);
+    set_references(w, h, target);
+  }
   memcpy(w->v0, d->qvel, sizeof(mjtNum) * (size_t)nv);
   w->stage = 0;
   w->stage_overflow = 0;
@@ -805,13 +1015,13 @@ static ulStatus step(ulmWorld* w, double h_si, char* err, size_t err_sz) {
     }
   }
 
+  if (w->fl) return ledger_fl(w, h, h_si, target, err, err_sz);
+
   /* Landing: a generalised impulse on the driven joint, propagated through the
      integrator's matrix, puts theta_N exactly on the drive at the end of the step. For
      Euler and implicit this is the same as a constant extra torque dl during the step
      (the step is affine in the forces); for RK4 the stages already had the exact
      acceleration and the correction is round-off. */
-  double target = 0.0;
-  ul_drive(&w->p, w->t + h_si, &target, NULL, NULL);
   const double miss = target - d->qpos[dn];
   w->track_err = fmax(w->track_err, fabs(miss));
   mjtNum* x = w->vec;
@@ -851,9 +1061,7 @@ static ulStatus step(ulmWorld* w, double h_si, char* err, size_t err_sz) {
   w->work += work * w->un.energy;
   w->diss_f += diss_f * w->un.energy;
   w->diss_d += diss_d * w->un.energy;
-  w->steps++;
-  w->h_min = (w->steps == 1) ? h_si : fmin(w->h_min, h_si);
-  w->h_max = fmax(w->h_max, h_si);
+  count_step(w, h_si);
   return UL_OK;
 }
 
@@ -927,11 +1135,15 @@ static void sample(const ulmWorld* w, ulSample* out) {
   aux_forward(w);
   const mjData* a = w->aux;
   out->t = w->t;
-  double th = d->qpos[w->dof_drive];
-  out->theta[n - 1] = th;
-  for (int k = 1; k < n; ++k) {
-    th += d->qpos[2 + k];
-    out->theta[n - 1 - k] = th;
+  if (w->fl) {
+    for (int i = 0; i < n; ++i) out->theta[i] = d->qpos[3 * i];
+  } else {
+    double th = d->qpos[w->dof_drive];
+    out->theta[n - 1] = th;
+    for (int k = 1; k < n; ++k) {
+      th += d->qpos[2 + k];
+      out->theta[n - 1 - k] = th;
+    }
   }
   double cx = 0.0, cy = 0.0;
   for (int i = 0; i < n; ++i) {

@@ -406,6 +406,39 @@ static void test_steps(void) {
   }
 }
 
+/* The dry-friction experiment: MuJoCo's own frictionloss (mujoco.friction =
+ * frictionloss) against the native exact Coulomb law and the tanh law, for a sequence of
+ * steps (ULM_DT: the largest; halved three times), on the dry scenes. */
+static void test_frictionloss_study(void) {
+  const char* names[2] = {"base_dry", "corn_snake"};
+  const double t_end = getenv("ULM_T_END") ? atof(getenv("ULM_T_END")) : 0.0;
+  for (int s = 0; s < 2; ++s) {
+    ulsScene sc = load_scene(names[s]);
+    if (t_end > 0.0) sc.params.t_end = t_end;
+    ulParams pc = sc.params, pt = sc.params;
+    pc.friction_law = UL_FRICTION_COULOMB;
+    pt.friction_law = UL_FRICTION_TANH;
+    const ulResult nc = native_run(&pc), nt = native_run(&pt);
+    const double dt0 = getenv("ULM_DT") ? atof(getenv("ULM_DT")) : 1e-4;
+    for (int k = 0; k < 4; ++k) {
+      ulmOptions o = ulm_options_default();
+      o.friction = ULM_FRICTION_FRICTIONLOSS;
+      o.integrator = ULM_INTEGRATOR_EULER;
+      o.dt = dt0 / pow(2.0, k);
+      ulmInfo info;
+      const ulResult m = mj_run(&sc.params, &o, &info);
+      const Diff dc = diff_of(&sc.params, &nc.metrics, &m.metrics);
+      const Diff dt = diff_of(&sc.params, &nt.metrics, &m.metrics);
+      char label[64];
+      snprintf(label, sizeof label, "%s vs coulomb", names[s]);
+      print_row(label, &dc, &m.metrics, &info);
+      snprintf(label, sizeof label, "%s vs tanh", names[s]);
+      print_row(label, &dt, &m.metrics, &info);
+      printf("      tracking error %.2e rad\n", info.tracking_error);
+    }
+  }
+}
+
 /* ---- explicit studies ---------------------------------------------------------------- */
 
 /* Convergence in dt: the signed scaled discrepancy of speed, COT and power at
@@ -465,6 +498,7 @@ int main(int argc, char** argv) {
   UL_RUN_EXPLICIT(test_celegans_full);
   UL_RUN_EXPLICIT(test_box_sample);
   UL_RUN_EXPLICIT(test_steps);
+  UL_RUN_EXPLICIT(test_frictionloss_study);
   UL_RUN_EXPLICIT(test_box_integrators);
   UL_RUN_EXPLICIT(test_dt_study);
   return ul_test_finish();

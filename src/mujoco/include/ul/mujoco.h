@@ -69,13 +69,13 @@ extern "C" {
 
 /* The default steps (ulm_dt_default()), chosen by the dt study of tests/mujoco (README
  * "The MuJoCo engine"). RK4: a thousandth of the drive's period, capped by RK4's
- * stability for every explicit mode (ULM_RK4_STABILITY / (lambda_b + omega_k + c_n l/m),
+ * stability for every explicit mode (ULM_RK4_RATE / (lambda_b + omega_k + c_n l/m),
  * and ULM_RK4_FRICTION eps / (mu g) on dry ground). Euler, implicit: ULM_DT_DEFAULT or a
  * 20000th of the period, capped at 0.5 / (omega_k + c_n l / m). s. */
 #define ULM_DT_DEFAULT 5e-5
 #define ULM_EULER_PERIOD_FRACTION (1.0 / 20000.0)
 #define ULM_RK4_PERIOD_FRACTION (1.0 / 1000.0)
-#define ULM_RK4_STABILITY 2.0  /* of RK4's 2.785 on the negative real axis, 2.83 on the imaginary */
+#define ULM_RK4_RATE 1.0       /* rate x step for the fastest damper/spring mode (RK4 is stable to 2.785) */
 #define ULM_RK4_FRICTION 2.5   /* of RK4's 2.785 */
 
 typedef enum ulmIntegrator {
