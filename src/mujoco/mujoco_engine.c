@@ -28,7 +28,8 @@ static const uleKey kExtras[] = {
     {"dt", ULE_KEY_NUMBER, 0.0, NULL, NULL, NULL, "s", "time step of MuJoCo ([mujoco] dt; its default)"},
     {"tracking_error", ULE_KEY_NUMBER, 0.0, NULL, NULL, NULL, "rad",
      "largest |theta_N - drive| at the end of a step, before the landing impulse"},
-    {"integrator", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "euler, rk4 or implicit ([mujoco] integrator)"},
+    {"mujoco_integrator", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "",
+     "MuJoCo's integrator: euler, rk4 or implicit ([mujoco] integrator; \"integrator\" is native's)"},
     {"friction", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "applied or frictionloss ([mujoco] friction)"},
 };
 

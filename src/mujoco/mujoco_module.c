@@ -32,7 +32,7 @@ ulStatus ulm_engine_run(const ulParams* p, const void* opts, ulTrajectory* traj,
   info->tracking_error = mi.tracking_error;
   info->steps = mi.steps;
   info->wall_time = mi.wall_time;
-  /* extras, in the order of the descriptor's keys: dt, tracking_error, integrator, friction */
+  /* extras, in the order of the descriptor's keys: dt, tracking_error, mujoco_integrator, friction */
   info->number[0] = mi.dt;
   info->number[1] = mi.tracking_error;
   snprintf(info->text[2], sizeof info->text[2], "%s", integ);

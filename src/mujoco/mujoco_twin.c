@@ -83,7 +83,12 @@ static void on_error(const char* msg) {
 
 static void on_warning(const char* msg) {
   if (tls_guard) {
-    if (!tls_warning[0]) snprintf(tls_warning, sizeof tls_warning, "%s", msg ? msg : "");
+    if (!tls_warning[0]) {
+      snprintf(tls_warning, sizeof tls_warning, "%s", msg ? msg : "");
+      /* MuJoCo appends its own clock, which runs in body units here: drop it */
+      char* at = strstr(tls_warning, " Time = ");
+      if (at) *at = '\0';
+    }
     return;
   }
   if (g_prev_warning) g_prev_warning(msg);
@@ -1283,7 +1288,9 @@ ulStatus ulm_testing_mjcf(const ulParams* p, const ulmOptions* o, char* out, siz
   ulmOptions oo = o ? *o : ulm_options_default();
   if (oo.dt == 0.0) oo.dt = 2.0 * UL_PI / p->omega * ULM_RK4_PERIOD_FRACTION;
   Text t = {NULL, 0, 0};
-  if (!write_mjcf(p, &oo, oo.dt * p->omega, &t)) {
+  const int ok = (oo.friction == ULM_FRICTION_FRICTIONLOSS) ? write_mjcf_fl(p, oo.dt * p->omega, &t)
+                                                           : write_mjcf(p, &oo, oo.dt * p->omega, &t);
+  if (!ok) {
     free(t.s);
     return UL_ERR_NOMEM;
   }

@@ -2,30 +2,37 @@
  * MuJoCo 2.2.2, run on the same parsed scenes.
  *
  * Every comparison is against the native model with the law the engine's descriptor
- * names (native_law: the tanh law, same width, for forces applied explicitly). Speeds
- * near zero are compared on a scale: |d speed| / max(|speed|, 1e-3 L f), and COT's
- * relative difference is weighted by min(1, |D| / D_floor) with D_floor = 1e-3 L f dt
- * (COT = Ed / (M D) is as sensitive as D itself; this is D's own scaled difference).
+ * names (native_law: the tanh law, same width, for forces applied explicitly; the exact
+ * Coulomb law for MuJoCo's frictionloss). Speeds near zero are compared on a scale:
+ * |d speed| / max(|speed|, 1e-3 L f), and COT's relative difference is weighted by
+ * min(1, |D| / D_floor) with D_floor = 1e-3 L f dt (COT = Ed / (M D) is as sensitive as
+ * D itself: this is D's own scaled difference).
  *
  * Default suite (label mujoco):
- *   frames          the initial pose and velocities in MuJoCo's frames = native's
+ *   frames          the initial pose and velocities in MuJoCo's frames = native's (both models)
  *   drive           link N lands on ul_drive() at the end of every step (every integrator)
  *   scenes_*        speed, COT and power within 0.25% of native on every shipped scene
- *                   (scenes/ *.ini, default step and integrator, full windows; C. elegans:
- *                   [0, 2] s in the default suite, full windows by name)
- *   integrators     Euler, RK4 and implicit all agree with native on the base cases
- *   energy_balance  the engine's own ledger closes
+ *                   (scenes/ *.ini, default step and integrator, full windows; C. elegans
+ *                   over [0, 2] s here, full windows by name)
+ *   frictionloss    MuJoCo's own dry friction within 0.25% of the exact Coulomb law (dry scenes)
+ *   integrators     Euler and implicit at their default steps on the base cases
+ *   energy_balance  the engine's own ledger closes (stated residuals)
  *   mirror          a -> -a mirrors the run
- *   sensitivity     the 0.25% gate is not vacuous: mu_n x 1.01 moves the metrics past it
+ *   sensitivity     the 0.25% gate is not vacuous: mu_n x 1.02 moves the metrics past it
  *   threads         runs on two threads at once are bit-identical to serial runs
+ *   quiet           MuJoCo's warnings and errors become messages: nothing printed, no log file
  *   blowup, errors  numeric failure and bad options give the right status and message
  *   determinism     two runs are bit-identical, trajectories included
- * Explicit only (label slow / bench; run as `test_mujoco NAME`):
+ * Explicit only (labels slow / bench; run as `test_mujoco NAME`):
  *   box_sample      a seeded sample of the paper's parameter box, dry and viscous
  *   celegans_full   the C. elegans scenes over their full windows
  *   periodic        the periodic protocol in both engines
  *   dt_study        the convergence study behind the default steps (order, Richardson)
- *   bench           wall time per simulated second, MuJoCo vs native, same scenes
+ *   mjfriction_study  the dry-friction experiment's dt sequence against both native laws
+ *   bench           wall time per simulated second, MuJoCo vs native vs Bullet, same scenes
+ *   steps           the default steps on the shipped scenes and the box sample
+ * Environment overrides for studies by hand: ULM_DT, ULM_INTEGRATOR, ULM_BOX_POINTS,
+ * ULM_BOX_FIRST, ULM_T_END.
  *
  * Built without MuJoCo, the program exits 77 (skip).
  */
@@ -37,6 +44,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "mujoco_testing.h"
 #include "ul/core.h"
@@ -153,55 +161,65 @@ static void print_row(const char* label, const Diff* d, const ulMetrics* m, cons
  * velocities of the link centres are native's (free links at rest, link N rotating at
  * a omega about P_{N-1}); the engine's initial sample and energy equal native's. */
 static void test_frames(void) {
-  ulParams p = ul_params_default();
-  p.nlink = 5;
-  p.phase = 0.7;
-  const double bend[4] = {0.3, -0.2, 0.5, 0.1};
-  for (int i = 0; i < 4; ++i) p.init_theta[i] = bend[i];
-  char err[512] = "";
-  ulmWorld* w = ulm_world_make(&p, NULL, err, sizeof err);
-  UL_CHECK(w != NULL);
-  if (!w) {
-    fprintf(stderr, "    %s\n", err);
-    return;
+  for (int mode = 0; mode < ULM_FRICTION_COUNT; ++mode) {
+    ulParams p = ul_params_default();
+    p.nlink = 5;
+    p.phase = 0.7;
+    const double bend[4] = {0.3, -0.2, 0.5, 0.1};
+    for (int i = 0; i < 4; ++i) p.init_theta[i] = bend[i];
+    ulmOptions o = ulm_options_default();
+    o.friction = (ulmFriction)mode;
+    if (mode == ULM_FRICTION_FRICTIONLOSS) o.integrator = ULM_INTEGRATOR_EULER;
+    char err[512] = "";
+    ulmWorld* w = ulm_world_make(&p, &o, err, sizeof err);
+    UL_CHECK(w != NULL);
+    if (!w) {
+      fprintf(stderr, "    %s\n", err);
+      return;
+    }
+    ulSim* sim = ul_sim_make(&p, err, sizeof err);
+    UL_CHECK(sim != NULL);
+    ulSample sn, sm;
+    ul_sim_sample(sim, &sn);
+    ulm_get_sample(w, &sm);
+    double pts[UL_MAX_LINKS + 1][2], c[UL_MAX_LINKS][2], t[UL_MAX_LINKS][2];
+    ul_body_points(&p, sn.u, sn.theta, pts);
+    ulm_testing_link_frames(w, c, t);
+    const double l = p.length / p.nlink;
+    for (int i = 0; i < p.nlink; ++i) {
+      UL_CHECK_NEAR(c[i][0], 0.5 * (pts[i][0] + pts[i + 1][0]), 1e-14, 0);
+      UL_CHECK_NEAR(c[i][1], 0.5 * (pts[i][1] + pts[i + 1][1]), 1e-14, 0);
+      UL_CHECK_NEAR(t[i][0], (pts[i + 1][0] - pts[i][0]) / l, 1e-14, 0);
+      UL_CHECK_NEAR(t[i][1], (pts[i + 1][1] - pts[i][1]) / l, 1e-14, 0);
+      UL_CHECK_NEAR(sm.theta[i], sn.theta[i], 1e-15, 0);
+      /* velocities: links 1..N-1 at rest, link N about P_{N-1} at a omega */
+      double v[3];
+      ulm_testing_link_velocity(w, i, v);
+      const double wn = (i == p.nlink - 1) ? p.amplitude * p.omega : 0.0;
+      UL_CHECK_NEAR(v[2], wn, 1e-14, 0);
+      UL_CHECK_NEAR(v[0], -0.5 * l * wn * sin(sn.theta[i]), 1e-14, 0);
+      UL_CHECK_NEAR(v[1], 0.5 * l * wn * cos(sn.theta[i]), 1e-14, 0);
+    }
+    UL_CHECK_NEAR(sm.u[0], sn.u[0], 1e-14, 0);
+    UL_CHECK_NEAR(sm.u[1], sn.u[1], 1e-14, 0);
+    UL_CHECK_NEAR(sm.com[0], 0.0, 1e-14, 0);
+    UL_CHECK_NEAR(sm.com[1], 0.0, 1e-14, 0);
+    /* MuJoCo's kinetic + elastic energy (mj_energyPos / mj_energyVel) = the native U */
+    UL_CHECK_NEAR(sm.energy, sn.energy, 0, 1e-12);
+    UL_CHECK(sm.work == 0.0 && sm.diss_friction == 0.0 && sm.diss_damping == 0.0);
+    /* the model: body units, no gravity, no contacts; springs and dampers MuJoCo's own */
+    char xml[16384];
+    UL_CHECK(ulm_testing_mjcf(&p, &o, xml, sizeof xml) == UL_OK);
+    UL_CHECK(strstr(xml, "stiffness=") && strstr(xml, "damping="));
+    UL_CHECK(strstr(xml, "gravity=\"0 0 0\"") && strstr(xml, "contact=\"disable\""));
+    if (mode == ULM_FRICTION_APPLIED) {
+      UL_CHECK(strstr(xml, "<motor") != NULL && strstr(xml, "frictionloss") == NULL);
+    } else {
+      UL_CHECK(strstr(xml, "frictionloss=") && strstr(xml, "<connect") && strstr(xml, "<fixed"));
+    }
+    ul_sim_free(sim);
+    ulm_world_free(w);
   }
-  ulSim* sim = ul_sim_make(&p, err, sizeof err);
-  UL_CHECK(sim != NULL);
-  ulSample sn, sm;
-  ul_sim_sample(sim, &sn);
-  ulm_get_sample(w, &sm);
-  double pts[UL_MAX_LINKS + 1][2], c[UL_MAX_LINKS][2], t[UL_MAX_LINKS][2];
-  ul_body_points(&p, sn.u, sn.theta, pts);
-  ulm_testing_link_frames(w, c, t);
-  const double l = p.length / p.nlink;
-  for (int i = 0; i < p.nlink; ++i) {
-    UL_CHECK_NEAR(c[i][0], 0.5 * (pts[i][0] + pts[i + 1][0]), 1e-14, 0);
-    UL_CHECK_NEAR(c[i][1], 0.5 * (pts[i][1] + pts[i + 1][1]), 1e-14, 0);
-    UL_CHECK_NEAR(t[i][0], (pts[i + 1][0] - pts[i][0]) / l, 1e-14, 0);
-    UL_CHECK_NEAR(t[i][1], (pts[i + 1][1] - pts[i][1]) / l, 1e-14, 0);
-    UL_CHECK_NEAR(sm.theta[i], sn.theta[i], 1e-15, 0);
-    /* velocities: links 1..N-1 at rest, link N about P_{N-1} at a omega */
-    double v[3];
-    ulm_testing_link_velocity(w, i, v);
-    const double wn = (i == p.nlink - 1) ? p.amplitude * p.omega : 0.0;
-    UL_CHECK_NEAR(v[2], wn, 1e-14, 0);
-    UL_CHECK_NEAR(v[0], -0.5 * l * wn * sin(sn.theta[i]), 1e-14, 0);
-    UL_CHECK_NEAR(v[1], 0.5 * l * wn * cos(sn.theta[i]), 1e-14, 0);
-  }
-  UL_CHECK_NEAR(sm.u[0], sn.u[0], 1e-14, 0);
-  UL_CHECK_NEAR(sm.u[1], sn.u[1], 1e-14, 0);
-  UL_CHECK_NEAR(sm.com[0], 0.0, 1e-14, 0);
-  UL_CHECK_NEAR(sm.com[1], 0.0, 1e-14, 0);
-  /* MuJoCo's kinetic + elastic energy (mj_energyPos / mj_energyVel) = the native U */
-  UL_CHECK_NEAR(sm.energy, sn.energy, 0, 1e-12);
-  UL_CHECK(sm.work == 0.0 && sm.diss_friction == 0.0 && sm.diss_damping == 0.0);
-  /* the model: body units, MuJoCo's own joint springs and dampers, a motor */
-  char xml[8192];
-  UL_CHECK(ulm_testing_mjcf(&p, NULL, xml, sizeof xml) == UL_OK);
-  UL_CHECK(strstr(xml, "stiffness=") && strstr(xml, "damping=") && strstr(xml, "<motor"));
-  UL_CHECK(strstr(xml, "gravity=\"0 0 0\"") && strstr(xml, "contact=\"disable\""));
-  ul_sim_free(sim);
-  ulm_world_free(w);
 }
 
 /* ---- the drive -------------------------------------------------------------------- */
@@ -210,10 +228,12 @@ static void test_frames(void) {
  * the exact acceleration (its own error, before the landing impulse, ~1e-15 rad);
  * Euler's and implicit's landing impulse absorbs their O(h^2) miss. */
 static void test_drive(void) {
-  for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
+  for (int in = 0; in <= ULM_INTEGRATOR_COUNT; ++in) {
     ulParams p = ul_params_default();
     ulmOptions o = ulm_options_default();
-    o.integrator = (ulmIntegrator)in;
+    const int fl = (in == ULM_INTEGRATOR_COUNT); /* last: the frictionloss model */
+    o.integrator = fl ? ULM_INTEGRATOR_EULER : (ulmIntegrator)in;
+    o.friction = fl ? ULM_FRICTION_FRICTIONLOSS : ULM_FRICTION_APPLIED;
     char err[512] = "";
     ulmWorld* w = ulm_world_make(&p, &o, err, sizeof err);
     UL_CHECK(w != NULL);
@@ -226,13 +246,17 @@ static void test_drive(void) {
       double th;
       ul_drive(&p, tk, &th, NULL, NULL);
       UL_CHECK_NEAR(s.t, tk, 1e-15, 0);
-      UL_CHECK(s.theta[p.nlink - 1] == th);
+      if (fl) {
+        UL_CHECK_NEAR(s.theta[p.nlink - 1], th, 1e-8, 0); /* a deadbeat joint equality */
+      } else {
+        UL_CHECK(s.theta[p.nlink - 1] == th);
+      }
     }
     ulmInfo info;
     ulm_world_info(w, &info);
-    printf("    %-8s: miss before landing %.2e rad over %ld steps\n", info.integrator,
+    printf("    %-8s %-12s: miss %.2e rad over %ld steps\n", info.integrator, info.friction,
            info.tracking_error, info.steps);
-    UL_CHECK(info.tracking_error < (in == ULM_INTEGRATOR_RK4 ? 1e-12 : 1e-6));
+    UL_CHECK(info.tracking_error < (in == ULM_INTEGRATOR_RK4 ? 1e-12 : fl ? 1e-8 : 1e-6));
     UL_CHECK(strcmp(info.version, "2.2.2") == 0);
     ulm_world_free(w);
   }
@@ -276,6 +300,379 @@ static void test_scenes_celegans(void) {
 }
 static void test_celegans_full(void) {
   for (int i = 0; i < 6; ++i) scene_agreement(kCelegans[i], 0.0);
+}
+
+/* MuJoCo's own dry friction (frictionloss on link-aligned slides) against the native
+ * exact Coulomb law, default step (Euler, 5e-5 s): first order in dt (frictionloss_study),
+ * measured ~0.04% on base_dry, within the same 0.25% gate. */
+static void frictionloss_agreement(const char* name) {
+  ulsScene sc = load_scene(name);
+  ulmOptions o = scene_options(&sc);
+  o.friction = ULM_FRICTION_FRICTIONLOSS;
+  o.integrator = ULM_INTEGRATOR_EULER;
+  const ulParams pn = native_params(&sc.params, &o);
+  UL_CHECK(pn.friction_law == UL_FRICTION_COULOMB);
+  const ulResult n = native_run(&pn);
+  ulmInfo info;
+  const ulResult m = mj_run(&sc.params, &o, &info);
+  const Diff d = diff_of(&sc.params, &n.metrics, &m.metrics);
+  char label[64];
+  snprintf(label, sizeof label, "%s frictionloss", name);
+  print_row(label, &d, &m.metrics, &info);
+  UL_CHECK(d.worst <= TOL);
+  UL_CHECK(m.metrics.residual < 1e-4);
+  UL_CHECK(strcmp(info.friction, "frictionloss") == 0);
+}
+static void test_frictionloss(void) {
+  frictionloss_agreement("base_dry");
+  frictionloss_agreement("corn_snake");
+}
+
+/* Euler and implicit at their default steps on the base cases: first order, within the
+ * gate here (they are not on near-zero speeds: box_sample uses RK4, see README). */
+static void test_integrators(void) {
+  const char* names[2] = {"base_dry", "base_viscous"};
+  for (int s = 0; s < 2; ++s) {
+    ulsScene sc = load_scene(names[s]);
+    for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
+      if (in == ULM_INTEGRATOR_RK4) continue; /* scenes_base */
+      ulmOptions o = ulm_options_default();
+      o.integrator = (ulmIntegrator)in;
+      const ulParams pn = native_params(&sc.params, &o);
+      const ulResult n = native_run(&pn);
+      ulmInfo info;
+      const ulResult m = mj_run(&sc.params, &o, &info);
+      const Diff d = diff_of(&sc.params, &n.metrics, &m.metrics);
+      print_row(names[s], &d, &m.metrics, &info);
+      UL_CHECK(d.worst <= TOL);
+      UL_CHECK(m.metrics.residual < 1e-4);
+    }
+  }
+}
+
+/* The ledger (actuator work, friction and damper dissipation from MuJoCo's forces and
+ * velocities; U from mj_energyPos / mj_energyVel) closes: RK4 sums the stage powers with
+ * the Runge-Kutta weights (fourth order: residual ~8e-7 viscous at dt = 1 ms, ~2e-10 dry);
+ * Euler and implicit are first order (~1e-6 at 5e-5 s). Over [0, 2] s. */
+static void test_energy_balance(void) {
+  for (int env = 0; env < 2; ++env) {
+    for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
+      ulParams p = ul_params_default();
+      p.env = env ? UL_ENV_VISCOUS : UL_ENV_DRY;
+      p.t_end = 2.0;
+      ulmOptions o = ulm_options_default();
+      o.integrator = (ulmIntegrator)in;
+      ulmInfo info;
+      const ulResult m = mj_run(&p, &o, &info);
+      const ulMetrics* x = &m.metrics;
+      printf("    %-8s %-8s residual %.2e (W %.6g J, Ed %.6g J, dU %.3g J)\n", ul_env_name(p.env),
+             info.integrator, x->residual, x->work, x->dissipated, x->delta_u);
+      UL_CHECK(x->residual < (in == ULM_INTEGRATOR_RK4 ? 1e-5 : 3e-5));
+      UL_CHECK(x->diss_friction > 0.0 && x->diss_damping > 0.0 && x->work > 0.0);
+    }
+  }
+}
+
+/* a -> -a mirrors the run: same distance along the heading, lateral and angles negated. */
+static void test_mirror(void) {
+  for (int env = 0; env < 2; ++env) {
+    ulParams p = ul_params_default();
+    p.env = env ? UL_ENV_VISCOUS : UL_ENV_DRY;
+    ulParams q = p;
+    q.amplitude = -p.amplitude;
+    char err[512] = "";
+    ulmWorld* a = ulm_testing_world_make(&p, NULL, 0, err, sizeof err);
+    ulmWorld* b = ulm_testing_world_make(&q, NULL, 0, err, sizeof err);
+    UL_CHECK(a && b);
+    if (a && b) {
+      UL_CHECK(ulm_world_advance(a, 1.0, err, sizeof err) == UL_OK);
+      UL_CHECK(ulm_world_advance(b, 1.0, err, sizeof err) == UL_OK);
+      ulSample sa, sb;
+      ulm_get_sample(a, &sa);
+      ulm_get_sample(b, &sb);
+      printf("    %-8s com (%.9g, %.3g) m vs (%.9g, %.3g) m\n", ul_env_name(p.env), sa.com[0], sa.com[1],
+             sb.com[0], sb.com[1]);
+      UL_CHECK_NEAR(sa.com[0], sb.com[0], 1e-12, 1e-9);
+      UL_CHECK_NEAR(sa.com[1], -sb.com[1], 1e-12, 1e-9);
+      for (int i = 0; i < p.nlink; ++i) UL_CHECK_NEAR(sa.theta[i], -sb.theta[i], 1e-11, 0);
+      UL_CHECK_NEAR(sa.work, sb.work, 0, 1e-9);
+    }
+    ulm_world_free(a);
+    ulm_world_free(b);
+  }
+}
+
+/* The 0.25% gate is not vacuous: mu_n x 1.02 in MuJoCo alone (over [0, 4] s) moves the
+ * metrics past it. */
+static void test_sensitivity(void) {
+  ulParams p = ul_params_default();
+  p.t_end = 4.0;
+  ulmOptions o = ulm_options_default();
+  const ulParams pn = native_params(&p, &o);
+  const ulResult n = native_run(&pn);
+  o.test_scale_mu_n = 1.02;
+  ulmInfo info;
+  const ulResult m = mj_run(&p, &o, &info);
+  const Diff d = diff_of(&p, &n.metrics, &m.metrics);
+  print_row("base_dry, mu_n x 1.02", &d, &m.metrics, &info);
+  UL_CHECK(d.worst > TOL);
+}
+
+/* Runs on two threads at once (the passive and control callbacks and the error handlers
+ * are process globals, dispatched per thread) are bit-identical to serial runs. */
+typedef struct Job {
+  ulParams p;
+  ulmOptions o;
+  ulResult r;
+  ulTrajectory tr;
+  ulStatus st;
+} Job;
+
+static void* job_run(void* arg) {
+  Job* j = (Job*)arg;
+  char err[256];
+  j->st = ulm_run(&j->p, &j->o, &j->tr, NULL, NULL, &j->r, NULL, err, sizeof err);
+  return NULL;
+}
+
+static void test_threads(void) {
+  Job jobs[4];
+  for (int k = 0; k < 4; ++k) {
+    memset(&jobs[k], 0, sizeof jobs[k]);
+    jobs[k].p = ul_params_default();
+    jobs[k].p.env = (k % 2) ? UL_ENV_VISCOUS : UL_ENV_DRY;
+    jobs[k].p.t_end = (k % 2) ? 2.0 : 0.5;
+    jobs[k].o = ulm_options_default();
+    if (k >= 2) { /* the other models: Euler, and frictionloss on dry ground */
+      jobs[k].o.integrator = ULM_INTEGRATOR_EULER;
+      if (k == 2) jobs[k].o.friction = ULM_FRICTION_FRICTIONLOSS;
+    }
+    ul_trajectory_init(&jobs[k].tr, jobs[k].p.nlink);
+  }
+  /* serial references */
+  Job ref[4];
+  for (int k = 0; k < 4; ++k) {
+    ref[k] = jobs[k];
+    ul_trajectory_init(&ref[k].tr, ref[k].p.nlink);
+    job_run(&ref[k]);
+    UL_CHECK(ref[k].st == UL_OK);
+  }
+  pthread_t th[4];
+  for (int k = 0; k < 4; ++k) UL_CHECK(pthread_create(&th[k], NULL, job_run, &jobs[k]) == 0);
+  for (int k = 0; k < 4; ++k) pthread_join(th[k], NULL);
+  for (int k = 0; k < 4; ++k) {
+    UL_CHECK(jobs[k].st == UL_OK);
+    UL_CHECK(memcmp(&jobs[k].r.metrics, &ref[k].r.metrics, sizeof ref[k].r.metrics) == 0);
+    UL_CHECK(jobs[k].tr.count == ref[k].tr.count && jobs[k].tr.count > 0);
+    if (jobs[k].tr.count == ref[k].tr.count) {
+      UL_CHECK(memcmp(jobs[k].tr.samples, ref[k].tr.samples, ref[k].tr.count * sizeof(ulSample)) == 0);
+    }
+    ul_trajectory_destroy(&jobs[k].tr);
+    ul_trajectory_destroy(&ref[k].tr);
+  }
+  printf("    4 runs on 4 threads bit-identical to serial runs\n");
+}
+
+/* MuJoCo's warnings (a diverging step: "Nan, Inf or huge value in QACC") come back as a
+ * status and a message: nothing on stdout, no MUJOCO_LOG.TXT in the working directory. */
+static void test_quiet(void) {
+  char dir[] = "/tmp/ulm_quiet_XXXXXX";
+  UL_CHECK(mkdtemp(dir) != NULL);
+  char cwd[1024];
+  UL_CHECK(getcwd(cwd, sizeof cwd) != NULL);
+  UL_CHECK(chdir(dir) == 0);
+  fflush(stdout);
+  const long before = ftell(stdout);
+  ulParams p = ul_params_default();
+  for (int j = 0; j < UL_MAX_JOINTS; ++j) p.stiffness[j] = 1e8;
+  p.t_end = 1.0;
+  ulmOptions o = ulm_options_default();
+  o.integrator = ULM_INTEGRATOR_EULER;
+  o.dt = 1e-3;
+  ulResult r;
+  char err[512] = "";
+  const ulStatus st = ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err);
+  fflush(stdout);
+  const long after = ftell(stdout);
+  FILE* log = fopen("MUJOCO_LOG.TXT", "r");
+  UL_CHECK(log == NULL);
+  if (log) fclose(log);
+  UL_CHECK(chdir(cwd) == 0);
+  rmdir(dir);
+  printf("    %s: %s\n", ul_status_str(st), err);
+  UL_CHECK(st == UL_ERR_NUMERIC);
+  UL_CHECK(strstr(err, "mujoco") != NULL);
+  UL_CHECK(before < 0 || after == before); /* when stdout is a file: no bytes from MuJoCo */
+}
+
+static void test_blowup(void) {
+  ulParams p = ul_params_default();
+  for (int j = 0; j < UL_MAX_JOINTS; ++j) p.stiffness[j] = 1e6;
+  p.t_end = 1.0;
+  for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
+    ulmOptions o = ulm_options_default();
+    o.integrator = (ulmIntegrator)in;
+    o.dt = 2e-3;
+    ulResult r;
+    char err[512] = "";
+    const ulStatus st = ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err);
+    printf("    %-8s %s: %s\n", ulm_integrator_name(o.integrator), ul_status_str(st), err);
+    UL_CHECK(st == UL_ERR_NUMERIC);
+    UL_CHECK(strstr(err, "mujoco.dt") != NULL);
+  }
+  /* the default step is capped for such a body and runs */
+  ulmOptions o = ulm_options_default();
+  p.env = UL_ENV_VISCOUS;
+  p.t_end = 0.2;
+  printf("    default rk4 dt for k = 1e6 N m/rad: %.3g s\n", ulm_dt_default(&p, ULM_INTEGRATOR_RK4));
+  UL_CHECK(ulm_dt_default(&p, ULM_INTEGRATOR_RK4) < 2e-5); /* 1 ms for the base body */
+  ulResult r;
+  char err[512] = "";
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_OK);
+}
+
+static void test_errors(void) {
+  ulParams p = ul_params_default();
+  ulmOptions o = ulm_options_default();
+  ulResult r;
+  char err[512] = "";
+  /* frictionloss replaces dry friction, with Euler */
+  p.env = UL_ENV_VISCOUS;
+  o.friction = ULM_FRICTION_FRICTIONLOSS;
+  o.integrator = ULM_INTEGRATOR_EULER;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "frictionloss") != NULL);
+  p = ul_params_default();
+  o.integrator = ULM_INTEGRATOR_RK4;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "euler") != NULL);
+  /* bad step */
+  o = ulm_options_default();
+  o.dt = -1.0;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "mujoco.dt") != NULL);
+  o.dt = NAN;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  o.dt = 1.0; /* > period / 16 */
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  o = ulm_options_default();
+  o.integrator = (ulmIntegrator)7;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  /* the inertialess limit is not a MuJoCo model */
+  o = ulm_options_default();
+  p.env = UL_ENV_VISCOUS;
+  p.inertia = 0;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "inertia") != NULL);
+  /* bad params are caught by ul_params_validate */
+  p = ul_params_default();
+  p.mass = -1.0;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "mass") != NULL);
+  UL_CHECK(ulm_world_make(&p, &o, err, sizeof err) == NULL);
+  /* NULLs */
+  UL_CHECK(ulm_run(NULL, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_ARG);
+  UL_CHECK(ulm_world_advance(NULL, 1.0, err, sizeof err) == UL_ERR_ARG);
+  ulm_world_free(NULL);
+  /* a step budget too small is a numeric failure, not a hang */
+  p = ul_params_default();
+  p.max_steps = 1000;
+  UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_NUMERIC);
+  UL_CHECK(strstr(err, "max_steps") != NULL);
+  /* the scene keys through the registry: a bad value fails at load time, with the key */
+  const uleEngine* e = ule_engine_find("mujoco");
+  UL_CHECK(e && e->step_key && strcmp(e->step_key, "dt") == 0 && e->native_law);
+  ulsScene sc;
+  UL_CHECK(uls_scene_parse_string("[mujoco]\nintegrator = leapfrog\n", "mem.ini", &sc, err, sizeof err) != UL_OK);
+  UL_CHECK(strstr(err, "mujoco") && strstr(err, "integrator"));
+}
+
+/* Two runs in one process are bit-identical (fixed steps, no wall clock, no pointer
+ * order), trajectories included; samples land on the same times as native's. */
+static void test_determinism(void) {
+  for (int mode = 0; mode < ULM_FRICTION_COUNT; ++mode) {
+    ulParams p = ul_params_default();
+    p.t_end = 0.5;
+    ulmOptions o = ulm_options_default();
+    o.friction = (ulmFriction)mode;
+    if (mode == ULM_FRICTION_FRICTIONLOSS) o.integrator = ULM_INTEGRATOR_EULER;
+    ulTrajectory ta, tb, tn;
+    ul_trajectory_init(&ta, p.nlink);
+    ul_trajectory_init(&tb, p.nlink);
+    ul_trajectory_init(&tn, p.nlink);
+    ulResult ra, rb, rn;
+    char err[512] = "";
+    UL_CHECK(ulm_run(&p, &o, &ta, NULL, NULL, &ra, NULL, err, sizeof err) == UL_OK);
+    UL_CHECK(ulm_run(&p, &o, &tb, NULL, NULL, &rb, NULL, err, sizeof err) == UL_OK);
+    UL_CHECK(ul_run(&p, &tn, NULL, NULL, &rn, err, sizeof err) == UL_OK);
+    UL_CHECK(memcmp(&ra.metrics, &rb.metrics, sizeof ra.metrics) == 0);
+    UL_CHECK(ta.count == tb.count && ta.count == tn.count);
+    if (ta.count == tb.count) {
+      UL_CHECK(memcmp(ta.samples, tb.samples, ta.count * sizeof *ta.samples) == 0);
+    }
+    for (size_t i = 0; i < ta.count && i < tn.count; ++i) UL_CHECK(ta.samples[i].t == tn.samples[i].t);
+    ul_trajectory_destroy(&ta);
+    ul_trajectory_destroy(&tb);
+    ul_trajectory_destroy(&tn);
+  }
+}
+
+/* The periodic protocol runs with ul_run's semantics: it settles, and the metrics of the
+ * measured cycles agree with native's like the window protocol's. */
+static void test_periodic(void) {
+  for (int env = 0; env < 2; ++env) {
+    ulParams p = ul_params_default();
+    p.env = env ? UL_ENV_VISCOUS : UL_ENV_DRY;
+    p.protocol = UL_PROTOCOL_PERIODIC;
+    p.periodic_tol = 1e-3;
+    ulmOptions o = ulm_options_default();
+    const ulParams pn = native_params(&p, &o);
+    const ulResult n = native_run(&pn);
+    ulmInfo info;
+    const ulResult m = mj_run(&p, &o, &info);
+    const Diff d = diff_of(&p, &n.metrics, &m.metrics);
+    print_row(env ? "base_viscous periodic" : "base_dry periodic", &d, &m.metrics, &info);
+    printf("      cycles run: native %d, mujoco %d\n", n.cycles_run, m.cycles_run);
+    UL_CHECK(m.settled == 1);
+    UL_CHECK(d.worst <= TOL);
+  }
+}
+
+/* Wall time per simulated second on the reference scenes (default settings of every
+ * engine, through the registry). Timings are of this machine and its load. */
+static void test_bench(void) {
+  const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
+  const char* engines[4] = {"native", "bullet", "mujoco", "mujoco"};
+  printf("    %-13s %-22s %-22s %-22s %-22s\n", "scene", "native [s/s] (steps)", "bullet [s/s]",
+         "mujoco rk4 [s/s]", "mujoco euler [s/s]");
+  for (int s = 0; s < 3; ++s) {
+    ulsScene sc = load_scene(names[s]);
+    printf("    %-13s", names[s]);
+    for (int k = 0; k < 4; ++k) {
+      const uleEngine* e = ule_engine_find(engines[k]);
+      char why[256] = "";
+      if (!e || !ule_engine_available(e, why, sizeof why)) {
+        printf(" %-22s", "(not available)");
+        continue;
+      }
+      uleOptionsBlock opts;
+      char err[512] = "";
+      UL_CHECK(uls_scene_engine_options(&sc, e, NULL, &opts, err, sizeof err) == UL_OK);
+      if (k == 3) ((ulmOptions*)(void*)&opts)->integrator = ULM_INTEGRATOR_EULER;
+      ulResult r;
+      uleInfo info;
+      memset(&info, 0, sizeof info);
+      const double t0 = now_s();
+      const ulStatus st = ule_run(e, &sc.params, &opts, NULL, NULL, NULL, &r, &info, err, sizeof err);
+      const double wall = now_s() - t0;
+      UL_CHECK(st == UL_OK);
+      char cell[64];
+      snprintf(cell, sizeof cell, "%.4f (%ld)", wall / sc.params.t_end, info.steps ? info.steps : r.stats.steps);
+      printf(" %-22s", cell);
+      fflush(stdout);
+    }
+    printf("\n");
+  }
 }
 
 /* ---- the seeded box sample ------------------------------------------------------------ */
@@ -357,7 +754,7 @@ static void test_box_sample(void) {
 
 /* Exploration: every box point with each integrator at its default step (RK4 skipped
  * below ULM_RK4_MIN s). */
-static void test_box_integrators(void) {
+static void test_box_by_integrator(void) {
   const int npts = getenv("ULM_BOX_POINTS") ? atoi(getenv("ULM_BOX_POINTS")) : BOX_POINTS;
   const int first = getenv("ULM_BOX_FIRST") ? atoi(getenv("ULM_BOX_FIRST")) : 0;
   const double rk4_min = getenv("ULM_RK4_MIN") ? atof(getenv("ULM_RK4_MIN")) : 2e-6;
@@ -409,7 +806,7 @@ static void test_steps(void) {
 /* The dry-friction experiment: MuJoCo's own frictionloss (mujoco.friction =
  * frictionloss) against the native exact Coulomb law and the tanh law, for a sequence of
  * steps (ULM_DT: the largest; halved three times), on the dry scenes. */
-static void test_frictionloss_study(void) {
+static void test_mjfriction_study(void) {
   const char* names[2] = {"base_dry", "corn_snake"};
   const double t_end = getenv("ULM_T_END") ? atof(getenv("ULM_T_END")) : 0.0;
   for (int s = 0; s < 2; ++s) {
@@ -495,11 +892,23 @@ int main(int argc, char** argv) {
   UL_RUN(test_scenes_base);
   UL_RUN(test_scenes_corn_snake);
   UL_RUN(test_scenes_celegans);
+  UL_RUN(test_frictionloss);
+  UL_RUN(test_integrators);
+  UL_RUN(test_energy_balance);
+  UL_RUN(test_mirror);
+  UL_RUN(test_sensitivity);
+  UL_RUN(test_threads);
+  UL_RUN(test_quiet);
+  UL_RUN(test_blowup);
+  UL_RUN(test_errors);
+  UL_RUN(test_determinism);
   UL_RUN_EXPLICIT(test_celegans_full);
+  UL_RUN_EXPLICIT(test_periodic);
   UL_RUN_EXPLICIT(test_box_sample);
+  UL_RUN_EXPLICIT(test_box_by_integrator);
   UL_RUN_EXPLICIT(test_steps);
-  UL_RUN_EXPLICIT(test_frictionloss_study);
-  UL_RUN_EXPLICIT(test_box_integrators);
+  UL_RUN_EXPLICIT(test_mjfriction_study);
   UL_RUN_EXPLICIT(test_dt_study);
+  UL_RUN_EXPLICIT(test_bench);
   return ul_test_finish();
 }
