@@ -19,12 +19,13 @@
  *    the passive callback are explicit in all three.
  *
  * Index conventions. The native model numbers links 1..N from the free end to the
- * driven end (0-based i = 0..N-1 here). MuJoCo bodies: 0 is the world, body 1 is the
- * driven link (0-based N-1), body 1 + k is 0-based link N-1-k. Degrees of freedom
- * (nq = nv = N + 2): 0, 1 the slides (x, y) of the driven link's tail point, 2 the
- * driven hinge (theta_N), 2 + k (k >= 1) the hinge of body 1 + k on its parent, angle
- * theta_{N-1-k} - theta_{N-k} (0-based), which carries the spring and damper of the
- * native joint j = N-1-k (joint_of()).
+ * driven end (0-based i = 0..N-1 here). Applied model: MuJoCo body 0 is the world,
+ * body 1 the driven link (0-based N-1), body 1 + k the 0-based link N-1-k. Degrees of
+ * freedom (nq = nv = N + 2): 0, 1 the slides (x, y) of the driven link's tail point,
+ * 2 the driven hinge (theta_N), 2 + k (k >= 1) the hinge of body 1 + k on its parent,
+ * angle theta_{N-1-k} - theta_{N-k} (0-based), which carries the spring and damper of
+ * the native joint j = N-1-k (joint_of()). Frictionloss model: body 1 + i is link i;
+ * dofs 3i, 3i + 1, 3i + 2 its hinge (theta_i), tangential and normal slides (nv = 3N).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>

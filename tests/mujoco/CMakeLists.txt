@@ -5,13 +5,18 @@ find_package(Threads REQUIRED)
 target_link_libraries(test_mujoco PRIVATE ul_mujoco ul_scene ul_engine ul_core ul_test_support Threads::Threads m)
 # private test hooks of the engine (mujoco_testing.h), on purpose
 target_include_directories(test_mujoco PRIVATE ${CMAKE_SOURCE_DIR}/src/mujoco)
-add_test(NAME mujoco COMMAND test_mujoco)
-set_tests_properties(mujoco PROPERTIES LABELS "mujoco" SKIP_RETURN_CODE 77 TIMEOUT 300)
+# three groups of the default suite, so that they run in parallel and each stays well
+# inside its timeout under ASan/UBSan (Debug)
+add_test(NAME mujoco COMMAND test_mujoco unit_)
+add_test(NAME mujoco_scenes COMMAND test_mujoco scene_)
+add_test(NAME mujoco_frictionloss COMMAND test_mujoco fl_)
+set_tests_properties(mujoco mujoco_scenes mujoco_frictionloss PROPERTIES LABELS "mujoco"
+                     SKIP_RETURN_CODE 77 TIMEOUT 600)
 
-# Longer runs, by name: the C. elegans scenes over their full windows, the periodic
+# Longer runs, by name: base_dry and the C. elegans scenes over their full windows, the periodic
 # protocol, MuJoCo's own dry friction against the exact law (dt sequence), the seeded
 # sample of the paper's parameter box, the dt study behind the default steps, the bench.
-foreach(t celegans_full periodic mjfriction_study)
+foreach(t full_windows periodic mjfriction_study)
   add_test(NAME mujoco_${t} COMMAND test_mujoco ${t})
   set_tests_properties(mujoco_${t} PROPERTIES LABELS "mujoco;slow" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 endforeach()

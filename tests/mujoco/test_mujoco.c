@@ -8,24 +8,24 @@
  * min(1, |D| / D_floor) with D_floor = 1e-3 L f dt (COT = Ed / (M D) is as sensitive as
  * D itself: this is D's own scaled difference).
  *
- * Default suite (label mujoco):
- *   frames          the initial pose and velocities in MuJoCo's frames = native's (both models)
- *   drive           link N lands on ul_drive() at the end of every step (every integrator)
- *   scenes_*        speed, COT and power within 0.25% of native on every shipped scene
- *                   (scenes/ *.ini, default step and integrator, full windows; C. elegans
- *                   over [0, 2] s here, full windows by name)
- *   frictionloss    MuJoCo's own dry friction within 0.25% of the exact Coulomb law (dry scenes)
- *   integrators     Euler and implicit at their default steps on the base cases
- *   energy_balance  the engine's own ledger closes (stated residuals)
- *   mirror          a -> -a mirrors the run
- *   sensitivity     the 0.25% gate is not vacuous: mu_n x 1.02 moves the metrics past it
- *   threads         runs on two threads at once are bit-identical to serial runs
- *   quiet           MuJoCo's warnings and errors become messages: nothing printed, no log file
- *   blowup, errors  numeric failure and bad options give the right status and message
- *   determinism     two runs are bit-identical, trajectories included
+ * Default suite (label mujoco; three ctest entries, by group):
+ *   unit_frames     the initial pose and velocities in MuJoCo's frames = native's (both models)
+ *   unit_drive      link N lands on ul_drive() at the end of every step (every integrator)
+ *   unit_integrators  Euler and implicit at their default steps on the base cases
+ *   unit_energy_balance  the engine's own ledger closes (stated residuals)
+ *   unit_mirror     a -> -a mirrors the run
+ *   unit_sensitivity  the 0.25% gate is not vacuous: mu_n x 1.02 moves the metrics past it
+ *   unit_threads    runs on four threads at once are bit-identical to serial runs
+ *   unit_quiet      MuJoCo's warnings and errors become messages: nothing printed, no log file
+ *   unit_blowup, unit_errors  numeric failure and bad options: the right status and message
+ *   unit_determinism  two runs are bit-identical, trajectories included
+ *   scene_*         speed, COT and power within 0.25% of native on every shipped scene
+ *                   (scenes/ *.ini, default step and integrator; full windows except
+ *                   base_dry [0, 4] s and C. elegans [0, 2] s, whose full windows are slow)
+ *   fl_dry_scenes   MuJoCo's own dry friction within 0.25% of the exact Coulomb law (dry scenes)
  * Explicit only (labels slow / bench; run as `test_mujoco NAME`):
+ *   full_windows    base_dry and the C. elegans scenes over their full windows
  *   box_sample      a seeded sample of the paper's parameter box, dry and viscous
- *   celegans_full   the C. elegans scenes over their full windows
  *   periodic        the periodic protocol in both engines
  *   dt_study        the convergence study behind the default steps (order, Richardson)
  *   mjfriction_study  the dry-friction experiment's dt sequence against both native laws
@@ -160,7 +160,7 @@ static void print_row(const char* label, const Diff* d, const ulMetrics* m, cons
  * MuJoCo's own link centres and tangents match ul_body_points; COM at the origin; the
  * velocities of the link centres are native's (free links at rest, link N rotating at
  * a omega about P_{N-1}); the engine's initial sample and energy equal native's. */
-static void test_frames(void) {
+static void test_unit_frames(void) {
   for (int mode = 0; mode < ULM_FRICTION_COUNT; ++mode) {
     ulParams p = ul_params_default();
     p.nlink = 5;
@@ -227,7 +227,7 @@ static void test_frames(void) {
 /* Link N is on theta_N(t) at every step end, for every integrator: RK4's stages carry
  * the exact acceleration (its own error, before the landing impulse, ~1e-15 rad);
  * Euler's and implicit's landing impulse absorbs their O(h^2) miss. */
-static void test_drive(void) {
+static void test_unit_drive(void) {
   for (int in = 0; in <= ULM_INTEGRATOR_COUNT; ++in) {
     ulParams p = ul_params_default();
     ulmOptions o = ulm_options_default();
@@ -288,17 +288,18 @@ static Diff scene_agreement(const char* name, double t_end) {
   return d;
 }
 
-static void test_scenes_base(void) {
-  scene_agreement("base_dry", 0.0);
-  scene_agreement("base_viscous", 0.0);
-}
-static void test_scenes_corn_snake(void) { scene_agreement("corn_snake", 0.0); }
+/* base_dry over [0, 4] s here (RK4 at its friction-limited step, 8.5e-6 s: the full
+ * window takes ~20 s of CPU, in full_windows) */
+static void test_scene_base_dry(void) { scene_agreement("base_dry", 4.0); }
+static void test_scene_base_viscous(void) { scene_agreement("base_viscous", 0.0); }
+static void test_scene_corn_snake(void) { scene_agreement("corn_snake", 0.0); }
 static const char* const kCelegans[6] = {"celegans_a", "celegans_b", "celegans_c",
                                          "celegans_d", "celegans_e", "celegans_f"};
-static void test_scenes_celegans(void) {
+static void test_scene_celegans(void) {
   for (int i = 0; i < 6; ++i) scene_agreement(kCelegans[i], 2.0);
 }
-static void test_celegans_full(void) {
+static void test_full_windows(void) {
+  scene_agreement("base_dry", 0.0);
   for (int i = 0; i < 6; ++i) scene_agreement(kCelegans[i], 0.0);
 }
 
@@ -323,19 +324,19 @@ static void frictionloss_agreement(const char* name) {
   UL_CHECK(m.metrics.residual < 1e-4);
   UL_CHECK(strcmp(info.friction, "frictionloss") == 0);
 }
-static void test_frictionloss(void) {
+static void test_fl_dry_scenes(void) {
   frictionloss_agreement("base_dry");
   frictionloss_agreement("corn_snake");
 }
 
 /* Euler and implicit at their default steps on the base cases: first order, within the
  * gate here (they are not on near-zero speeds: box_sample uses RK4, see README). */
-static void test_integrators(void) {
+static void test_unit_integrators(void) {
   const char* names[2] = {"base_dry", "base_viscous"};
   for (int s = 0; s < 2; ++s) {
     ulsScene sc = load_scene(names[s]);
     for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
-      if (in == ULM_INTEGRATOR_RK4) continue; /* scenes_base */
+      if (in == ULM_INTEGRATOR_RK4) continue; /* the scene_ tests */
       ulmOptions o = ulm_options_default();
       o.integrator = (ulmIntegrator)in;
       const ulParams pn = native_params(&sc.params, &o);
@@ -354,7 +355,7 @@ static void test_integrators(void) {
  * velocities; U from mj_energyPos / mj_energyVel) closes: RK4 sums the stage powers with
  * the Runge-Kutta weights (fourth order: residual ~8e-7 viscous at dt = 1 ms, ~2e-10 dry);
  * Euler and implicit are first order (~1e-6 at 5e-5 s). Over [0, 2] s. */
-static void test_energy_balance(void) {
+static void test_unit_energy_balance(void) {
   for (int env = 0; env < 2; ++env) {
     for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
       ulParams p = ul_params_default();
@@ -374,7 +375,7 @@ static void test_energy_balance(void) {
 }
 
 /* a -> -a mirrors the run: same distance along the heading, lateral and angles negated. */
-static void test_mirror(void) {
+static void test_unit_mirror(void) {
   for (int env = 0; env < 2; ++env) {
     ulParams p = ul_params_default();
     p.env = env ? UL_ENV_VISCOUS : UL_ENV_DRY;
@@ -404,7 +405,7 @@ static void test_mirror(void) {
 
 /* The 0.25% gate is not vacuous: mu_n x 1.02 in MuJoCo alone (over [0, 4] s) moves the
  * metrics past it. */
-static void test_sensitivity(void) {
+static void test_unit_sensitivity(void) {
   ulParams p = ul_params_default();
   p.t_end = 4.0;
   ulmOptions o = ulm_options_default();
@@ -435,7 +436,7 @@ static void* job_run(void* arg) {
   return NULL;
 }
 
-static void test_threads(void) {
+static void test_unit_threads(void) {
   Job jobs[4];
   for (int k = 0; k < 4; ++k) {
     memset(&jobs[k], 0, sizeof jobs[k]);
@@ -475,7 +476,7 @@ static void test_threads(void) {
 
 /* MuJoCo's warnings (a diverging step: "Nan, Inf or huge value in QACC") come back as a
  * status and a message: nothing on stdout, no MUJOCO_LOG.TXT in the working directory. */
-static void test_quiet(void) {
+static void test_unit_quiet(void) {
   char dir[] = "/tmp/ulm_quiet_XXXXXX";
   UL_CHECK(mkdtemp(dir) != NULL);
   char cwd[1024];
@@ -505,7 +506,7 @@ static void test_quiet(void) {
   UL_CHECK(before < 0 || after == before); /* when stdout is a file: no bytes from MuJoCo */
 }
 
-static void test_blowup(void) {
+static void test_unit_blowup(void) {
   ulParams p = ul_params_default();
   for (int j = 0; j < UL_MAX_JOINTS; ++j) p.stiffness[j] = 1e6;
   p.t_end = 1.0;
@@ -531,7 +532,7 @@ static void test_blowup(void) {
   UL_CHECK(ulm_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_OK);
 }
 
-static void test_errors(void) {
+static void test_unit_errors(void) {
   ulParams p = ul_params_default();
   ulmOptions o = ulm_options_default();
   ulResult r;
@@ -589,7 +590,7 @@ static void test_errors(void) {
 
 /* Two runs in one process are bit-identical (fixed steps, no wall clock, no pointer
  * order), trajectories included; samples land on the same times as native's. */
-static void test_determinism(void) {
+static void test_unit_determinism(void) {
   for (int mode = 0; mode < ULM_FRICTION_COUNT; ++mode) {
     ulParams p = ul_params_default();
     p.t_end = 0.5;
@@ -838,26 +839,27 @@ static void test_mjfriction_study(void) {
 
 /* ---- explicit studies ---------------------------------------------------------------- */
 
-/* Convergence in dt: the signed scaled discrepancy of speed, COT and power at
- * dt0, dt0/2, dt0/4 (dt0 = each integrator's default step x 4), the observed order
- * p = log2(|e1 - e2| / |e2 - e3|) and the Richardson-extrapolated discrepancy
- * e3 - (e2 - e3) / (2^p - 1). */
+/* Convergence in dt: the signed scaled discrepancy of speed, COT and power against
+ * native at 2, 1, 1/2 and 1/4 times each integrator's default step, the observed order
+ * p = log2(|e1 - e2| / |e2 - e3|) over the last three and the Richardson-extrapolated
+ * discrepancy e3 - (e2 - e3) / (2^p - 1). (RK4 at twice its default step on dry ground is
+ * past its stability limit for the friction: that row shows the cliff.) Checks that the
+ * discrepancy at the finest step is within the gate. */
 static void test_dt_study(void) {
   const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
+  const char* only = getenv("ULM_INTEGRATOR");
   for (int s = 0; s < 3; ++s) {
     ulsScene sc = load_scene(names[s]);
-    const char* only = getenv("ULM_INTEGRATOR");
     for (int in = 0; in < ULM_INTEGRATOR_COUNT; ++in) {
       if (only && strcmp(only, ulm_integrator_name((ulmIntegrator)in)) != 0) continue;
       ulmOptions o = ulm_options_default();
       o.integrator = (ulmIntegrator)in;
       const ulParams pn = native_params(&sc.params, &o);
       const ulResult n = native_run(&pn);
-      const double dt0 = getenv("ULM_DT") ? atof(getenv("ULM_DT")) : 4.0 * ulm_dt_default(&sc.params, o.integrator);
+      const double dt1 = ulm_dt_default(&sc.params, o.integrator);
       double e[4][3];
-      const int nl = 4;
-      for (int k = 0; k < nl; ++k) {
-        o.dt = dt0 / pow(2.0, k);
+      for (int k = 0; k < 4; ++k) {
+        o.dt = 2.0 * dt1 / pow(2.0, k);
         ulmInfo info;
         const ulResult m = mj_run(&sc.params, &o, &info);
         const Diff d = diff_of(&sc.params, &n.metrics, &m.metrics);
@@ -865,17 +867,19 @@ static void test_dt_study(void) {
         e[k][1] = d.cot;
         e[k][2] = d.power;
         char label[64];
-        snprintf(label, sizeof label, "%s dt/%d", names[s], 1 << k);
+        snprintf(label, sizeof label, "%s dt x %g", names[s], 2.0 / pow(2.0, k));
         print_row(label, &d, &m.metrics, &info);
+        if (k == 3) UL_CHECK(d.worst <= TOL);
       }
       static const char* const kMetric[3] = {"speed", "cot", "power"};
       for (int q = 0; q < 3; ++q) {
-        const double a = e[nl - 3][q], b = e[nl - 2][q], c = e[nl - 1][q];
+        const double a = e[1][q], b = e[2][q], c = e[3][q];
         const double order = log2(fabs(a - b) / fabs(b - c));
         const double extra = c - (b - c) / (pow(2.0, order) - 1.0);
         printf("      %-8s %-6s order %5.2f  extrapolated %+.3e\n", ulm_integrator_name(o.integrator),
                kMetric[q], order, extra);
       }
+      fflush(stdout);
     }
   }
 }
@@ -887,22 +891,24 @@ int main(int argc, char** argv) {
     printf("skipped: %s\n", why);
     return UL_TEST_SKIP;
   }
-  UL_RUN(test_frames);
-  UL_RUN(test_drive);
-  UL_RUN(test_scenes_base);
-  UL_RUN(test_scenes_corn_snake);
-  UL_RUN(test_scenes_celegans);
-  UL_RUN(test_frictionloss);
-  UL_RUN(test_integrators);
-  UL_RUN(test_energy_balance);
-  UL_RUN(test_mirror);
-  UL_RUN(test_sensitivity);
-  UL_RUN(test_threads);
-  UL_RUN(test_quiet);
-  UL_RUN(test_blowup);
-  UL_RUN(test_errors);
-  UL_RUN(test_determinism);
-  UL_RUN_EXPLICIT(test_celegans_full);
+  /* groups (the first argument filters by substring): unit_, scene_, fl_ */
+  UL_RUN(test_unit_frames);
+  UL_RUN(test_unit_drive);
+  UL_RUN(test_unit_integrators);
+  UL_RUN(test_unit_energy_balance);
+  UL_RUN(test_unit_mirror);
+  UL_RUN(test_unit_sensitivity);
+  UL_RUN(test_unit_threads);
+  UL_RUN(test_unit_quiet);
+  UL_RUN(test_unit_blowup);
+  UL_RUN(test_unit_errors);
+  UL_RUN(test_unit_determinism);
+  UL_RUN(test_scene_base_dry);
+  UL_RUN(test_scene_base_viscous);
+  UL_RUN(test_scene_corn_snake);
+  UL_RUN(test_scene_celegans);
+  UL_RUN(test_fl_dry_scenes);
+  UL_RUN_EXPLICIT(test_full_windows);
   UL_RUN_EXPLICIT(test_periodic);
   UL_RUN_EXPLICIT(test_box_sample);
   UL_RUN_EXPLICIT(test_box_by_integrator);

@@ -23,16 +23,24 @@
  * evaluation of the dynamics, added to qfrc_passive in MuJoCo's passive-force callback
  * (mjcb_passive) at the link centre with its moment. Dry friction uses the regularised
  * law (UL_FRICTION_TANH, same width): explicit forces need a smooth law.
- * ULM_FRICTION_FRICTIONLOSS (dry media only; experimental, see README): MuJoCo's own
- * dry friction, frictionloss = mu m g on two slide joints along each link's tangent and
- * normal; each link is its own root body and the chain is closed by connect equality
- * constraints.
+ * ULM_FRICTION_FRICTIONLOSS (dry media, Euler): MuJoCo's own dry friction, compared with
+ * the native exact Coulomb law. Every link is its own root body with a hinge (its
+ * absolute angle) and two slides along its own tangent and normal carrying
+ * frictionloss = mu_t m g and mu_n m g (eq 2.8 with the load m g, true stiction from
+ * MuJoCo's constraint solver); before each step the body frames are put back on the
+ * slides' origin, so the slides' velocities are the link centre's tangential and normal
+ * velocities. The chain is closed by connect equalities at the joint points, the joint
+ * springs and dampers are fixed tendons on the relative angles, the drive is a joint
+ * equality on link N's hinge; every constraint reference is deadbeat for the step
+ * (B = 1/h, K = 1/h^2, MuJoCo's hardest impedance), so theta_N lands to ~1e-9 rad.
  *
  * Ledger. RK4: the actuator, environment and damper powers at each of the four stages,
  * summed with the Runge-Kutta weights (the ledger is integrated with the state, fourth
  * order). Euler and implicit: force at the start of the step (dampers: the implicit
  * force -b qd at the end of the step, as MuJoCo integrates them) times the midpoint of
- * the generalised velocities before and after the step. U = kinetic + elastic energy
+ * the generalised velocities before and after the step. Frictionloss: MuJoCo's
+ * constraint forces (efc_force) times their rows' midpoint velocities: friction rows
+ * dissipate, the drive's equality does the actuator work. U = kinetic + elastic energy
  * from MuJoCo's mj_energyPos / mj_energyVel at the current state.
  *
  * Units. Inside MuJoCo everything is in body units (length L, mass M, time 1/omega):
