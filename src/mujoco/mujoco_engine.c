@@ -12,14 +12,15 @@
 static const char* const kIntegrator[ULM_INTEGRATOR_COUNT + 1] = {"euler", "rk4", "implicit", NULL};
 static const char* const kFriction[ULM_FRICTION_COUNT + 1] = {"applied", "frictionloss", NULL};
 
-/* [mujoco] keys, in the order uls_scene_write writes them. */
+/* [mujoco] keys, in the order uls_scene_write writes them. No fallbacks: a scene that does
+ * not set a key is written without it, so every existing scene's dump is unchanged. */
 static const uleKey kKeys[] = {
     {"dt", ULE_KEY_NUMBER, 0.0, NULL, "must be > 0 s", NULL, "s",
-     "time step of MuJoCo (default: ULM_DT_DEFAULT, capped for fast bodies)"},
+     "time step of MuJoCo (default: from the body's fastest rates and the integrator)"},
     {"integrator", ULE_KEY_ENUM, 0.0, kIntegrator, "must be one of euler, rk4, implicit", NULL, "",
      "MuJoCo's integrator: euler (semi-implicit), rk4, implicit (in velocity); default rk4 "
      "(euler with friction = frictionloss)"},
-    {"friction", ULE_KEY_ENUM, 0.0, kFriction, "must be one of applied, frictionloss", "applied", "",
+    {"friction", ULE_KEY_ENUM, 0.0, kFriction, "must be one of applied, frictionloss", NULL, "",
      "dry friction: applied (ul_link_force, tanh law) or frictionloss (MuJoCo's own, dry media)"},
 };
 
