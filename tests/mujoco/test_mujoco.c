@@ -640,36 +640,53 @@ static void test_periodic(void) {
 }
 
 /* Wall time per simulated second on the reference scenes (default settings of every
- * engine, through the registry). Timings are of this machine and its load. */
+ * engine, through the registry; native also with the tanh law MuJoCo's applied friction
+ * is compared with; MuJoCo's frictionloss on the dry scenes). Timings are of this machine
+ * and its load. */
 static void test_bench(void) {
   const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
-  const char* engines[4] = {"native", "bullet", "mujoco", "mujoco"};
-  printf("    %-13s %-22s %-22s %-22s %-22s\n", "scene", "native [s/s] (steps)", "bullet [s/s]",
-         "mujoco rk4 [s/s]", "mujoco euler [s/s]");
+  enum { NCOL = 6 };
+  const char* engines[NCOL] = {"native", "native", "bullet", "mujoco", "mujoco", "mujoco"};
+  const char* heads[NCOL] = {"native", "native tanh", "bullet", "mujoco rk4", "mujoco euler",
+                             "mujoco frictionloss"};
+  printf("    wall per simulated second [s/s] (steps)\n    %-13s", "scene");
+  for (int k = 0; k < NCOL; ++k) printf(" %-20s", heads[k]);
+  printf("\n");
   for (int s = 0; s < 3; ++s) {
     ulsScene sc = load_scene(names[s]);
     printf("    %-13s", names[s]);
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < NCOL; ++k) {
       const uleEngine* e = ule_engine_find(engines[k]);
       char why[256] = "";
+      ulParams p = sc.params;
+      if (k == 1) p.friction_law = UL_FRICTION_TANH;
+      if ((k == 1 || k == 5) && p.env == UL_ENV_VISCOUS) {
+        printf(" %-20s", "-");
+        continue;
+      }
       if (!e || !ule_engine_available(e, why, sizeof why)) {
-        printf(" %-22s", "(not available)");
+        printf(" %-20s", "(not available)");
         continue;
       }
       uleOptionsBlock opts;
       char err[512] = "";
       UL_CHECK(uls_scene_engine_options(&sc, e, NULL, &opts, err, sizeof err) == UL_OK);
-      if (k == 3) ((ulmOptions*)(void*)&opts)->integrator = ULM_INTEGRATOR_EULER;
+      ulmOptions* mo = (ulmOptions*)(void*)&opts;
+      if (k == 4) mo->integrator = ULM_INTEGRATOR_EULER;
+      if (k == 5) {
+        mo->integrator = ULM_INTEGRATOR_EULER;
+        mo->friction = ULM_FRICTION_FRICTIONLOSS;
+      }
       ulResult r;
       uleInfo info;
       memset(&info, 0, sizeof info);
       const double t0 = now_s();
-      const ulStatus st = ule_run(e, &sc.params, &opts, NULL, NULL, NULL, &r, &info, err, sizeof err);
+      const ulStatus st = ule_run(e, &p, &opts, NULL, NULL, NULL, &r, &info, err, sizeof err);
       const double wall = now_s() - t0;
       UL_CHECK(st == UL_OK);
       char cell[64];
-      snprintf(cell, sizeof cell, "%.4f (%ld)", wall / sc.params.t_end, info.steps ? info.steps : r.stats.steps);
-      printf(" %-22s", cell);
+      snprintf(cell, sizeof cell, "%.4f (%ld)", wall / p.t_end, info.steps ? info.steps : r.stats.steps);
+      printf(" %-20s", cell);
       fflush(stdout);
     }
     printf("\n");
