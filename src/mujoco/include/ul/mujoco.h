@@ -76,15 +76,16 @@ extern "C" {
 #endif
 
 /* The default steps (ulm_dt_default()), chosen by the dt study of tests/mujoco (README
- * "The MuJoCo engine"). RK4: a thousandth of the drive's period, capped by RK4's
- * stability for every explicit mode (ULM_RK4_RATE / (lambda_b + omega_k + c_n l/m),
- * and ULM_RK4_FRICTION eps / (mu g) on dry ground). Euler, implicit: ULM_DT_DEFAULT or a
- * 20000th of the period, capped at 0.5 / (omega_k + c_n l / m). s. */
+ * "The MuJoCo engine"). RK4: a thousandth of the drive's period, capped for accuracy on
+ * the body's fastest explicit mode (ULM_RK4_RATE / (lambda_b + omega_k + c_n l/m)) and by
+ * RK4's stability for the slope of the regularised friction on dry ground
+ * (ULM_RK4_FRICTION eps / (mu g)). Euler, implicit: ULM_DT_DEFAULT or a 20000th of the
+ * period, capped at 0.5 / (omega_k + c_n l / m). s. */
 #define ULM_DT_DEFAULT 5e-5
 #define ULM_EULER_PERIOD_FRACTION (1.0 / 20000.0)
 #define ULM_RK4_PERIOD_FRACTION (1.0 / 1000.0)
-#define ULM_RK4_RATE 1.0       /* rate x step for the fastest damper/spring mode (RK4 is stable to 2.785) */
-#define ULM_RK4_FRICTION 2.5   /* of RK4's 2.785 */
+#define ULM_RK4_RATE 1.0      /* rate x step of the fastest damper/spring mode (stable to 2.785) */
+#define ULM_RK4_FRICTION 2.5  /* of RK4's 2.785 eps / (mu g) */
 
 typedef enum ulmIntegrator {
   ULM_INTEGRATOR_EULER = 0, /* mjINT_EULER: semi-implicit Euler (joint dampers implicit) */
@@ -95,7 +96,7 @@ typedef enum ulmIntegrator {
 
 typedef enum ulmFriction {
   ULM_FRICTION_APPLIED = 0,  /* ul_link_force as forces in the passive callback (every medium) */
-  ULM_FRICTION_FRICTIONLOSS, /* dry: MuJoCo's frictionloss on link-aligned slides (experiment) */
+  ULM_FRICTION_FRICTIONLOSS, /* dry, Euler: MuJoCo's frictionloss on link-aligned slides */
   ULM_FRICTION_COUNT
 } ulmFriction;
 
