@@ -5,6 +5,9 @@ add_executable(test_optimize test_optimize.c)
 target_link_libraries(test_optimize PRIVATE ul_test_support ul_optimize ul_sweep m)
 add_test(NAME optimize.lib COMMAND test_optimize)
 set_tests_properties(optimize.lib PROPERTIES LABELS "optimize" TIMEOUT 300)
+# a two-dimensional constrained problem against its own 24 x 16 grid (about 600 runs)
+add_test(NAME optimize.slow_design COMMAND test_optimize slow)
+set_tests_properties(optimize.slow_design PROPERTIES LABELS "optimize;slow" TIMEOUT 1200)
 
 # The command: bad input (exit 2 naming the option), an unreachable target (exit 1),
 # every run failing (exit 3), --threads 1 and 2 giving the same stdout and history.

@@ -534,6 +534,80 @@ static void test_ratio_key(void) {
   if (f) fclose(f);
 }
 
+/* ---- slow: a two-dimensional constrained problem against its own grid -------------------- */
+
+/* Stiffness x damping of the base dry body (window [0, 10] s, rtol 1e-5), minimum COT with a
+ * speed bound that binds on the grid: the optimiser's point is feasible and at least as good
+ * as the best feasible point of a 24 x 16 grid (to 0.25%). Label slow (about 600 runs). */
+typedef struct Grid2 {
+  double cot[24 * 16], speed[24 * 16];
+  int ok[24 * 16];
+} Grid2;
+
+static int grid2_row(const ulwPoint* pt, const char* row, void* user) {
+  (void)row;
+  Grid2* g = user;
+  g->ok[pt->index] = pt->status == UL_OK;
+  g->cot[pt->index] = pt->eng[ULW_ENGINE_NATIVE].result.metrics.cot;
+  g->speed[pt->index] = pt->eng[ULW_ENGINE_NATIVE].result.metrics.speed;
+  return 0;
+}
+
+static void test_slow_design_2d(void) {
+  static const char* const sets[] = {"run.end=10", "run.rtol=1e-5", NULL};
+  ulsScene* sc = malloc(sizeof *sc);
+  ulwPlan* plan = malloc(sizeof *plan);
+  Grid2* g = calloc(1, sizeof *g);
+  UL_CHECK(sc && plan && g);
+  uls_scene_default(sc);
+  for (int i = 0; sets[i]; ++i) UL_CHECK(uls_scene_set(sc, sets[i], g_err, sizeof g_err) == UL_OK);
+  ulw_plan_init(plan, sc);
+  UL_CHECK(ulw_plan_add_axis(plan, "body.stiffness=0.1:20:24:log", 0, g_err, sizeof g_err) == UL_OK);
+  UL_CHECK(ulw_plan_add_axis(plan, "body.damping=0:1:16", 0, g_err, sizeof g_err) == UL_OK);
+  size_t n = ulw_plan_total(plan), idx[24 * 16];
+  for (size_t i = 0; i < n; ++i) idx[i] = i;
+  UL_CHECK(ulw_run_list(plan, idx, n, 0, grid2_row, g, g_err, sizeof g_err) == UL_OK);
+  /* the bound: halfway between the speed at the unconstrained (forward) grid optimum and
+     the fastest grid point */
+  int lowest = -1, fastest = 0;
+  for (size_t i = 0; i < n; ++i) {
+    UL_CHECK(g->ok[i]);
+    if (g->speed[i] > 0 && (lowest < 0 || g->cot[i] < g->cot[lowest])) lowest = (int)i;
+    if (g->speed[i] > g->speed[fastest]) fastest = (int)i;
+  }
+  double bound = 0.5 * (g->speed[lowest] + g->speed[fastest]);
+  int best = -1;
+  for (size_t i = 0; i < n; ++i) {
+    if (g->speed[i] >= bound && (best < 0 || g->cot[i] < g->cot[best])) best = (int)i;
+  }
+  int vi[2];
+  ulw_plan_point_index(plan, (size_t)best, vi);
+  printf("  grid: speed >= %.6g: best cot %.6g at k = %.4g, b = %.4g\n", bound, g->cot[best],
+         plan->axes[0].numbers[vi[0]], plan->axes[1].numbers[vi[1]]);
+
+  uloProblem pb;
+  ulo_problem_init(&pb);
+  UL_CHECK(ulo_problem_add_scene(&pb, sc, g_err, sizeof g_err) == UL_OK);
+  UL_CHECK(ulo_problem_add_var(&pb, "body.stiffness=0.1:20:log", g_err, sizeof g_err) == UL_OK);
+  UL_CHECK(ulo_problem_add_var(&pb, "body.damping=0:1", g_err, sizeof g_err) == UL_OK);
+  UL_CHECK(ulo_problem_set_metric(&pb, ULO_MINIMIZE, "cot", g_err, sizeof g_err) == UL_OK);
+  char spec[64];
+  snprintf(spec, sizeof spec, "speed>=%.17g", bound);
+  UL_CHECK(ulo_problem_add_constraint(&pb, spec, g_err, sizeof g_err) == UL_OK);
+  uloResult r;
+  UL_CHECK(solve(&pb, 0, 0, NULL, &r) == UL_OK);
+  printf("  optimiser (%d starts, %ld evaluations): cot %.6g at k = %.4g, b = %.4g, speed %.8g\n",
+         r.nstarts, r.nevals, r.objective, r.x[0], r.x[1], r.run[0].metrics.speed);
+  UL_CHECK(r.best >= 0 && r.feasible && r.run[0].metrics.speed >= bound);
+  UL_CHECK(r.objective <= g->cot[best] * (1 + 0.0025));
+  ulo_result_destroy(&r);
+  ulo_problem_destroy(&pb);
+  ulw_plan_destroy(plan);
+  free(plan);
+  free(sc);
+  free(g);
+}
+
 int main(int argc, char** argv) {
   ul_test_init(argc, argv);
   UL_RUN(test_halton);
@@ -545,5 +619,7 @@ int main(int argc, char** argv) {
   UL_RUN(test_global_finds_lowest);
   UL_RUN(test_constraint_honoured);
   UL_RUN(test_unreachable_target);
+  /* only on request (ctest optimize.slow): `test_optimize slow` */
+  if (argc > 1 && strstr(argv[1], "slow")) UL_RUN(test_slow_design_2d);
   return ul_test_finish();
 }
