@@ -1008,6 +1008,14 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   }
   w->method = choose_method(s);
   w->stats.method = w->method;
+  /* auto's RODAS4 in a viscous medium runs at rtol / 10: at run.rtol there its global error
+     reaches 5.5e-4 of a slow body's speed (tests/core/test_contract.c, box 29: L 0.057 m,
+     b 0.9; 6e-5 on box 33), where its embedded third-order estimate under-reads the error
+     that the neutral translation accumulates; at rtol / 10, 3.5e-5 and 4e-6 */
+  if (p->integrator == UL_INTEGRATOR_AUTO && w->method == UL_INTEGRATOR_RODAS4 &&
+      p->env != UL_ENV_DRY) {
+    w->rtol = 0.1 * p->rtol;
+  }
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {
     s->rc_valid = 0;
