@@ -9,7 +9,7 @@
  *     k 0.5-8 N m/rad (log), b 0 or 0-1 N m s/rad, amplitude 10-40 deg, omega pi/2-8 pi
  *     rad/s (log), anisotropy mu_n/mu_t = c_n/c_t 2-42.8 with mu_t = c_t = 0.07; dry and
  *     viscous, half each.
- * The converged value is the same run at rtol 1e-10 (atol 1e-13); a point counts only if
+ * The converged value is the same run (the method that ran) at rtol 1e-10 (atol 1e-13); a point counts only if
  * that agrees with rtol 1e-11 to 1e-6 (otherwise it is listed as not converged: a
  * sensitive, e.g. chaotic, stick-slip history). Near-zero speeds: speed, COT and
  * efficiency are compared on the scale max(|v|, 1e-3 L f) (f = omega / 2 pi).
@@ -78,7 +78,10 @@ static void check_point(const char* label, const ulParams* p, double residual_ma
     UL_CHECK(0);
     return;
   }
+  /* the reference: the method that ran, at rtol 1e-10 as given (auto would tighten its
+     RODAS4 by another 10 in viscous media) */
   ulParams q = *p;
+  q.integrator = d.stats.method;
   q.rtol = 1e-10;
   q.atol = 1e-13;
   q.max_steps = 200000000L;
