@@ -16,7 +16,6 @@
 
 #include "cli.h"
 #include "cli_util.h"
-#include "ul/compare.h" /* ulc_json_string */
 #include "ul/optimize.h"
 
 #define CMD "optimize"
@@ -153,65 +152,20 @@ static int take_scene(const char* cmd, const char* arg, void* user) {
   return 0;
 }
 
-typedef struct Counts {
-  long starts, threads, max_evals;
-  unsigned long long seed;
-  double xtol, target_tol;
-  int have_seed;
-} Counts;
+/* --starts, --seed, --threads, --max-evals, --xtol, --target-tol: checked by the library
+ * (ulo_option_parse), as the Python module checks them. */
+typedef struct Search {
+  uloOptions o;
+  double target_tol;
+} Search;
 
-static int take_starts(const char* cmd, const char* opt, const char* v, void* target) {
-  if (ul_cli_parse_long(v, 1, 10000, &((Counts*)target)->starts) != 0) {
-    ul_cli_error(cmd, "%s: expected an integer 1..10000, got '%s'", opt, v);
+static int take_option(const char* cmd, const char* opt, const char* v, void* target) {
+  Search* s = target;
+  char err[512] = "";
+  if (ulo_option_parse(opt, v, &s->o, &s->target_tol, err, sizeof err) != UL_OK) {
+    ul_cli_error(cmd, "%s", err);
     return -1;
   }
-  return 0;
-}
-
-static int take_threads(const char* cmd, const char* opt, const char* v, void* target) {
-  if (ul_cli_parse_long(v, 0, 1024, &((Counts*)target)->threads) != 0) {
-    ul_cli_error(cmd, "%s: expected an integer 0..1024 (0 = all processors), got '%s'", opt, v);
-    return -1;
-  }
-  return 0;
-}
-
-static int take_max_evals(const char* cmd, const char* opt, const char* v, void* target) {
-  if (ul_cli_parse_long(v, 1, 100000000, &((Counts*)target)->max_evals) != 0) {
-    ul_cli_error(cmd, "%s: expected an integer 1..100000000, got '%s'", opt, v);
-    return -1;
-  }
-  return 0;
-}
-
-static int take_seed(const char* cmd, const char* opt, const char* v, void* target) {
-  char* end = NULL;
-  Counts* c = target;
-  if (v[0] < '0' || v[0] > '9' || (c->seed = strtoull(v, &end, 10), *end != '\0')) {
-    ul_cli_error(cmd, "%s: expected a non-negative integer, got '%s'", opt, v);
-    return -1;
-  }
-  c->have_seed = 1;
-  return 0;
-}
-
-static int take_xtol(const char* cmd, const char* opt, const char* v, void* target) {
-  double x = 0;
-  if (ul_cli_parse_double(v, &x) != 0 || !(x > 0) || !(x < 1)) {
-    ul_cli_error(cmd, "%s: expected a fraction of the range in (0, 1), got '%s'", opt, v);
-    return -1;
-  }
-  ((Counts*)target)->xtol = x;
-  return 0;
-}
-
-static int take_target_tol(const char* cmd, const char* opt, const char* v, void* target) {
-  double x = 0;
-  if (ul_cli_parse_double(v, &x) != 0 || !(x > 0)) {
-    ul_cli_error(cmd, "%s: expected a relative tolerance > 0, got '%s'", opt, v);
-    return -1;
-  }
-  ((Counts*)target)->target_tol = x;
   return 0;
 }
 
@@ -268,155 +222,7 @@ static const char* goal_name(uloGoal g) {
   return g == ULO_MAXIMIZE ? "maximize" : (g == ULO_TARGET ? "target" : "minimize");
 }
 
-static void json_num(FILE* f, double v) {
-  if (isfinite(v)) {
-    fprintf(f, "%.17g", v);
-  } else {
-    fputs("null", f);
-  }
-}
-
-static void json_point(FILE* f, const uloProblem* pb, const double* x) {
-  fputc('{', f);
-  for (int i = 0; i < pb->nvar; ++i) {
-    if (i) fputs(", ", f);
-    ulc_json_string(f, pb->var[i].key);
-    fputs(": ", f);
-    json_num(f, x[i]);
-  }
-  fputc('}', f);
-}
-
-/* The run JSON of scene s at the best point, indented by `indent` more spaces. */
-static void json_run(FILE* f, const uloProblem* pb, const uloResult* r, int s, const char* indent) {
-  char* buf = NULL;
-  size_t n = 0;
-  FILE* m = open_memstream(&buf, &n);
-  const uleEngine* e = pb->engine ? pb->engine : ule_engine_at(0);
-  if (m) {
-    ul_cli_result_json(m, e, &r->scene[s], &r->run[s], &r->info[s]);
-    fclose(m);
-  }
-  if (!buf) {
-    ul_cli_result_json(f, e, &r->scene[s], &r->run[s], &r->info[s]);
-    return;
-  }
-  while (n > 0 && buf[n - 1] == '\n') buf[--n] = '\0';
-  for (size_t k = 0; k < n; ++k) {
-    fputc(buf[k], f);
-    if (buf[k] == '\n') fputs(indent, f);
-  }
-  free(buf);
-}
-
 static const char* scene_name(const ulsScene* sc) { return sc->path[0] ? sc->path : "(built-in default)"; }
-
-static int target_missed(const uloProblem* pb, const uloResult* r, double tol) {
-  int missed = 0;
-  for (int s = 0; s < pb->nscenes; ++s) {
-    for (int t = 0; t < pb->ntarget; ++t) {
-      double T = ulo_target_value(pb, s, t);
-      double v = ulo_result_metric(r, s, pb->target[t].metric);
-      if (!(fabs((v - T) / T) <= tol)) missed = 1;
-    }
-  }
-  return missed;
-}
-
-static void write_json(FILE* f, const uloProblem* pb, const uloResult* r, uint64_t seed, double tol) {
-  fprintf(f, "{\n  \"algorithm\": \"%s\",\n  \"start_points\": \"scrambled Halton\",\n", r->algorithm);
-  fprintf(f, "  \"goal\": \"%s\",\n", goal_name(pb->goal));
-  if (pb->metric) fprintf(f, "  \"metric\": \"%s\",\n", pb->metric->name);
-  fputs("  \"best\": ", f);
-  json_point(f, pb, r->x);
-  fputs(",\n  \"objective\": ", f);
-  json_num(f, r->objective);
-  fprintf(f, ",\n  \"feasible\": %s,\n", r->feasible ? "true" : "false");
-  if (pb->goal == ULO_TARGET) {
-    fprintf(f, "  \"target_tol\": %.17g,\n  \"misfits\": [", tol);
-    int first = 1;
-    for (int s = 0; s < pb->nscenes; ++s) {
-      for (int t = 0; t < pb->ntarget; ++t) {
-        double T = ulo_target_value(pb, s, t);
-        double v = ulo_result_metric(r, s, pb->target[t].metric);
-        fputs(first ? "\n    {\"scene\": " : ",\n    {\"scene\": ", f);
-        first = 0;
-        if (pb->scene[s]->path[0]) {
-          ulc_json_string(f, pb->scene[s]->path);
-        } else {
-          fputs("null", f);
-        }
-        fprintf(f, ", \"metric\": \"%s\", \"target\": ", pb->target[t].metric->name);
-        json_num(f, T);
-        fputs(", \"value\": ", f);
-        json_num(f, v);
-        fputs(", \"misfit\": ", f);
-        json_num(f, (v - T) / T);
-        fprintf(f, ", \"met\": %s}", fabs((v - T) / T) <= tol ? "true" : "false");
-      }
-    }
-    fputs("\n  ],\n", f);
-  }
-  if (pb->ncon > 0) {
-    fputs("  \"constraints\": [", f);
-    int first = 1;
-    for (int s = 0; s < pb->nscenes; ++s) {
-      for (int k = 0; k < pb->ncon; ++k) {
-        const uloConstraint* c = &pb->con[k];
-        double v = ulo_result_metric(r, s, c->metric);
-        int met = c->upper ? v <= c->bound : v >= c->bound;
-        fputs(first ? "\n    {\"scene\": " : ",\n    {\"scene\": ", f);
-        first = 0;
-        if (pb->scene[s]->path[0]) {
-          ulc_json_string(f, pb->scene[s]->path);
-        } else {
-          fputs("null", f);
-        }
-        fprintf(f, ", \"metric\": \"%s\", \"op\": \"%s\", \"bound\": ", c->metric->name,
-                c->upper ? "<=" : ">=");
-        json_num(f, c->bound);
-        fputs(", \"value\": ", f);
-        json_num(f, v);
-        fprintf(f, ", \"met\": %s}", met ? "true" : "false");
-      }
-    }
-    fputs("\n  ],\n", f);
-  }
-  long starts_conv = 0;
-  for (int s = 0; s < r->nstarts; ++s) starts_conv += r->start[s].converged;
-  fprintf(f, "  \"evaluations\": %ld,\n  \"starts\": %d,\n  \"converged\": %s,\n", r->nevals,
-          r->nstarts, r->converged ? "true" : "false");
-  fprintf(f, "  \"failed_runs\": %ld,\n  \"seed\": %llu,\n  \"local\": [", r->failed_runs,
-          (unsigned long long)seed);
-  for (int s = 0; s < r->nstarts; ++s) {
-    const uloStart* st = &r->start[s];
-    fprintf(f, "%s\n    {\"start\": %d, \"x0\": ", s ? "," : "", s + 1);
-    json_point(f, pb, st->x0);
-    fputs(", \"x\": ", f);
-    if (st->best >= 0) {
-      json_point(f, pb, r->eval[st->best].x);
-    } else {
-      fputs("null", f);
-    }
-    fputs(", \"objective\": ", f);
-    json_num(f, st->best >= 0 ? r->eval[st->best].objective : NAN);
-    fprintf(f, ", \"status\": \"%s\", \"evaluations\": %ld, \"failed\": %ld, \"stop\": \"%s\"}",
-            st->best >= 0 ? ulo_eval_status_name(r->eval[st->best].status) : "failed",
-            st->evaluations, st->failed, st->stop);
-  }
-  fputs("\n  ],\n  \"metrics\": ", f);
-  if (pb->nscenes == 1) {
-    json_run(f, pb, r, 0, "  ");
-  } else {
-    fputs("[\n    ", f);
-    for (int s = 0; s < pb->nscenes; ++s) {
-      if (s) fputs(",\n    ", f);
-      json_run(f, pb, r, s, "    ");
-    }
-    fputs("\n  ]", f);
-  }
-  fputs("\n}\n", f);
-}
 
 static void write_table(FILE* f, const uloProblem* pb, const uloResult* r, uint64_t seed, double tol) {
   const char* unit = pb->metric && strcmp(pb->metric->unit, "1") ? pb->metric->unit : "";
@@ -487,39 +293,15 @@ static void write_table(FILE* f, const uloProblem* pb, const uloResult* r, uint6
 
 /* ---- the command ---------------------------------------------------------------------------- */
 
-static int parse_from(const uloProblem* pb, const Specs* from, uloOptions* o) {
-  if (from->n == 0) return UL_EXIT_OK;
-  for (int i = 0; i < pb->nvar; ++i) o->x0[i] = ulo_var_value(&pb->var[i], 0.5);
-  for (int k = 0; k < from->n; ++k) {
-    const char* eq = strchr(from->v[k], '=');
-    int found = -1;
-    for (int i = 0; eq && i < pb->nvar; ++i) {
-      size_t n = strlen(pb->var[i].key);
-      if ((size_t)(eq - from->v[k]) == n && strncmp(from->v[k], pb->var[i].key, n) == 0) found = i;
-    }
-    double x = 0;
-    if (!eq || found < 0) {
-      ul_cli_error(CMD, "--from %s: expected KEY=VALUE with KEY one of the --vary keys", from->v[k]);
-      return UL_EXIT_USAGE;
-    }
-    if (ul_cli_parse_double(eq + 1, &x) != 0 || !(x >= pb->var[found].lo && x <= pb->var[found].hi)) {
-      ul_cli_error(CMD, "--from %s: VALUE must be a number in [%.10g, %.10g]", from->v[k],
-                   pb->var[found].lo, pb->var[found].hi);
-      return UL_EXIT_USAGE;
-    }
-    o->x0[found] = x;
-  }
-  o->have_x0 = 1;
-  return UL_EXIT_OK;
-}
-
 int ul_cmd_optimize(int argc, char** argv) {
   ulCliSceneArgs sa;
   memset(&sa, 0, sizeof sa);
   Scenes scenes;
   memset(&scenes, 0, sizeof scenes);
   Specs vary = {{0}, 0}, target = {{0}, 0}, cons = {{0}, 0}, from = {{0}, 0};
-  Counts cnt = {0, 0, 0, 1, 1e-4, 0.01, 0};
+  Search search;
+  ulo_options_default(&search.o);
+  search.target_tol = ULO_DEFAULT_TARGET_TOL;
   const char* minimize = NULL;
   const char* maximize = NULL;
   const char* history = NULL;
@@ -532,14 +314,14 @@ int ul_cmd_optimize(int argc, char** argv) {
       {"--vary", UL_OPT_CALL, &vary, take_spec},
       {"--minimize", UL_OPT_TEXT, &minimize, NULL},
       {"--maximize", UL_OPT_TEXT, &maximize, NULL},
-      {"--target-tol", UL_OPT_CALL, &cnt, take_target_tol},
+      {"--target-tol", UL_OPT_CALL, &search, take_option},
       {"--target", UL_OPT_CALL, &target, take_spec},
       {"--constraint", UL_OPT_CALL, &cons, take_spec},
-      {"--starts", UL_OPT_CALL, &cnt, take_starts},
-      {"--seed", UL_OPT_CALL, &cnt, take_seed},
-      {"--threads", UL_OPT_CALL, &cnt, take_threads},
-      {"--max-evals", UL_OPT_CALL, &cnt, take_max_evals},
-      {"--xtol", UL_OPT_CALL, &cnt, take_xtol},
+      {"--starts", UL_OPT_CALL, &search, take_option},
+      {"--seed", UL_OPT_CALL, &search, take_option},
+      {"--threads", UL_OPT_CALL, &search, take_option},
+      {"--max-evals", UL_OPT_CALL, &search, take_option},
+      {"--xtol", UL_OPT_CALL, &search, take_option},
       {"--from", UL_OPT_CALL, &from, take_spec},
       {"--history", UL_OPT_TEXT, &history, NULL},
       {"--engine", UL_OPT_TEXT, &engine_name, NULL},
@@ -556,24 +338,8 @@ int ul_cmd_optimize(int argc, char** argv) {
   uloProblem pb;
   ulo_problem_init(&pb);
   char err[2048] = "";
-  ulStatus st = UL_OK;
-  if ((minimize != NULL) + (maximize != NULL) + (target.n > 0) != 1) {
-    ul_cli_error(CMD, "give one goal: --minimize METRIC, --maximize METRIC or --target METRIC=VALUE");
-    return UL_EXIT_USAGE;
-  }
-  if (vary.n == 0) {
-    ul_cli_error(CMD, "--vary: give at least one varied key (--vary KEY=LO:HI[:log])");
-    return UL_EXIT_USAGE;
-  }
-  for (int k = 0; st == UL_OK && k < vary.n; ++k) st = ulo_problem_add_var(&pb, vary.v[k], err, sizeof err);
-  if (st == UL_OK && minimize) st = ulo_problem_set_metric(&pb, ULO_MINIMIZE, minimize, err, sizeof err);
-  if (st == UL_OK && maximize) st = ulo_problem_set_metric(&pb, ULO_MAXIMIZE, maximize, err, sizeof err);
-  for (int k = 0; st == UL_OK && k < target.n; ++k) {
-    st = ulo_problem_add_target(&pb, target.v[k], err, sizeof err);
-  }
-  for (int k = 0; st == UL_OK && k < cons.n; ++k) {
-    st = ulo_problem_add_constraint(&pb, cons.v[k], err, sizeof err);
-  }
+  ulStatus st = ulo_problem_parse(&pb, vary.v, vary.n, minimize, maximize, target.v, target.n,
+                                  cons.v, cons.n, err, sizeof err);
   if (st != UL_OK) {
     ul_cli_error(CMD, "%s", err);
     ulo_problem_destroy(&pb);
@@ -611,9 +377,11 @@ int ul_cmd_optimize(int argc, char** argv) {
       rc = ul_cli_exit_code(st);
     }
   }
-  uloOptions o;
-  ulo_options_default(&o);
-  if (rc == UL_EXIT_OK) rc = parse_from(&pb, &from, &o);
+  uloOptions o = search.o;
+  if (rc == UL_EXIT_OK && ulo_options_from(&pb, from.v, from.n, &o, err, sizeof err) != UL_OK) {
+    ul_cli_error(CMD, "%s", err);
+    rc = UL_EXIT_USAGE;
+  }
   if (rc == UL_EXIT_OK) {
     int code = UL_EXIT_OK;
     pb.engine = ul_cli_engine(CMD, engine_name, NULL, 0, &code);
@@ -625,11 +393,6 @@ int ul_cmd_optimize(int argc, char** argv) {
   }
 
   /* the search */
-  o.starts = (int)cnt.starts;
-  o.threads = (int)cnt.threads;
-  o.max_evals = cnt.max_evals;
-  o.xtol = cnt.xtol;
-  if (cnt.have_seed) o.seed = (uint64_t)cnt.seed;
   Progress prog;
   memset(&prog, 0, sizeof prog);
   prog.enabled = !quiet;
@@ -663,15 +426,18 @@ int ul_cmd_optimize(int argc, char** argv) {
     goto done;
   }
   if (json) {
-    write_json(stdout, &pb, &res, o.seed, cnt.target_tol);
+    ulo_result_json(stdout, &pb, &res, o.seed, search.target_tol);
   } else {
-    write_table(stdout, &pb, &res, o.seed, cnt.target_tol);
+    write_table(stdout, &pb, &res, o.seed, search.target_tol);
   }
   if (fflush(stdout) != 0) rc = UL_EXIT_NUMERIC;
-  if (rc == UL_EXIT_OK && (!res.feasible || (pb.goal == ULO_TARGET && target_missed(&pb, &res, cnt.target_tol)))) {
-    ul_cli_error(CMD, "%s", !res.feasible ? "a constraint is not met at the best point"
-                                          : "a target is missed by more than --target-tol");
-    rc = UL_EXIT_TOLERANCE;
+  if (rc == UL_EXIT_OK) {
+    const int verdict = ulo_result_verdict(&pb, &res, search.target_tol);
+    if (verdict != 0) {
+      ul_cli_error(CMD, "%s", verdict == 1 ? "a constraint is not met at the best point"
+                                           : "a target is missed by more than --target-tol");
+      rc = UL_EXIT_TOLERANCE;
+    }
   }
 done:
   ulo_result_destroy(&res);

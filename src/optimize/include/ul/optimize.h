@@ -45,6 +45,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "ul/core.h"
 #include "ul/engine.h"
@@ -269,6 +270,54 @@ ulStatus ulo_history_header(const uloProblem* pb, char* buf, size_t sz);
  * through path.tmp and a rename, so a reader never sees half a file. UL_ERR_IO. */
 ulStatus ulo_history_write(const uloProblem* pb, const uloResult* r, const char* path, char* err,
                            size_t err_sz);
+
+/* ---- the command `undulab optimize` (optimize_command.c) ------------------------------
+ * What the program and the Python module (undulab.optimize) share beyond the problem and
+ * the search: the parsing and checks of the command's options, with the program's
+ * messages ("--starts: expected an integer 1..10000, got '0'"; the program prints them
+ * after "undulab optimize: "), and the JSON document of `undulab optimize --json`. */
+
+#define ULO_DEFAULT_TARGET_TOL 0.01 /* --target-tol */
+
+/* Fills pb (initialised, no scenes needed) from the command's specs: exactly one goal
+ * (minimize, maximize, or ntarget >= 1 targets), at least one varied key; then every
+ * --vary, the metric, every --target and every --constraint in that order. Nullable:
+ * minimize, maximize (and the arrays when their count is 0). UL_OK, or the first error
+ * (UL_ERR_PARSE / UL_ERR_RANGE: the program's exit code 2) with its message. */
+ulStatus ulo_problem_parse(uloProblem* pb, const char* const* vary, int nvary,
+                           const char* minimize, const char* maximize,
+                           const char* const* target, int ntarget,
+                           const char* const* constraint, int ncon, char* err, size_t err_sz);
+
+/* Parses the value of one option of the command into o (initialised by
+ * ulo_options_default) or *target_tol (ULO_DEFAULT_TARGET_TOL unless given):
+ *   --starts N       an integer 1..10000          --seed S       a non-negative integer
+ *   --threads N      an integer 0..1024 (0: all)  --max-evals N  an integer 1..100000000
+ *   --xtol REL       in (0, 1)                    --target-tol REL  > 0
+ * UL_OK; UL_ERR_PARSE with the message; UL_ERR_ARG for another option name. Nullable:
+ * target_tol (then --target-tol is UL_ERR_ARG). */
+ulStatus ulo_option_parse(const char* opt, const char* value, uloOptions* o, double* target_tol,
+                          char* err, size_t err_sz);
+
+/* --from KEY=VALUE...: start 0 begins at these values of the varied keys (the others at
+ * the middle of their range; o->have_x0 = 1). n = 0 leaves o as it is. UL_OK or
+ * UL_ERR_PARSE (not a --vary key, a value outside its bounds) with the message. */
+ulStatus ulo_options_from(const uloProblem* pb, const char* const* from, int n, uloOptions* o,
+                          char* err, size_t err_sz);
+
+/* The outcome that gives the program's exit code 1 (r->best >= 0): 0 every constraint
+ * met and every target within target_tol; 1 a constraint is not met at the best point;
+ * 2 a target is missed by more than target_tol. */
+int ulo_result_verdict(const uloProblem* pb, const uloResult* r, double target_tol);
+
+/* Writes the document of `undulab optimize --json` (r->best >= 0): algorithm,
+ * start_points, goal, metric (minimize/maximize), best, objective, feasible, target_tol and
+ * misfits (targets), constraints, evaluations, starts, converged, failed_runs, seed,
+ * local (per start), metrics (the run JSON of `undulab run --json` at the best point,
+ * ulc_run_json; an array with several scenes). Numbers %.17g, non-finite as null; ends
+ * with a newline. seed: the seed of the search (o->seed). */
+void ulo_result_json(FILE* f, const uloProblem* pb, const uloResult* r, uint64_t seed,
+                     double target_tol);
 
 #ifdef __cplusplus
 }
