@@ -46,7 +46,7 @@ Python3_add_library(ul_python MODULE WITH_SOABI _undulab.c)
 set_target_properties(ul_python PROPERTIES
   OUTPUT_NAME _undulab
   LIBRARY_OUTPUT_DIRECTORY ${_pkg})
-target_link_libraries(ul_python PRIVATE ul_compare ul_sweep ul_scene ul_engine ul_core)
+target_link_libraries(ul_python PRIVATE ul_optimize ul_compare ul_sweep ul_scene ul_engine ul_core)
 # (Python.h defines the POSIX level; open_memstream is POSIX 2008)
 file(RELATIVE_PATH _rel ${CMAKE_INSTALL_PREFIX}/${UL_PYTHON_INSTALL_DIR}/undulab
      ${CMAKE_INSTALL_FULL_LIBDIR})

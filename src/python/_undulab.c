@@ -6,6 +6,7 @@
  *              table of `--trajectory` as doubles (ulc_trajectory_row)
  *   sweep   -> the CSV header and rows `undulab sweep` prints (ulw_csv_header/_row)
  *   compare -> the document `undulab compare --format json` prints (ulc_write_*)
+ *   optimize -> the document `undulab optimize --json` prints (ulo_result_json)
  * The Python layer parses these texts (json, csv): the numbers are printed with %.17g by
  * the one writer the program uses, and read back they are the same doubles. A failure
  * raises _undulab.Failure(exit_code, message): the exit code and the message (without
@@ -26,6 +27,7 @@
 #include "ul/compare.h"
 #include "ul/engine.h"
 #include "ul/metrics.h"
+#include "ul/optimize.h"
 #include "ul/scene.h"
 #include "ul/sweep.h"
 #include "ul/version.h"
@@ -694,6 +696,222 @@ done:
   return ret;
 }
 
+/* ---- optimize ---------------------------------------------------------------------------- */
+
+#define OPT_MAX_SPECS 64 /* src/cli/cmd_optimize.c, MAX_SPECS */
+
+typedef struct OptimizeJob {
+  /* in */
+  const char* const* scenes; /* none: the built-in default */
+  int nscenes;
+  const char* const* sets;
+  int nsets;
+  const char* const* vary;
+  int nvary;
+  const char* minimize; /* Nullable */
+  const char* maximize; /* Nullable */
+  const char* const* targets;
+  int ntargets;
+  const char* const* cons;
+  int ncons;
+  const char* const* from;
+  int nfrom;
+  const char* const* opts; /* option, value, option, value, ... (--starts 4 ...) */
+  int nopts;               /* entries: twice the options */
+  const char* engine;
+  const char* history; /* Nullable */
+  /* out */
+  Outcome o;
+  Text json;
+} OptimizeJob;
+
+/* `undulab optimize --json --quiet` after its options: src/cli/cmd_optimize.c. The exit-1
+ * outcomes (a constraint not met, a target missed) are no failure: the document says so. */
+static void optimize_job(OptimizeJob* j) {
+  uloProblem pb;
+  ulo_problem_init(&pb);
+  uloResult res;
+  memset(&res, 0, sizeof res);
+  int solved = 0;
+  ulsScene* sc = NULL;
+  char err[2048] = "";
+  /* the options, checked as the program parses them */
+  uloOptions o;
+  ulo_options_default(&o);
+  double target_tol = ULO_DEFAULT_TARGET_TOL;
+  for (int k = 0; k + 1 < j->nopts; k += 2) {
+    if (ulo_option_parse(j->opts[k], j->opts[k + 1], &o, &target_tol, err, sizeof err) != UL_OK) {
+      outcome_fail(&j->o, 2, "%s", err);
+      goto done;
+    }
+  }
+  const struct { const char* opt; int n; } counts[] = {
+      {"--vary", j->nvary}, {"--target", j->ntargets}, {"--constraint", j->ncons}, {"--from", j->nfrom}};
+  for (size_t k = 0; k < sizeof counts / sizeof counts[0]; ++k) {
+    if (counts[k].n > OPT_MAX_SPECS) {
+      outcome_fail(&j->o, 2, "%s: given more than %d times", counts[k].opt, OPT_MAX_SPECS);
+      goto done;
+    }
+  }
+  if (j->nscenes > ULO_MAX_SCENES) {
+    outcome_fail(&j->o, 2, "at most %d scenes", ULO_MAX_SCENES);
+    goto done;
+  }
+  /* the problem: everything that can be checked before a scene is read */
+  ulStatus st = ulo_problem_parse(&pb, j->vary, j->nvary, j->minimize, j->maximize, j->targets,
+                                  j->ntargets, j->cons, j->ncons, err, sizeof err);
+  if (st != UL_OK) {
+    outcome_fail(&j->o, 2, "%s", err);
+    goto done;
+  }
+  /* the engine must exist (usage), then the scenes, then the engine must be available */
+  const uleEngine* e = NULL;
+  if (ule_spec_parse(j->engine, &e, pb.variant, sizeof pb.variant, err, sizeof err) != UL_OK) {
+    outcome_fail(&j->o, 2, "--engine %s: %s", j->engine, err);
+    goto done;
+  }
+  sc = malloc(sizeof *sc);
+  if (!sc) {
+    outcome_fail(&j->o, 3, "out of memory");
+    goto done;
+  }
+  for (int s = 0; s < (j->nscenes ? j->nscenes : 1); ++s) {
+    err[0] = '\0';
+    st = uls_scene_open(j->nscenes ? j->scenes[s] : NULL, j->sets, j->nsets, 0, sc, err, sizeof err);
+    if (st != UL_OK) {
+      outcome_fail(&j->o, exit_code(st), "%s", err[0] ? err : ul_status_str(st));
+      goto done;
+    }
+    if (ulo_problem_add_scene(&pb, sc, err, sizeof err) != UL_OK) {
+      outcome_fail(&j->o, 3, "%s", err);
+      goto done;
+    }
+  }
+  st = ulo_problem_check(&pb, err, sizeof err);
+  if (st != UL_OK) {
+    outcome_fail(&j->o, exit_code(st), "%s", err);
+    goto done;
+  }
+  if (ulo_options_from(&pb, j->from, j->nfrom, &o, err, sizeof err) != UL_OK) {
+    outcome_fail(&j->o, 2, "%s", err);
+    goto done;
+  }
+  if (!ule_engine_available(e, err, sizeof err)) {
+    outcome_fail(&j->o, 3, "engine '%s' is not available: %s", j->engine, err);
+    goto done;
+  }
+  pb.engine = e;
+  /* the search */
+  st = ulo_solve(&pb, &o, &res, err, sizeof err);
+  solved = 1;
+  if (st != UL_OK) {
+    outcome_fail(&j->o, st == UL_ERR_ARG ? 2 : 3, "%s", err);
+    goto done;
+  }
+  if (j->history && ulo_history_write(&pb, &res, j->history, err, sizeof err) != UL_OK) {
+    outcome_fail(&j->o, 3, "--history: %s", err);
+    goto done;
+  }
+  if (res.best < 0) {
+    const char* why = res.nevals > 0 && res.eval[0].message ? res.eval[0].message : "";
+    outcome_fail(&j->o, 3, "every run failed (%ld runs); the first: %s", res.nevals, why);
+    goto done;
+  }
+  if (!text_open(&j->json)) {
+    outcome_fail(&j->o, 3, "out of memory");
+    goto done;
+  }
+  ulo_result_json(j->json.f, &pb, &res, o.seed, target_tol);
+  if (!text_close(&j->json)) outcome_fail(&j->o, 3, "out of memory");
+done:
+  if (solved) ulo_result_destroy(&res);
+  ulo_problem_destroy(&pb);
+  free(sc);
+}
+
+static PyObject* py_optimize(PyObject* self, PyObject* args) {
+  (void)self;
+  PyObject *scenes_o, *sets_o, *vary_o, *min_o, *max_o, *targets_o, *cons_o, *from_o, *opts_o,
+      *engine_o, *history_o;
+  if (!PyArg_ParseTuple(args, "OOOOOOOOOOO:optimize", &scenes_o, &sets_o, &vary_o, &min_o, &max_o,
+                        &targets_o, &cons_o, &from_o, &opts_o, &engine_o, &history_o)) {
+    return NULL;
+  }
+  OptimizeJob j;
+  memset(&j, 0, sizeof j);
+  Strings scenes = {NULL, 0}, sets = {NULL, 0}, vary = {NULL, 0}, targets = {NULL, 0},
+          cons = {NULL, 0}, from = {NULL, 0}, opts = {NULL, 0};
+  char *minimize = NULL, *maximize = NULL, *engine = NULL, *history = NULL;
+  PyObject* ret = NULL;
+  if (copy_strs(scenes_o, &scenes, "scene") != 0 || copy_strs(sets_o, &sets, "an override") != 0 ||
+      copy_strs(vary_o, &vary, "a varied key") != 0 || copy_str(min_o, &minimize, "minimize") != 0 ||
+      copy_str(max_o, &maximize, "maximize") != 0 || copy_strs(targets_o, &targets, "a target") != 0 ||
+      copy_strs(cons_o, &cons, "a constraint") != 0 || copy_strs(from_o, &from, "a start value") != 0 ||
+      copy_strs(opts_o, &opts, "an option") != 0 || copy_str(engine_o, &engine, "engine") != 0 ||
+      copy_str(history_o, &history, "history") != 0) {
+    goto done;
+  }
+  if (!engine) {
+    PyErr_SetString(PyExc_TypeError, "engine must be a str");
+    goto done;
+  }
+  for (int i = 0; i < sets.n; ++i) {
+    if (!sets.v[i]) {
+      PyErr_SetString(PyExc_TypeError, "an override must be a str");
+      goto done;
+    }
+  }
+  j.scenes = (const char* const*)scenes.v;
+  j.nscenes = scenes.n;
+  j.sets = (const char* const*)sets.v;
+  j.nsets = sets.n;
+  j.vary = (const char* const*)vary.v;
+  j.nvary = vary.n;
+  j.minimize = minimize;
+  j.maximize = maximize;
+  j.targets = (const char* const*)targets.v;
+  j.ntargets = targets.n;
+  j.cons = (const char* const*)cons.v;
+  j.ncons = cons.n;
+  j.from = (const char* const*)from.v;
+  j.nfrom = from.n;
+  j.opts = (const char* const*)opts.v;
+  j.nopts = opts.n;
+  j.engine = engine;
+  j.history = history;
+  Py_BEGIN_ALLOW_THREADS
+  optimize_job(&j);
+  Py_END_ALLOW_THREADS
+  if (j.o.code != 0) {
+    raise_outcome(&j.o);
+    goto done;
+  }
+  ret = PyUnicode_FromStringAndSize(j.json.buf, (Py_ssize_t)j.json.len);
+done:
+  free(j.json.buf);
+  strings_free(&scenes);
+  strings_free(&sets);
+  strings_free(&vary);
+  strings_free(&targets);
+  strings_free(&cons);
+  strings_free(&from);
+  strings_free(&opts);
+  free(minimize);
+  free(maximize);
+  free(engine);
+  free(history);
+  return ret;
+}
+
+/* The metrics `undulab optimize` takes, comma-separated (as its --help lists them). */
+static PyObject* py_optimize_metrics(PyObject* self, PyObject* noargs) {
+  (void)self;
+  (void)noargs;
+  char list[4096];
+  ulo_metric_list(list, sizeof list);
+  return PyUnicode_FromString(list);
+}
+
 /* ---- what the libraries know: for the docstrings and engines() ----------------------------- */
 
 static PyObject* py_run_json_help(PyObject* self, PyObject* noargs) {
@@ -790,6 +1008,10 @@ static PyMethodDef kMethods[] = {
      "sweep(scene, sets, vary, engines, threads, log) -> (csv_header, csv_rows)"},
     {"compare", py_compare, METH_VARARGS,
      "compare(scenes, sets, engines, tolerances, dt_levels, native_law) -> json_text"},
+    {"optimize", py_optimize, METH_VARARGS,
+     "optimize(scenes, sets, vary, minimize, maximize, targets, constraints, from, options, engine, "
+     "history) -> json_text"},
+    {"optimize_metrics", py_optimize_metrics, METH_NOARGS, "the metrics of `undulab optimize`"},
     {"run_json_help", py_run_json_help, METH_NOARGS, "the keys of the run JSON, as in `undulab run --help`"},
     {"sweep_columns", py_sweep_columns, METH_NOARGS, "the per-engine metric columns of a sweep CSV"},
     {"engines", py_engines, METH_VARARGS, "engines(probe=True): the engines of the registry"},

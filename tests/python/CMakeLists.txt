@@ -32,7 +32,7 @@ endif()
 if(NOT _ul_py_deps EQUAL 0)
   set(_skip_why "python3-numpy / python3-pytest missing for ${UL_PYTHON}")
 endif()
-foreach(t run errors sweep compare threads docs)
+foreach(t run errors sweep compare optimize threads docs)
   if(_skip_why STREQUAL "")
     add_test(NAME python.${t}
       COMMAND ${UL_PYTHON} -m pytest -q -p no:cacheprovider --rootdir=${CMAKE_CURRENT_SOURCE_DIR}

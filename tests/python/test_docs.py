@@ -1,5 +1,5 @@
 """The Python API's reference matches the program's --help: every option of `undulab
-run`, `sweep` and `compare` maps to a parameter (or is marked as having none), the
+run`, `sweep`, `compare` and `optimize` maps to a parameter (or is marked as having none), the
 docstrings name the option next to the parameter, and list the JSON keys, the engines
 and the CSV columns the help texts list."""
 import inspect
@@ -9,7 +9,8 @@ import pytest
 
 import undulab
 
-FUNCS = {"run": undulab.run, "sweep": undulab.sweep, "compare": undulab.compare}
+FUNCS = {"run": undulab.run, "sweep": undulab.sweep, "compare": undulab.compare,
+         "optimize": undulab.optimize}
 
 
 def help_text(cli, cmd):
@@ -93,6 +94,23 @@ def test_compare_doc_lists_the_json_keys(cli):
     flat = " ".join(undulab.compare.__doc__.split())
     for w in words:
         assert w in flat, w
+
+
+def test_optimize_doc_lists_the_json_keys_and_metrics(cli):
+    text = help_text(cli, "optimize")
+    block = text.split("\nJSON keys: ", 1)[1].split("\n\n", 1)[0]
+    words = set(re.findall(r"[a-z_]{3,}", block)) - {
+        "the", "per", "and", "sum", "squared", "run", "undulab", "json", "point", "array",
+        "them", "with", "several", "scenes", "key", "minimize", "maximize"}
+    assert "failed_runs" in words and "local" in words
+    flat = " ".join(undulab.optimize.__doc__.split())
+    for w in words:
+        assert "``%s``" % w in flat, w
+    metrics = text.split("\nMETRIC (a numeric key", 1)[1].split("\n\n", 1)[0].split(": ", 1)[1]
+    names = [m.strip() for m in " ".join(metrics.split()).split(",")]
+    assert "speed" in names and "cot" in names
+    for m in names:
+        assert re.search(r"\b%s\b" % m, undulab.optimize.__doc__), m
 
 
 def test_module_docs():

@@ -8,11 +8,13 @@ libraries (libul_*.so.0):
     >>> r["speed"], r["cot"]
     >>> rows = undulab.sweep(vary={"body.length": "0.1:0.9:9"})   # undulab sweep --vary ...
     >>> c = undulab.compare("base_dry", engines=("native", "bullet"))  # undulab compare --format json
+    >>> o = undulab.optimize(vary={"body.stiffness": (0.1, 8, "log")}, minimize="cot")
 
 * :func:`run` returns a dict with exactly the keys and values of ``undulab run --json``
   (``trajectory=True`` adds numpy arrays named like the ``--trajectory`` CSV columns);
 * :func:`sweep` returns the rows of ``undulab sweep`` as dicts;
 * :func:`compare` returns the document of ``undulab compare --format json`` as a dict;
+* :func:`optimize` returns the document of ``undulab optimize --json`` as a dict;
 * :func:`engines` and :func:`scenes` list what this installation has.
 
 Numbers are bit-identical to the program's: the C side writes the program's JSON and
@@ -36,8 +38,8 @@ import json as _json
 
 from . import _undulab
 
-__all__ = ["run", "sweep", "compare", "engines", "scenes", "Error", "InputError", "RunError",
-           "__version__"]
+__all__ = ["run", "sweep", "compare", "optimize", "engines", "scenes", "Error", "InputError",
+           "RunError", "__version__"]
 
 #: Version of the undulab headers the module was built against ("0.1.0").
 __version__ = _undulab.version
@@ -307,6 +309,151 @@ def compare(scene=None, *, engines=("native", "bullet"), overrides=None, toleran
     return _json.loads(text)
 
 
+# ---- optimize ------------------------------------------------------------------------------
+
+def _bounds(vary):
+    """vary -> ["KEY=LO:HI[:log]", ...] in order."""
+    if vary is None:
+        return []
+    if isinstance(vary, str):
+        return [vary]
+    if hasattr(vary, "items"):
+        out = []
+        for k, v in vary.items():
+            if isinstance(v, str):
+                out.append("%s=%s" % (k, v))
+            else:
+                out.append("%s=%s" % (k, ":".join(_value_text(x) for x in v)))
+        return out
+    return _assignments(vary, "vary")
+
+
+def _targets(target):
+    """target -> ["METRIC=VALUE" | "METRIC", ...] in order."""
+    if target is None:
+        return []
+    if isinstance(target, str):
+        return [target]
+    if hasattr(target, "items"):
+        return [k if v is None else "%s=%s" % (k, _value_text(v)) for k, v in target.items()]
+    return _assignments(target, "target")
+
+
+def _texts(values, what):
+    """a str or a sequence of str -> a list of str."""
+    if values is None:
+        return []
+    if isinstance(values, str):
+        return [values]
+    out = []
+    for v in values:
+        if not isinstance(v, str):
+            raise TypeError("%s: expected str, got %s" % (what, type(v).__name__))
+        out.append(v)
+    return out
+
+
+def optimize(scene=None, *, vary, minimize=None, maximize=None, target=None, constraint=None,
+             starts=None, seed=None, threads=None, max_evals=None, xtol=None, target_tol=None,
+             x0=None, history=None, overrides=None, engine="native"):
+    """Searches the box of the varied keys for the point that minimises or maximises a
+    metric, or fits metrics to targets: ``undulab optimize [SCENE...] --json``.
+
+    scene
+        as for :func:`run` (``SCENE``), or a sequence of them (``SCENE...``, at most 16):
+        every point runs each scene, the objective is summed over them and a constraint
+        must hold in each.
+    vary
+        the varied scene keys (any key that takes a number), ``--vary KEY=LO:HI[:log]``: a
+        mapping ``{{"body.stiffness": (0.1, 8, "log")}}`` whose values are ``(LO, HI)``,
+        ``(LO, HI, "log")`` or a ``"LO:HI[:log]"`` text, or a sequence of
+        ``"KEY=LO:HI[:log]"`` strings; linear scale by default.
+    minimize, maximize
+        minimise / maximise this metric, summed over the scenes (``--minimize METRIC``,
+        ``--maximize METRIC``). Give exactly one of minimize, maximize and target. METRIC
+        is a numeric key of the run JSON:
+{metrics}.
+    target
+        fit: minimise the sum of squared relative misfits ((m - VALUE) / VALUE)^2,
+        ``--target METRIC=VALUE``: a mapping ``{{"speed": 0.8}}`` (a value None takes each
+        scene's ``[expect]`` METRIC, ``"expect.NAME"`` its [expect] NAME) or a sequence of
+        ``"METRIC=VALUE"`` / ``"METRIC"`` strings.
+    target_tol
+        a target is met within this relative misfit, ``--target-tol REL`` (None: 0.01).
+    constraint
+        ``--constraint M>=V`` / ``M<=V``: a str or a sequence of them, e.g. ``"speed>=0.5"``.
+    starts
+        starting points of the local searches, ``--starts N`` (None: 4 + 4 x the number of
+        varied keys); 1 = one local search.
+    seed
+        scrambles the starting points, ``--seed S`` (None: 1).
+    threads
+        worker threads, one start each, ``--threads N`` (None or 0: every online
+        processor). The result does not depend on it.
+    max_evals
+        the evaluation budget shared evenly by the starts, ``--max-evals N`` (None: 20 x
+        (keys + 1) per start).
+    xtol
+        a local search ends when a step moves every variable by less than this fraction of
+        its range, ``--xtol REL`` (None: 1e-4).
+    x0
+        start 0 begins here instead of at the first sequence point, ``--from KEY=VALUE``:
+        a mapping ``{{"body.stiffness": 1.0}}`` or ``"KEY=VALUE"`` strings (keys not given:
+        the middle of their range).
+    history
+        also write every evaluation as CSV to this file, ``--history FILE.csv``.
+    overrides
+        fixed overrides of every scene, as for :func:`run` (``--set``).
+    engine
+        the engine of every run, ``--engine NAME``: {engines}.
+
+    Returns the document ``undulab optimize --json`` prints, as a dict with the same keys
+    in the same order and the same numbers: ``algorithm``, ``start_points``, ``goal``,
+    ``metric`` (minimize/maximize), ``best`` (key -> value), ``objective`` (the metric, or
+    the sum of squared misfits), ``feasible``, ``target_tol`` and ``misfits`` (targets: per
+    scene and target ``scene``, ``metric``, ``target``, ``value``, ``misfit``, ``met``),
+    ``constraints`` (per scene and constraint: ``metric``, ``op``, ``bound``, ``value``,
+    ``met``), ``evaluations``, ``starts``, ``converged``, ``failed_runs``, ``seed``,
+    ``local`` (per start: ``start``, ``x0``, ``x``, ``objective``, ``status``,
+    ``evaluations``, ``failed``, ``stop``), ``metrics`` (the dict of :func:`run` at the
+    best point; a list of them with several scenes). A constraint not met or a target
+    missed is no exception (the program's exit code 1): see ``feasible`` and ``misfits``.
+    Bad input raises :class:`InputError` (exit code 2: unknown metric or key, LO >= HI, a
+    log scale with LO <= 0, a bad option value; nothing runs), every run failing or an
+    engine that is not available :class:`RunError` (3), with the program's message.
+    ``--json`` and ``--quiet`` belong to the program's output and have no counterpart
+    (nothing is printed). The GIL is released while the search runs.
+    """
+    if scene is None:
+        scenes_ = []
+    elif isinstance(scene, (str, bytes)) or hasattr(scene, "__fspath__"):
+        scenes_ = [_scene(scene)]
+    else:
+        scenes_ = [_scene(s) for s in scene]
+    if x0 is None:
+        from_ = []
+    elif hasattr(x0, "items"):
+        from_ = ["%s=%s" % (k, _value_text(v)) for k, v in x0.items()]
+    else:
+        from_ = _assignments(x0, "x0")
+    opts = []
+    for opt, v in (("--target-tol", target_tol), ("--starts", starts), ("--seed", seed),
+                   ("--threads", threads), ("--max-evals", max_evals), ("--xtol", xtol)):
+        if v is not None:
+            opts += [opt, _value_text(v)]
+    for name, v in (("minimize", minimize), ("maximize", maximize)):
+        if v is not None and not isinstance(v, str):
+            raise TypeError("%s must be a metric name (str), not %s" % (name, type(v).__name__))
+    try:
+        text = _undulab.optimize(scenes_, _assignments(overrides), _bounds(vary), minimize,
+                                 maximize, _targets(target), _texts(constraint, "constraint"),
+                                 from_, opts, str(engine),
+                                 None if history is None else _os.fspath(history))
+    except _undulab.Failure as f:
+        _raise(f)
+    return _json.loads(text)
+
+
 # ---- what this installation has -------------------------------------------------------------
 
 def engines():
@@ -354,6 +501,8 @@ def _fill_docs():
         run.__doc__ = run.__doc__.format(engines=plain, columns=_wrap(traj, 8), keys=keys)
         sweep.__doc__ = sweep.__doc__.format(engines=plain, columns=_wrap(cols, 4))
         compare.__doc__ = compare.__doc__.format(engines=specs)
+        optimize.__doc__ = optimize.__doc__.format(engines=plain,
+                                                   metrics=_wrap(_undulab.optimize_metrics(), 8))
 
 
 _fill_docs()
@@ -361,8 +510,6 @@ _fill_docs()
 #: The program's commands that have no function here, and why. Every other command of
 #: ``undulab --help`` must have one (tests/python/test_docs.py).
 CLI_COMMANDS_WITHOUT_PYTHON = {
-    "optimize": "not bound yet: run the program, `undulab optimize ... --json`, and json.loads "
-                "its stdout (the library is ul/optimize.h)",
     "bench": "timings of this machine, printed as a table",
     "render": "pictures and videos written to files (use matplotlib on run(trajectory=True))",
     "figure": "the paper's figures written to files (sweep() gives their data)",
@@ -382,4 +529,10 @@ CLI_OPTIONS = {
                 "--dt-study": "dt_study", "--dt-levels": "dt_levels", "--native-law": "native_law",
                 "--quiet": None,
                 "--test-scale-mu-n": None, "--help": None},
+    "optimize": {"SCENE": "scene", "--vary": "vary", "--minimize": "minimize",
+                 "--maximize": "maximize", "--target": "target", "--target-tol": "target_tol",
+                 "--constraint": "constraint", "--starts": "starts", "--seed": "seed",
+                 "--threads": "threads", "--max-evals": "max_evals", "--xtol": "xtol",
+                 "--from": "x0", "--history": "history", "--set": "overrides",
+                 "--engine": "engine", "--json": None, "--quiet": None, "--help": None},
 }
