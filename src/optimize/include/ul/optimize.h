@@ -36,8 +36,9 @@
  * result is reduced in start order, so it depends on the seed and never on the number of
  * threads. Numbers in the history are printed with %.17g.
  *
- * The library never prints and never exits; errors come back as ulStatus with a message
- * in a caller-owned buffer (err may be NULL). Messages about the problem start with the
+ * The library never prints (ulo_result_json writes to the caller's stream) and never
+ * exits; errors come back as ulStatus with a message in a caller-owned buffer (err may be
+ * NULL). Messages about the problem start with the
  * option of `undulab optimize` they concern ("--vary body.mass=1:0: ...").
  */
 #ifndef UL_OPTIMIZE_H
