@@ -38,8 +38,8 @@
  *
  * The library never prints (ulo_result_json writes to the caller's stream) and never
  * exits; errors come back as ulStatus with a message in a caller-owned buffer (err may be
- * NULL). Messages about the problem start with the
- * option of `undulab optimize` they concern ("--vary body.mass=1:0: ...").
+ * NULL). Messages about the problem start with the option of `undulab optimize` they
+ * concern ("--vary body.mass=1:0: ...").
  */
 #ifndef UL_OPTIMIZE_H
 #define UL_OPTIMIZE_H
