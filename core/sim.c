@@ -886,7 +886,45 @@ static ulIntegrator choose_method(ulSim* s) {
 
 /* ---- making and running ------------------------------------------------------------------ */
 
+/* forced: the method to run (the trial of auto's choice, below), UL_INTEGRATOR_AUTO for
+   the usual choice */
+static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t err_sz);
+
+/* auto's implicit choice tried against the explicit method: RODAS4 and DOPRI5 each run the
+ * trial interval, DOPRI5 within the f-evaluations
+ * RODAS4 took (its step budget); the cheaper one runs. Lightly damped fast joint modes, as
+ * in the C. elegans rows, must be followed step by step by either method, and there
+ * DOPRI5's evaluations are 2-3x fewer (celegans_d: 0.46 M against 1.14 M per second);
+ * where the damped mode is stiff, DOPRI5 meets its stability limit and exhausts the
+ * budget. The trial covers a quarter cycle (at most a tenth of the run) from the initial
+ * state. The choice depends on the inputs only, and the run restarts from t = 0, so a
+ * result is that of the chosen method run alone. */
+static ulIntegrator trial_method(const ulParams* p) {
+  const double t1 = fmin(0.25 * 2.0 * UL_PI / p->omega, 0.1 * p->t_end);
+  char err[8];
+  ulIntegrator pick = UL_INTEGRATOR_RODAS4;
+  ulSim* a = sim_make(p, UL_INTEGRATOR_RODAS4, err, sizeof err);
+  if (!a) return pick;
+  if (ul_sim_advance(a, t1, err, sizeof err) == UL_OK) {
+    const long fa = a->w.stats.fevals;
+    ulSim* b = sim_make(p, UL_INTEGRATOR_DOPRI5, err, sizeof err);
+    if (b) {
+      b->w.max_steps = fa / 6 + 1; /* six evaluations per DOPRI5 step (FSAL) */
+      if (ul_sim_advance(b, t1, err, sizeof err) == UL_OK && b->w.stats.fevals <= fa) {
+        pick = UL_INTEGRATOR_DOPRI5;
+      }
+      ul_sim_free(b);
+    }
+  }
+  ul_sim_free(a);
+  return pick;
+}
+
 ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
+  return sim_make(p, UL_INTEGRATOR_AUTO, err, err_sz);
+}
+
+static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t err_sz) {
   if (ul_params_validate(p, err, err_sz) != UL_OK) return NULL;
   ulSim* s = (ulSim*)calloc(1, sizeof *s);
   if (!s) {
@@ -1006,7 +1044,14 @@ ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
       return NULL;
     }
   }
-  w->method = choose_method(s);
+  w->method = (forced != UL_INTEGRATOR_AUTO) ? forced : choose_method(s);
+  /* the trial: auto's RODAS4 for a body with a fast decaying mode (not the tanh law, which
+     is always stiff, nor the inertialess model) */
+  if (forced == UL_INTEGRATOR_AUTO && p->integrator == UL_INTEGRATOR_AUTO &&
+      w->method == UL_INTEGRATOR_RODAS4 && s->inertia &&
+      !(p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH)) {
+    w->method = trial_method(p);
+  }
   w->stats.method = w->method;
   /* auto's RODAS4 in a viscous medium runs at rtol / 10: at run.rtol there its global error
      reaches 5.5e-4 of a slow body's speed (tests/core/test_contract.c, box 29: L 0.057 m,
