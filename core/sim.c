@@ -57,6 +57,7 @@ struct ulSim {
   double u0;              /* U at t = 0, J */
   double e_scale;         /* characteristic energy of one cycle, J */
   double v_tol;           /* a friction component slower than this counts as at rest, m/s */
+  int trial_pending;      /* auto: RODAS4 against DOPRI5 still to be tried (trial_method) */
   ulIntegratorState w;
   ulOde ode;
 
@@ -1047,11 +1048,10 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
   w->method = (forced != UL_INTEGRATOR_AUTO) ? forced : choose_method(s);
   /* the trial: auto's RODAS4 for a body with a fast decaying mode (not the tanh law, which
      is always stiff, nor the inertialess model) */
-  if (forced == UL_INTEGRATOR_AUTO && p->integrator == UL_INTEGRATOR_AUTO &&
-      w->method == UL_INTEGRATOR_RODAS4 && s->inertia &&
-      !(p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH)) {
-    w->method = trial_method(p);
-  }
+  /* (decided by the first ul_sim_advance, so that making a simulation stays cheap) */
+  s->trial_pending = forced == UL_INTEGRATOR_AUTO && p->integrator == UL_INTEGRATOR_AUTO &&
+                     w->method == UL_INTEGRATOR_RODAS4 && s->inertia &&
+                     !(p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH);
   w->stats.method = w->method;
   /* auto's RODAS4 in a viscous medium runs at rtol / 10: at run.rtol there its global error
      reaches 5.5e-4 of a slow body's speed (tests/core/test_contract.c, box 29: L 0.057 m,
@@ -1100,6 +1100,13 @@ ulStatus ul_sim_advance(ulSim* s, double t_target, char* err, size_t err_sz) {
   if (!(t_target >= s->t)) {
     return ul_fail(UL_ERR_ARG, err, err_sz, "cannot advance backwards from t = %g to %g s", s->t,
                    t_target);
+  }
+  if (s->trial_pending) {
+    s->trial_pending = 0;
+    if (s->t == 0.0 && trial_method(&s->p) == UL_INTEGRATOR_DOPRI5) {
+      s->w.method = s->w.stats.method = UL_INTEGRATOR_DOPRI5;
+      s->w.rtol = s->p.rtol; /* the rtol / 10 is RODAS4's */
+    }
   }
   double t = s->t;
   ulStatus st = ul_integrate(&s->w, &s->ode, &t, s->y, t_target, err, err_sz);
