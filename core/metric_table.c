@@ -112,6 +112,9 @@ static const ulMetricDef kMetrics[] = {
     {"stick_fraction", "1",
      "array of N [tangential, normal] pairs: fraction of the window link i stuck",
      UL_METRIC_PAIRS, RES(stick_fraction), NULL, RUN | UL_METRIC_STICK_SLIP, 0, 0, 0},
+    {"error_estimate", "1",
+     "object: the engine's estimate of the relative error of its speed, cot, power",
+     UL_METRIC_ESTIMATE, RES(error_estimate), NULL, RUN | UL_METRIC_ESTIMATED, 0, 0, 0},
     /* discrepancies between two runs (compare/): [tolerance] only */
     {"path_rms", "1", "RMS distance of the centres of mass over the window / L", UL_METRIC_CONTEXT,
      CTX, NULL, UL_METRIC_TOLERANCE, 13, 0, 0},
@@ -191,6 +194,16 @@ int ul_metric_flag(const ulMetricDef* m, const ulParams* p, const ulResult* r) {
   int v = 0;
   memcpy(&v, field(m, p, r), sizeof v);
   return v != 0;
+}
+
+static const char* const kEstimateNames[] = {"speed", "cot", "power", NULL};
+
+const char* ul_metric_estimate_name(int k) { return (k >= 0 && k < 3) ? kEstimateNames[k] : NULL; }
+
+double ul_metric_estimate(const ulMetricDef* m, const ulResult* r, int k) {
+  if (m->type != UL_METRIC_ESTIMATE || m->in_params || k < 0 || k > 2) return NAN;
+  const double* v = (const double*)((const char*)r + m->offset);
+  return v[k];
 }
 
 double ul_metric_pair(const ulMetricDef* m, const ulResult* r, int i, int c) {

@@ -26,7 +26,7 @@ target_sources(ul_engine PRIVATE bullet_engine.c)
 target_include_directories(ul_engine PRIVATE include)
 
 if(UL_BULLET_FOUND)
-  add_library(ul_bullet SHARED bullet_twin.cpp bullet_module.c)
+  add_library(ul_bullet SHARED bullet_twin.cpp twin_rows.cpp bullet_levels.c bullet_module.c)
   set_target_properties(ul_bullet PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
   target_link_libraries(ul_bullet PUBLIC ul_core PRIVATE PkgConfig::BULLET)
   # ul/engine.h (uleInfo) for the registry's entry point; the registry is not linked in

@@ -10,13 +10,22 @@
 #include "ul/engine.h"
 
 static const char* const kFriction[ULB_FRICTION_COUNT + 1] = {"applied", "contact", NULL};
+static const char* const kLoad[ULB_LOAD_COUNT + 1] = {"weight", "ground", NULL};
+static const char* const kYesNo[3] = {"no", "yes", NULL};
 
 /* [bullet] keys, in the order uls_scene_write writes them. */
 static const uleKey kKeys[] = {
     {"dt", ULE_KEY_NUMBER, 0.0, NULL, "must be > 0 s", NULL, "s",
-     "time step of the twin (default: ULB_DT_DEFAULT, capped for fast bodies)"},
+     "step of the finest level (default 0: period / 512, halved while the error estimate "
+     "exceeds tol)"},
     {"friction", ULE_KEY_ENUM, 0.0, kFriction, "must be one of applied, contact", "applied", "",
-     "friction treatment: applied (forces) or contact (Coulomb rows, dry media)"},
+     "friction: applied (the tanh law as implicit rows) or contact (Coulomb rows, dry media)"},
+    {"normal_load", ULE_KEY_ENUM, 0.0, kLoad, "must be one of weight, ground", NULL, "",
+     "contact: Coulomb bounds from each link's weight (default) or Bullet's ground contacts"},
+    {"extrapolate", ULE_KEY_ENUM, 0.0, kYesNo, "must be one of no, yes", NULL, "",
+     "step doubling h, 2h, 4h with Richardson extrapolation and an error estimate (default yes)"},
+    {"tol", ULE_KEY_NUMBER, 0.0, NULL, "must be > 0", NULL, "",
+     "automatic step: target of the relative error estimate (default 5e-4)"},
 };
 
 /* What `undulab run --engine bullet --json` adds to the native keys. */
@@ -34,6 +43,12 @@ static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out,
   ulbOptions b = ulb_options_default();
   b.dt = ule_option_number(o, n, "dt", 0.0);
   b.friction = (ulbFriction)ule_option_choice(&kKeys[1], o, n, ULB_FRICTION_APPLIED);
+  b.normal_load = (ulbNormalLoad)ule_option_choice(&kKeys[2], o, n, ULB_LOAD_WEIGHT);
+  b.extrapolate = ule_option_choice(&kKeys[3], o, n, 1);
+  b.tol = ule_option_number(o, n, "tol", ULB_TOL_DEFAULT);
+  if (!(b.tol < 1.0)) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.tol must be in (0, 1) (got %g)", b.tol);
+  }
   /* the contact treatment replaces dry friction; a viscous medium has none */
   if (b.friction == ULB_FRICTION_CONTACT && p->env == UL_ENV_VISCOUS) {
     return ul_fail(UL_ERR_RANGE, err, err_sz,
@@ -63,7 +78,7 @@ static ulFrictionLaw native_law(const void* opts) {
 const uleEngine ulb_engine = {
     .name = "bullet",
     .label = "Bullet twin",
-    .summary = "the Bullet btMultiBody twin of src/bullet/ ([bullet] dt, friction)",
+    .summary = "the Bullet btMultiBody twin of src/bullet/ ([bullet] dt, friction, ...)",
     .keys = kKeys,
     .n_keys = (int)(sizeof kKeys / sizeof kKeys[0]),
     .options_size = sizeof(ulbOptions),
@@ -74,6 +89,7 @@ const uleEngine ulb_engine = {
     .n_extras = (int)(sizeof kExtras / sizeof kExtras[0]),
     .extras_note = "steps, h_min, h_max: the twin's fixed steps",
     .stick_slip = 0,
+    .error_estimate = 1,
     .native_law = native_law,
     .module = MODULE,
     .symbol = "ulb_engine_run",

@@ -23,7 +23,7 @@ static ulStatus missing(char* err, size_t err_sz) {
 
 double ulb_dt_default(const ulParams* p) {
   (void)p;
-  return ULB_DT_DEFAULT;
+  return p ? 2.0 * UL_PI / p->omega / ULB_STEPS_PER_CYCLE : 0.0;
 }
 
 int ulb_available(char* why, size_t why_sz) {

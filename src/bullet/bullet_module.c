@@ -24,11 +24,17 @@ ulStatus ulb_engine_run(const ulParams* p, const void* opts, ulTrajectory* traj,
   const char* friction = bi.friction ? bi.friction : "?";
   snprintf(info->version, sizeof info->version, "Bullet %s", version);
   snprintf(info->precision, sizeof info->precision, "%s", precision);
-  snprintf(info->settings, sizeof info->settings, "friction %s, %d solver iterations",
-           ulb_friction_name(o->friction), o->solver_iterations);
+  snprintf(info->settings, sizeof info->settings, "friction %s%s, %s", ulb_friction_name(o->friction),
+           o->friction == ULB_FRICTION_CONTACT
+               ? (o->normal_load == ULB_LOAD_GROUND ? " (ground load)" : " (weight load)")
+               : "",
+           o->extrapolate ? "step doubling" : "one level");
   snprintf(info->line, sizeof info->line,
-           "Bullet %s, %s precision, friction %s, dt %g s, %ld steps, tracking error %.3g rad",
-           bi.version, precision, friction, bi.dt, bi.steps, bi.tracking_error);
+           "Bullet %s, %s precision, friction %s, dt %g s (%d runs, %s), %ld steps, tracking error "
+           "%.3g rad, error estimate %.2g/%.2g/%.2g (speed/cot/power)",
+           bi.version, precision, friction, bi.dt, bi.runs,
+           bi.extrapolated ? "extrapolated" : "finest level", bi.steps, bi.tracking_error,
+           bi.error_estimate[0], bi.error_estimate[1], bi.error_estimate[2]);
   info->dt = bi.dt;
   info->tracking_error = bi.tracking_error;
   info->steps = bi.steps;

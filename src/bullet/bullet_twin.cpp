@@ -43,6 +43,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <memory>
@@ -50,7 +51,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include "bullet_levels.h"
 #include "bullet_testing.h"
+#include "twin_rows.h"
 #include "ul/bullet.h"
 
 #ifndef BT_USE_DOUBLE_PRECISION
@@ -76,93 +79,41 @@ ulStatus backend_error(char* err, size_t err_sz) {
   }
 }
 
-constexpr double kHuge = 1e30;           /* "unbounded" impulse / velocity limits */
 constexpr double kSphereFraction = 0.1;  /* contact sphere radius / link length */
 constexpr int kGroupGround = 1, kGroupLinks = 2;
 /* Energy-balance gap (relative, ul_sample_check) beyond which a run is lost: the twin's
  * ledger is first order in dt (residual ~3e-6 at the default step), so a gap of 5% of
  * the energy scale only comes from an unstable step. */
 constexpr double kBalanceTol = 0.05;
+/* A soft row whose kappa (impulse per velocity, body units) times N is below this is
+ * left out and its force stays explicit: its implicit part changes nothing a double sees. */
+constexpr double kKappaMin = 1e-14;
 
-/* ---- per-link anisotropic Coulomb rows (contact mode) ---------------------------- */
-
-/* Two rows acting at the centre of one link: along the link's own horizontal
- * tangent and normal, target velocity 0, impulse bounded by +-mu N dt per row
- * (the per-component Coulomb law of eq 2.8 with true stiction). The bounds are set
- * before each step from the link's normal load of the previous step (Bullet's
- * contact impulses); the Jacobian of each row is kept for the energy ledger. */
-class LinkFriction : public btMultiBodyConstraint {
- public:
-  LinkFriction(btMultiBody* body, int link)
-      : btMultiBodyConstraint(body, nullptr, link, -1, 2, false, MAX_MULTIBODY_CONSTRAINT_TYPE) {
-    finalizeMultiDof();
+/* Slopes c <= 0 (SI) of the environment law's diagonal Jacobian at the link-frame
+ * velocity v = (vt, vn, w): the tanh law's -mu m g / (eps cosh^2(v / eps)) per component,
+ * viscous drag's -c l and -c_n l^3 / 12; hybrid the sum. */
+void law_slopes(const ulParams& p, double m, double l, const double v[3], double c[3]) {
+  c[0] = c[1] = c[2] = 0.0;
+  if (p.env == UL_ENV_DRY || p.env == UL_ENV_HYBRID) {
+    const double load = m * p.gravity, e = p.friction_eps;
+    const double ct = std::cosh(v[0] / e), cn = std::cosh(v[1] / e);
+    c[0] -= p.mu_t * load / (e * ct * ct);
+    c[1] -= p.mu_n * load / (e * cn * cn);
   }
-
-  void finalizeMultiDof() override {
-    allocateJacobiansMultiDof();
-    m_numDofsFinalized = m_jacSizeBoth;
-    for (auto& j : jac_) j.assign(static_cast<size_t>(m_jacSizeA), 0.0);
+  if (p.env == UL_ENV_VISCOUS || p.env == UL_ENV_HYBRID) {
+    c[0] -= p.c_t * l;
+    c[1] -= p.c_n * l;
+    c[2] -= p.c_n * l * l * l / 12.0;
   }
+}
 
-  int getIslandIdA() const override {
-    const btMultiBodyLinkCollider* col = m_bodyA->getLink(m_linkA).m_collider;
-    return col ? col->getIslandTag() : -1;
-  }
-  int getIslandIdB() const override { return -1; }
+using ulb::DriveMotor;
+using ulb::JointRows;
+using ulb::LinkRows;
+using ulb::RowSpec;
+using ulb::TwinSolver;
+using ulb::kHuge;
 
-  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
-                            const btContactSolverInfo& info) override {
-    if (m_numDofsFinalized != m_jacSizeBoth) finalizeMultiDof();
-    const btVector3 centre = m_bodyA->localPosToWorld(m_linkA, btVector3(0, 0, 0));
-    btVector3 t = m_bodyA->localDirToWorld(m_linkA, btVector3(1, 0, 0));
-    t.setZ(0);
-    t.normalize();
-    const btVector3 n(-t.y(), t.x(), 0);
-    for (int r = 0; r < 2; ++r) {
-      const btVector3 dir = (r == 0) ? t : n;
-      m_bodyA->fillContactJacobianMultiDof(m_linkA, centre, dir, jacobianA(r), data.scratch_r,
-                                           data.scratch_v, data.scratch_m);
-      std::copy(jacobianA(r), jacobianA(r) + m_jacSizeA, jac_[r].begin());
-      btMultiBodySolverConstraint& c = rows.expandNonInitializing();
-      c.m_solverBodyIdA = data.m_fixedBodyId;
-      c.m_solverBodyIdB = data.m_fixedBodyId;
-      fillMultiBodyConstraint(c, data, jacobianA(r), nullptr, btVector3(0, 0, 0), dir, centre,
-                              centre, 0, info, -bound_[r], bound_[r], false, 1, true, 0);
-      c.m_orgConstraint = this;
-      c.m_orgDofIndex = r;
-    }
-  }
-
-  void debugDraw(btIDebugDraw*) override {}
-
-  /* Impulse bounds of the tangent (0) and normal (1) rows for the next step, N s. */
-  void set_bounds(double bt, double bn) {
-    bound_[0] = bt;
-    bound_[1] = bn;
-  }
-  /* Jacobian of row r from the last solve (6 + dofs entries). */
-  const std::vector<double>& jac(int r) const { return jac_[r]; }
-
- private:
-  double bound_[2] = {0.0, 0.0};
-  std::vector<double> jac_[2];
-};
-
-/* The drive: Bullet's joint motor, placed in the island of the body's colliders.
- * (Bullet 3.24's motor takes the island of its own link's collider; in contact mode
- * the driven joint belongs to a massless frame without one, and a constraint in no
- * island never reaches the solver.) */
-class DriveMotor : public btMultiBodyJointMotor {
- public:
-  DriveMotor(btMultiBody* body, int link) : btMultiBodyJointMotor(body, link, 0.0, kHuge) {}
-  int getIslandIdA() const override {
-    for (int i = 0; i < m_bodyA->getNumLinks(); ++i) {
-      if (m_bodyA->getLink(i).m_collider) return m_bodyA->getLink(i).m_collider->getIslandTag();
-    }
-    return -1;
-  }
-  int getIslandIdB() const override { return getIslandIdA(); }
-};
 
 /* ---- what to build ----------------------------------------------------------------- */
 
@@ -186,7 +137,12 @@ struct ulbWorld {
                             contact mode only the viscous part of a hybrid environment) */
   bool apply_env = true; /* pf contributes forces */
   ulbOptions o{};
-  bool contact = false;
+  bool contact = false;  /* ground contact: gravity, a plane, a vertical slider per link */
+  bool coulomb = false;  /* Coulomb rows (friction = contact) */
+  bool spring_implicit = false; /* joint springs as rows too (stiff, overdamped body) */
+  double h_last = 0.0;   /* the last step, body units (warm-start scaling) */
+  bool has_dry = false, has_visc = false;
+  ulParams pf_dry{}, pf_visc{}; /* the dry (tanh) and viscous parts of pf */
   Spec s;                /* SI */
   double inertia = 0;    /* m l^2 / 12, kg m^2 */
   double mu_t = 0, mu_n = 0; /* contact rows' coefficients */
@@ -208,7 +164,7 @@ struct ulbWorld {
   std::unique_ptr<btDefaultCollisionConfiguration> config;
   std::unique_ptr<btCollisionDispatcher> dispatcher;
   std::unique_ptr<btDbvtBroadphase> broadphase;
-  std::unique_ptr<btMultiBodyConstraintSolver> solver;
+  std::unique_ptr<TwinSolver> solver;
   std::unique_ptr<btMultiBodyDynamicsWorld> world;
   std::unique_ptr<btSphereShape> sphere;
   std::unique_ptr<btStaticPlaneShape> plane;
@@ -216,7 +172,8 @@ struct ulbWorld {
   std::unique_ptr<btMultiBody> mb;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::unique_ptr<DriveMotor> motor;
-  std::vector<std::unique_ptr<LinkFriction>> rows;
+  std::vector<std::unique_ptr<LinkRows>> rows;
+  std::unique_ptr<JointRows> joints;
 
   /* state and ledger (SI) */
   double t = 0;          /* s */
@@ -226,6 +183,7 @@ struct ulbWorld {
   double track_err = 0, h_min = 0, h_max = 0;             /* rad, s, s */
   double load_min = 1, load_max = 1;  /* normal load / weight, extremes after the first cycle */
   double jac_check = 0;  /* largest |Q.qd - sum F.v| / sum |F.v| seen (test hook) */
+  std::vector<double> joint_kappa; /* the joint rows' h b (+ h^2 k) of this step, SI */
   std::vector<double> load; /* normal load per chain link from the last step, body units */
   btVector3 push{0, 0, 0};  /* probe only: constant force on the root link centre, body units */
 
@@ -241,12 +199,14 @@ struct ulbWorld {
   ~ulbWorld() {
     if (world) {
       for (auto& r : rows) world->removeMultiBodyConstraint(r.get());
+      if (joints) world->removeMultiBodyConstraint(joints.get());
       if (motor) world->removeMultiBodyConstraint(motor.get());
       for (auto& c : colliders) world->removeCollisionObject(c.get());
       if (mb) world->removeMultiBody(mb.get());
       if (ground) world->removeRigidBody(ground.get());
     }
     rows.clear();
+    joints.reset();
     motor.reset();
     world.reset();
     colliders.clear();
@@ -329,25 +289,23 @@ void normal_impulses(const ulbWorld* w, std::vector<double>& out) {
   }
 }
 
-/* The default step: ULB_DT_DEFAULT, capped at 0.5 / w_fast for bodies whose explicit
- * joint springs, joint dampers or viscous drag are fast (semi-implicit Euler is stable
- * to dt w < 2; the cap keeps a factor 4). w_fast = max_j sqrt(k_j / J) + b_j / J + c_n l / m
- * with J = m l^2 / 12 the smallest link inertia. Dry friction is not in w_fast: its
- * regularised sgn chatters at coarse steps but stays bounded (the dt study shows the
- * metrics converging through it). */
-double default_dt(const ulParams& p) {
+/* The fastest joint mode of the chain with explicit springs, rad/s: max_j sqrt(k_j / J),
+ * J = m l^2 / 12 the smallest link inertia (a conservative bound of the mode). */
+double joint_rate(const ulParams& p) {
   const int n = p.nlink;
   const double l = p.length / n, m = p.mass / n, jc = m * l * l / 12.0;
-  double w_fast = 0.0;
-  for (int j = 0; j < n - 1; ++j) {
-    w_fast = std::fmax(w_fast, std::sqrt(p.stiffness[j] / jc) + p.damping[j] / jc);
-  }
-  if (p.env != UL_ENV_DRY) w_fast += p.c_n * l / m;
-  const double period = 2.0 * UL_PI / p.omega;
-  double dt = ULB_DT_DEFAULT;
-  if (w_fast > 0.0) dt = std::fmin(dt, 0.5 / w_fast);
-  return std::fmin(dt, period / 16.0);
+  double w = 0.0;
+  for (int j = 0; j < n - 1; ++j) w = std::fmax(w, std::sqrt(p.stiffness[j] / jc));
+  return w;
 }
+
+/* The automatic finest step: period / ULB_STEPS_PER_CYCLE (bullet.h). Dry friction (tanh
+ * or Coulomb rows), the dampers and viscous drag are implicit rows, stable at any step. */
+double default_dt(const ulParams& p) { return 2.0 * UL_PI / p.omega / ULB_STEPS_PER_CYCLE; }
+
+/* The joint springs are rows too (backward Euler) when the explicit spring (symplectic
+ * Euler, stable for h w < 2) would not keep a margin of 2 at the coarsest level 4 h. */
+bool springs_implicit(const ulParams& p, double h_finest) { return 4.0 * h_finest * joint_rate(p) > 1.0; }
 
 ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t err_sz) {
   const double period = 2.0 * UL_PI / p.omega;
@@ -368,6 +326,18 @@ ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t
     return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet solver iterations must be in [1, 100000] (got %d)",
                 o.solver_iterations);
   }
+  if (o.extrapolate != 0 && o.extrapolate != 1) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet extrapolate must be 0 or 1 (got %d)", o.extrapolate);
+  }
+  if (!(std::isfinite(o.tol) && o.tol > 0.0 && o.tol < 1.0)) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet tol must be in (0, 1) (got %g)", o.tol);
+  }
+  if (o.max_refine < 0 || o.max_refine > 10) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet max_refine must be in [0, 10] (got %d)", o.max_refine);
+  }
+  if (o.normal_load < 0 || o.normal_load >= ULB_LOAD_COUNT) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet normal_load must be weight or ground");
+  }
   if (!(std::isfinite(o.test_scale_mu_n) && o.test_scale_mu_n >= 0.0)) {
     return ul_fail(UL_ERR_RANGE, err, err_sz, "test_scale_mu_n must be finite and >= 0 (got %g)",
                 o.test_scale_mu_n);
@@ -383,7 +353,7 @@ void build(ulbWorld* w) {
   w->config.reset(new btDefaultCollisionConfiguration());
   w->dispatcher.reset(new btCollisionDispatcher(w->config.get()));
   w->broadphase.reset(new btDbvtBroadphase());
-  w->solver.reset(new btMultiBodyConstraintSolver());
+  w->solver.reset(new TwinSolver());
   w->world.reset(new btMultiBodyDynamicsWorld(w->dispatcher.get(), w->broadphase.get(),
                                               w->solver.get(), w->config.get()));
   btMultiBodyDynamicsWorld* world = w->world.get();
@@ -472,10 +442,14 @@ void build(ulbWorld* w) {
     world->addCollisionObject(col.get(), kGroupLinks, w->contact ? kGroupGround : 0);
     mb->getLink(L).m_collider = col.get();
     w->colliders.push_back(std::move(col));
-    if (w->contact) {
-      w->rows.emplace_back(new LinkFriction(mb, L));
-      world->addMultiBodyConstraint(w->rows.back().get());
-    }
+    w->rows.emplace_back(new LinkRows(mb, L));
+    world->addMultiBodyConstraint(w->rows.back().get());
+  }
+  if (n > 1) {
+    std::vector<int> jl;
+    for (int k = 1; k < n; ++k) jl.push_back(w->yaw_link(k));
+    w->joints.reset(new JointRows(mb, jl));
+    world->addMultiBodyConstraint(w->joints.get());
   }
   mb->updateCollisionObjectWorldTransforms(w->scratch_q, w->scratch_o);
 
@@ -499,6 +473,7 @@ void build(ulbWorld* w) {
   w->q_f.assign(nd, 0.0);
   w->q_push.assign(nd, 0.0);
   w->jac.assign(nd, 0.0);
+  w->joint_kappa.assign(static_cast<size_t>(n), 0.0);
 }
 
 /* Contact mode, before t = 0: one step with the body held still in the plane lets
@@ -517,7 +492,12 @@ void settle(ulbWorld* w) {
   for (int k = 0; k < w->s.n; ++k) mb->setJointVel(w->yaw_link(k), 0.0);
   mb->setJointVel(0, 0.0);
   mb->setJointVel(1, 0.0);
-  for (auto& r : w->rows) r->set_bounds(0.0, 0.0);
+  for (auto& r : w->rows) {
+    for (int i = 0; i < LinkRows::kRows; ++i) r->spec(i).active = false;
+  }
+  if (w->joints) {
+    for (int k = 1; k < w->s.n; ++k) w->joints->spec(static_cast<size_t>(k - 1)).active = false;
+  }
   if (w->motor) w->motor->setPositionTarget(mb->getJointPos(w->yaw_link(0)), 1.0);
   mb->clearForcesAndTorques();
   w->world->stepSimulation(h, 0, h);
@@ -536,11 +516,14 @@ void settle(ulbWorld* w) {
 }
 
 /* Finishes a world: options, units, derived constants, Bullet objects, initial ledger. */
-ulbWorld* make_world(const ulParams& p, const ulbOptions& o, const Spec& s, bool contact) {
+ulbWorld* make_world(const ulParams& p, const ulbOptions& o, const Spec& s, bool coulomb, bool implicit_springs) {
   std::unique_ptr<ulbWorld> w(new ulbWorld());
+  w->spring_implicit = implicit_springs;
   w->p = p;
   w->o = o;
-  w->contact = contact;
+  w->coulomb = coulomb;
+  w->contact = coulomb && o.normal_load == ULB_LOAD_GROUND;
+  const bool contact = w->contact;
   w->s = s;
   w->inertia = s.m * s.l * s.l / 12.0;
   w->period = 2.0 * UL_PI / p.omega;
@@ -557,10 +540,16 @@ ulbWorld* make_world(const ulParams& p, const ulbOptions& o, const Spec& s, bool
   w->pf.friction_law = UL_FRICTION_TANH;
   w->mu_t = p.mu_t;
   w->mu_n = p.mu_n * o.test_scale_mu_n;
-  if (contact) {
+  if (coulomb) {
     w->apply_env = (p.env == UL_ENV_HYBRID);
     w->pf.env = UL_ENV_VISCOUS;
   }
+  w->has_dry = (p.env != UL_ENV_VISCOUS);
+  w->has_visc = (p.env != UL_ENV_DRY);
+  w->pf_dry = w->pf;
+  w->pf_dry.env = UL_ENV_DRY;
+  w->pf_visc = w->pf;
+  w->pf_visc.env = UL_ENV_VISCOUS;
   build(w.get());
   if (contact) settle(w.get());
   w->u0 = energy(w.get());
@@ -601,7 +590,7 @@ ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, ulb
   ulbOptions o = o_in ? *o_in : ulb_options_default();
   if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
   if (o.dt == 0.0) o.dt = default_dt(*p);
-  *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT);
+  *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT, springs_implicit(*p, o.dt));
   return UL_OK;
 }
 
@@ -618,13 +607,15 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
   const size_t nd = static_cast<size_t>(w->ndof());
   const btScalar* v = mb->getVelocityVector();
   std::copy(v, v + nd, w->v0.begin());
+  bool pushed = false;
+  double target = 0.0;
   mb->clearForcesAndTorques(); /* never let forces pile up across steps */
 
   /* Environment forces from each link's Bullet velocity (link frame: x tangent,
      y normal), applied at the centre with the moment about it; their generalised
      force q_f (Bullet's Jacobian at this configuration) feeds the ledger. */
   std::fill(w->q_f.begin(), w->q_f.end(), 0.0);
-  const bool pushed = w->push.length2() > 0.0;
+  pushed = w->push.length2() > 0.0;
   if (w->apply_env || pushed) {
     mb->compTreeLinkVelocities(w->omega.data(), w->vel.data());
     double p_direct = 0.0, p_abs = 0.0;
@@ -636,14 +627,53 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
         mb->fillConstraintJacobianMultiDof(L, c, btVector3(0, 0, 0), w->push, w->q_push.data(),
                                            w->scratch_r, w->scratch_v, w->scratch_m);
       }
+      LinkRows& rw = *w->rows[static_cast<size_t>(k)];
+      for (int r = 0; r < LinkRows::kRows; ++r) rw.spec(r).active = false;
       if (!w->apply_env) continue;
       const btVector3& vl = w->vel[static_cast<size_t>(L) + 1];
       const double wz = w->omega[static_cast<size_t>(L) + 1].z();
-      double ft = 0.0, fn = 0.0, tau = 0.0;
-      ul_link_force(&w->pf, s.m, s.l, vl.x() * un.vel, vl.y() * un.vel, wz / un.time, &ft, &fn, &tau);
-      ft /= un.force;
-      fn /= un.force;
-      tau /= un.energy;
+      const double vsi[3] = {vl.x() * un.vel, vl.y() * un.vel, wz / un.time};
+      const double inv_mass[3] = {1.0 / un.mass, 1.0 / un.mass, 1.0 / (un.mass * un.len * un.len)};
+      const double imp[3] = {un.force * un.time, un.force * un.time, un.energy * un.time}; /* SI per body impulse */
+      double fe[3] = {0.0, 0.0, 0.0}; /* explicit force, SI */
+      /* dry friction (applied: the tanh law of the native model, same width) as a tanh row
+         per component: impulse -mu m g h tanh(v1 / eps) at the end-of-step velocity v1
+         (backward Euler), solved exactly with every other row of the step */
+      if (w->has_dry && !w->coulomb) {
+        for (int i = 0; i < 2; ++i) {
+          RowSpec& sp = rw.spec(i);
+          const double bound = (i == 0 ? w->pf_dry.mu_t : w->pf_dry.mu_n) * s.m * w->p.gravity;
+          if (!(bound > 0.0)) continue;
+          sp.active = true;
+          sp.target = 0.0;
+          sp.s = 0.0;
+          sp.eps = w->pf_dry.friction_eps / un.vel;
+          sp.hi = bound * h_si / imp[i];
+          sp.lo = -sp.hi;
+        }
+      }
+      /* viscous drag, linear: backward Euler as soft rows */
+      if (w->has_visc) {
+        double f0[3], sl[3];
+        ul_link_force(&w->pf_visc, s.m, s.l, vsi[0], vsi[1], vsi[2], &f0[0], &f0[1], &f0[2]);
+        law_slopes(w->pf_visc, s.m, s.l, vsi, sl);
+        for (int i = 0; i < 3; ++i) {
+          const double kappa = -sl[i] * h_si * inv_mass[i];
+          RowSpec& sp = rw.spec(2 + i);
+          sp.eps = 0.0;
+          if (kappa * n > kKappaMin) {
+            sp.active = true;
+            sp.target = 0.0;
+            sp.s = 1.0 / kappa;
+            sp.lo = -kHuge;
+            sp.hi = kHuge;
+            fe[i] += f0[i] - sl[i] * vsi[i];
+          } else {
+            fe[i] += f0[i];
+          }
+        }
+      }
+      const double ft = fe[0] / un.force, fn = fe[1] / un.force, tau = fe[2] / un.energy;
       const btVector3 f = mb->localDirToWorld(L, btVector3(ft, fn, 0));
       const btVector3 tq(0, 0, tau);
       mb->addLinkForce(L, f);
@@ -661,24 +691,54 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
     }
   }
 
-  /* Joint springs and dampers as joint torques. */
+  /* Joint springs and dampers: torques, or backward Euler as a soft row per joint
+     (torque -k q0 and the row -(h b + h^2 k) q1' = the impulse h (-k q1 - b q1')). */
   for (int k = 1; k < n; ++k) {
     const int L = w->yaw_link(k), j = w->native_joint(k);
-    const double tq = -w->p.stiffness[j] * mb->getJointPos(L) - w->p.damping[j] * mb->getJointVel(L) / un.time;
+    const double kj = w->p.stiffness[j], bj = w->p.damping[j];
+    const double q = mb->getJointPos(L), qd = mb->getJointVel(L) / un.time;
+    RowSpec& sp = w->joints->spec(static_cast<size_t>(k - 1));
+    double kappa = 0.0; /* SI, N m s */
+    kappa = h_si * bj;
+    if (w->spring_implicit) kappa += h_si * h_si * kj;
+    const double kb = kappa / (un.mass * un.len * un.len);
+    w->joint_kappa[static_cast<size_t>(k - 1)] = kappa;
+    double tq;
+    if (kb * n > kKappaMin) {
+      sp.active = true;
+      sp.lo = -kHuge;
+      sp.hi = kHuge;
+      sp.target = 0.0;
+      sp.s = 1.0 / kb;
+      tq = -kj * q;
+    } else {
+      sp.active = false;
+      tq = -kj * q - bj * qd;
+    }
     mb->addJointTorque(L, tq / un.energy);
   }
 
   /* Drive target at the end of the step; Coulomb row bounds from the last loads. */
-  double target = 0.0;
+  target = 0.0;
   if (w->motor) {
     ul_drive(&w->p, w->t + h_si, &target, nullptr, nullptr);
     w->motor->setPositionTarget(target, 1.0);
     w->motor->setVelocityTarget(0.0, 1.0);
   }
-  for (size_t k = 0; k < w->rows.size(); ++k) {
+  for (size_t k = 0; w->coulomb && k < w->rows.size(); ++k) {
     const double nk = std::fmax(w->load[k], 0.0);
-    w->rows[k]->set_bounds(w->mu_t * nk * h, w->mu_n * nk * h);
+    for (int r = 0; r < 2; ++r) {
+      RowSpec& sp = w->rows[k]->spec(r);
+      sp.active = true;
+      sp.hi = (r == 0 ? w->mu_t : w->mu_n) * nk * h;
+      sp.lo = -sp.hi;
+      sp.target = 0.0;
+      sp.s = 0.0;
+      sp.eps = 0.0;
+    }
   }
+  w->solver->warm_scale = (w->h_last > 0.0) ? h / w->h_last : 1.0;
+  w->h_last = h;
 
   w->world->stepSimulation(h, 0, h);
 
@@ -693,15 +753,17 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
     for (size_t i = 0; i < nd; ++i) pw += w->q_push[i] * w->vm[i];
     w->push_work += h * pw * un.energy;
   }
-  if (w->contact) {
-    for (size_t k = 0; k < w->rows.size(); ++k) {
-      for (int r = 0; r < 2; ++r) {
-        const std::vector<double>& jr = w->rows[k]->jac(r);
-        double vr = 0.0;
-        for (size_t i = 0; i < nd; ++i) vr += jr[i] * w->vm[i];
-        d_env -= w->rows[k]->getAppliedImpulse(r) * vr;
-      }
+  for (size_t k = 0; k < w->rows.size(); ++k) {
+    for (int r = 0; r < LinkRows::kRows; ++r) {
+      const RowSpec& sp = w->rows[k]->spec(r);
+      if (!sp.active) continue;
+      const std::vector<double>& jr = w->rows[k]->jac(r);
+      double vr = 0.0;
+      for (size_t i = 0; i < nd; ++i) vr += jr[i] * w->vm[i];
+      d_env -= w->rows[k]->getAppliedImpulse(r) * vr;
     }
+  }
+  if (w->contact) {
     std::vector<double>& ln = w->load;
     normal_impulses(w, ln);
     const double g = w->p.gravity * un.time * un.time / un.len;
@@ -722,7 +784,15 @@ ulStatus step(ulbWorld* w, double h_si, char* err, size_t err_sz) {
   w->diss_f += d_env * un.energy;
   for (int k = 1; k < n; ++k) {
     const size_t i = static_cast<size_t>(ulbWorld::dof(w->yaw_link(k)));
-    w->diss_d += h_si * w->p.damping[w->native_joint(k)] * (w->v0[i] / un.time) * (w->vm[i] / un.time);
+    const double bj = w->p.damping[w->native_joint(k)];
+    if (w->joints->spec(static_cast<size_t>(k - 1)).active) {
+      /* the damper's share h b / kappa of the row's impulse (the rest is the spring's) */
+      const double kappa = w->joint_kappa[static_cast<size_t>(k - 1)];
+      const double lam = w->joints->getAppliedImpulse(k - 1);
+      w->diss_d -= (h_si * bj / kappa) * lam * w->vm[i] * un.energy;
+    } else {
+      w->diss_d += h_si * bj * (w->v0[i] / un.time) * (w->vm[i] / un.time);
+    }
   }
   if (w->motor) {
     const size_t i = static_cast<size_t>(ulbWorld::dof(w->yaw_link(0)));
@@ -774,7 +844,8 @@ ulStatus advance_to(ulbWorld* w, double t_target, char* err, size_t err_sz) {
                 t_target);
   }
   if (remaining <= 1e-12 * std::fmax(1.0, std::fabs(t_target))) return UL_OK;
-  const double nsteps = std::ceil(remaining / w->o.dt - 1e-9);
+  const double hnom = w->o.dt;
+  const double nsteps = std::ceil(remaining / hnom - 1e-9);
   if (static_cast<double>(w->steps) + nsteps > static_cast<double>(w->p.max_steps)) {
     return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                 "bullet twin: step budget run.max_steps = %ld exceeded at t = %g s (bullet.dt = %g s)",
@@ -783,7 +854,7 @@ ulStatus advance_to(ulbWorld* w, double t_target, char* err, size_t err_sz) {
   const long ns = static_cast<long>(nsteps);
   const double h = remaining / nsteps, t0 = w->t;
   for (long i = 0; i < ns; ++i) {
-    ulStatus st = step(w, h, err, err_sz);
+    const ulStatus st = step(w, h, err, err_sz);
     if (st != UL_OK) return st;
     w->t = (i + 1 == ns) ? t_target : t0 + static_cast<double>(i + 1) * h;
   }
@@ -848,20 +919,127 @@ void stepper_stats(const void* self, ulRunStats* out) {
   out->h_max = w->h_max;
 }
 
-ulStatus run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgressFn progress, void* user,
-             ulResult* out, ulbInfo* info, char* err, size_t err_sz) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  std::memset(out, 0, sizeof *out);
-  if (info) std::memset(info, 0, sizeof *info);
+/* One level: p's protocol (or the window [t0, t1] when t1 > t0) at the finest step h. */
+ulStatus run_level(const ulParams* p, const ulbOptions& o, double h, double t0, double t1, ulTrajectory* traj,
+                   ulProgressFn progress, void* user, ulResult* out, ulbInfo* info, TwinSolver* counts,
+                   char* err, size_t err_sz) {
+  ulParams pl = *p;
+  if (t1 > t0) {
+    pl.protocol = UL_PROTOCOL_WINDOW;
+    pl.t_start = t0;
+    pl.t_end = t1;
+  }
+  ulbOptions ol = o;
+  ol.dt = h;
   ulbWorld* made = nullptr;
-  ulStatus st = world_make(p, o, 1, &made, err, err_sz);
+  ulStatus st = world_make(&pl, &ol, 0, &made, err, err_sz);
   std::unique_ptr<ulbWorld> w(made);
   if (st != UL_OK) return st;
   const ulStepper stepper = {w.get(), "bullet twin", kBalanceTol, stepper_advance, stepper_sample,
                              stepper_stats};
-  st = ul_run_stepper(p, &stepper, traj, progress, user, out, err, err_sz);
+  st = ul_run_stepper(&pl, &stepper, traj, progress, user, out, err, err_sz);
+  for (double& e : out->error_estimate) e = NAN;
   if (info) {
     info_of(w.get(), info);
+    info->spring_implicit = w->spring_implicit;
+    info->drag_implicit = w->has_visc;
+  }
+  if (counts) {
+    counts->solves += w->solver->solves;
+    counts->fallbacks += w->solver->fallbacks;
+  }
+  return st;
+}
+
+/* The run: one level (extrapolate = 0), or the levels h, 2h, 4h combined
+ * (bullet_levels.h); with the automatic step, h halved while the estimate exceeds tol,
+ * up to max_refine times (the two finer runs are reused as the next 2h and 4h). The
+ * coarser levels measure over the finest level's window; the trajectory is the finest
+ * level's. */
+ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulProgressFn progress, void* user,
+             ulResult* out, ulbInfo* info, char* err, size_t err_sz) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::memset(out, 0, sizeof *out);
+  ulbInfo inf;
+  std::memset(&inf, 0, sizeof inf);
+  ulStatus st = ul_params_validate(p, err, err_sz);
+  if (st != UL_OK) return st;
+  const ulbOptions o = o_in ? *o_in : ulb_options_default();
+  if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
+  const bool automatic = (o.dt == 0.0);
+  double h = automatic ? default_dt(*p) : o.dt;
+  TwinSolver counts;
+  ulResult r[3];
+  std::memset(r, 0, sizeof r);
+  long steps = 0;
+  ulbCombination comb;
+  std::memset(&comb, 0, sizeof comb);
+  int runs = 0;
+  const bool periodic = (p->protocol != UL_PROTOCOL_WINDOW);
+  st = run_level(p, o, h, 0.0, 0.0, traj, progress, user, &r[0], &inf, &counts, err, err_sz);
+  runs++;
+  const double h_fine_min = r[0].stats.h_min, h_fine_max = r[0].stats.h_max;
+  double hmin = h_fine_min, hmax = h_fine_max;
+  steps += r[0].stats.steps;
+  if (st == UL_OK && o.extrapolate) {
+    double t0 = r[0].start.t, t1 = r[0].end.t;
+    for (int lv = 1; lv < 3 && st == UL_OK; ++lv, ++runs) {
+      st = run_level(p, o, h * (1 << lv), t0, t1, nullptr, nullptr, nullptr, &r[lv], nullptr, &counts, err, err_sz);
+      steps += r[lv].stats.steps;
+    }
+    if (st == UL_OK) st = ulb_levels_combine(p, &r[0], &r[1], &r[2], o.tol, out, &comb, err, err_sz);
+    for (int refine = 0; st == UL_OK && automatic && refine < o.max_refine && ulb_combination_worst(&comb) > o.tol;
+         ++refine) {
+      h *= 0.5;
+      ulResult fine;
+      std::memset(&fine, 0, sizeof fine);
+      if (traj) {
+        ul_trajectory_destroy(traj);
+        ul_trajectory_init(traj, p->nlink);
+      }
+      st = run_level(p, o, h, 0.0, 0.0, traj, progress, user, &fine, &inf, &counts, err, err_sz);
+      runs++;
+      if (st != UL_OK) break;
+      steps += fine.stats.steps;
+      hmin = fine.stats.h_min;
+      hmax = fine.stats.h_max;
+      if (periodic && (fine.start.t != t0 || fine.end.t != t1)) {
+        /* the finer run settled on another window: the coarser levels again over it */
+        t0 = fine.start.t;
+        t1 = fine.end.t;
+        r[0] = fine;
+        for (int lv = 1; lv < 3 && st == UL_OK; ++lv, ++runs) {
+          st = run_level(p, o, h * (1 << lv), t0, t1, nullptr, nullptr, nullptr, &r[lv], nullptr, &counts, err,
+                         err_sz);
+          steps += r[lv].stats.steps;
+        }
+      } else {
+        r[2] = r[1];
+        r[1] = r[0];
+        r[0] = fine;
+      }
+      if (st == UL_OK) st = ulb_levels_combine(p, &r[0], &r[1], &r[2], o.tol, out, &comb, err, err_sz);
+    }
+    if (st == UL_OK) {
+      for (int k = 0; k < 3; ++k) out->error_estimate[k] = comb.est[k];
+    }
+  } else if (st == UL_OK) {
+    *out = r[0];
+  }
+  if (st == UL_OK) {
+    out->stats.steps = steps;
+    out->stats.fevals = steps;
+    out->stats.h_min = hmin;
+    out->stats.h_max = hmax;
+  }
+  if (info) {
+    *info = inf;
+    info->dt = h;
+    info->steps = steps;
+    info->runs = runs;
+    info->extrapolated = comb.extrapolated;
+    for (int k = 0; k < 3; ++k) info->error_estimate[k] = o.extrapolate && st == UL_OK ? comb.est[k] : NAN;
+    info->fallbacks = counts.fallbacks;
     info->wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   }
   return st;
@@ -924,9 +1102,9 @@ extern "C" {
 
 double ulb_dt_default(const ulParams* p) {
   try {
-    return p ? default_dt(*p) : ULB_DT_DEFAULT;
+    return p ? default_dt(*p) : 0.0;
   } catch (...) {
-    return ULB_DT_DEFAULT;
+    return 0.0;
   }
 }
 
@@ -1053,7 +1231,7 @@ ulStatus ulb_testing_probe(const ulParams* p, const ulbOptions* o_in, double yaw
     s.v_pivot[0] = v0[0];
     s.v_pivot[1] = v0[1];
     s.w_root = 0.0;
-    std::unique_ptr<ulbWorld> w(make_world(*p, o, s, o.friction == ULB_FRICTION_CONTACT));
+    std::unique_ptr<ulbWorld> w(make_world(*p, o, s, o.friction == ULB_FRICTION_CONTACT, false));
     w->push = btVector3(push[0], push[1], 0) / w->un.force;
     w->e_scale = s.m * p->gravity * std::fmax(p->mu_n, p->mu_t) * s.l + s.m * (v0[0] * v0[0] + v0[1] * v0[1]) +
                  std::sqrt(push[0] * push[0] + push[1] * push[1]) * s.l;

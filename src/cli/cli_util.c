@@ -227,6 +227,7 @@ static void json_text(FILE* f, const char* v) {
 static int written(const ulMetricDef* m, const uleEngine* e, const ulParams* p) {
   if (!(m->flags & UL_METRIC_RUN)) return 0;
   if (m->flags & UL_METRIC_STICK_SLIP) return e->stick_slip && p->env != UL_ENV_VISCOUS;
+  if (m->flags & UL_METRIC_ESTIMATED) return e->error_estimate;
   return 1;
 }
 
@@ -237,10 +238,22 @@ static void help_row(FILE* f, const char* key, const char* unit, const char* doc
 }
 
 void ul_cli_result_json_help(FILE* f) {
-  int stick_header = 0;
+  int stick_header = 0, estimate_header = 0;
   for (int i = 0; i < ul_metric_count(); ++i) {
     const ulMetricDef* m = ul_metric_at(i);
     if (!(m->flags & UL_METRIC_RUN)) continue;
+    if ((m->flags & UL_METRIC_ESTIMATED) && !estimate_header) {
+      char names[256] = "";
+      size_t n = 0;
+      for (int k = 0; k < ule_engine_count(); ++k) {
+        if (!ule_engine_at(k)->error_estimate || n >= sizeof names) continue;
+        int w = snprintf(names + n, sizeof names - n, "%s%s", n ? ", " : "", ule_engine_at(k)->name);
+        if (w > 0) n += (size_t)w;
+      }
+      fprintf(f, "  with an engine that estimates its own error (%s), also (relative; near-zero\n"
+                 "  speeds on %g L f):\n", names, ULE_SPEED_SCALE);
+      estimate_header = 1;
+    }
     if ((m->flags & UL_METRIC_STICK_SLIP) && !stick_header) {
       char names[256] = "";
       size_t n = 0;
@@ -285,6 +298,16 @@ void ul_cli_result_json(FILE* f, const uleEngine* e, const ulsScene* sc, const u
         fputs(v < 0 ? "null" : (v ? "true" : "false"), f);
         break;
       }
+      case UL_METRIC_ESTIMATE:
+        fputc('{', f);
+        for (int k = 0; ul_metric_estimate_name(k); ++k) {
+          if (k) fputs(", ", f);
+          ulc_json_string(f, ul_metric_estimate_name(k));
+          fputs(": ", f);
+          json_value(f, ul_metric_estimate(m, r, k));
+        }
+        fputc('}', f);
+        break;
       case UL_METRIC_PAIRS:
         fputc('[', f);
         for (int k = 0; k < p->nlink; ++k) {

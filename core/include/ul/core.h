@@ -323,6 +323,10 @@ typedef struct ulResult {
   long events;               /* stick/slip events in the window (Coulomb law; else 0) */
   double stick_fraction[UL_MAX_LINKS][2]; /* fraction of the window each link's tangential [0]
                                              and normal [1] component stuck (first nlink rows) */
+  /* Engines that estimate their own discretisation error (the Bullet twin): the relative
+     error of speed [0], COT [1] and power [2], near-zero speeds on the scale of
+     ule_speed_scale (ul/engine.h); NAN when not estimated. The native model: 0, unused. */
+  double error_estimate[3];
 } ulResult;
 
 /* Runs the protocol of p from the initial state with the native model. If traj is not

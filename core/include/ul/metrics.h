@@ -32,6 +32,8 @@ typedef enum ulMetricType {
   UL_METRIC_FLAG,     /* true/false, or null where it does not apply: ul_metric_flag */
   UL_METRIC_PAIRS,    /* nlink [tangential, normal] pairs of doubles (ulResult.stick_fraction) */
   UL_METRIC_CONTEXT,  /* not in ulResult or ulParams: the writer supplies it (engine, scene, ...) */
+  UL_METRIC_ESTIMATE, /* an object {"speed", "cot", "power"} of doubles (ulResult.error_estimate):
+                         ul_metric_estimate, ul_metric_estimate_name */
   UL_METRIC_TYPE_COUNT
 } ulMetricType;
 
@@ -42,6 +44,8 @@ enum {
   UL_METRIC_TOLERANCE = 1u << 2,  /* [tolerance] accepts it */
   UL_METRIC_MEASURED = 1u << 3,   /* a field of ulMetrics: the "metrics" object of compare's JSON */
   UL_METRIC_TABLE = 1u << 4,      /* a line of `undulab run`'s table */
+  UL_METRIC_ESTIMATED = 1u << 6,  /* written only for an engine that estimates its own error
+                                     (uleEngine.error_estimate) */
   UL_METRIC_STICK_SLIP = 1u << 5  /* written only for dry and hybrid runs of an engine that keeps
                                      the stick/slip ledger (uleEngine.stick_slip) */
 };
@@ -89,6 +93,10 @@ long ul_metric_long(const ulMetricDef* m, const ulParams* p, const ulResult* r);
 const char* ul_metric_text(const ulMetricDef* m, const ulParams* p, const ulResult* r);
 int ul_metric_flag(const ulMetricDef* m, const ulParams* p, const ulResult* r);
 double ul_metric_pair(const ulMetricDef* m, const ulResult* r, int i, int c);
+/* ESTIMATE rows: member k = 0 .. 2 (NAN otherwise) and its name ("speed", "cot", "power";
+   NULL past the last). */
+double ul_metric_estimate(const ulMetricDef* m, const ulResult* r, int k);
+const char* ul_metric_estimate_name(int k);
 
 /* 1 if a [expect] (for_tolerance = 0) or [tolerance] (for_tolerance = 1) key may name m. */
 int ul_metric_accepted(const ulMetricDef* m, int for_tolerance);

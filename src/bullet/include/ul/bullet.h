@@ -12,30 +12,35 @@
  * ul_drive() through a btMultiBodyJointMotor position servo that lands exactly on
  * the prescribed angle at the end of every step (tracking error reported).
  *
- * Friction. ULB_FRICTION_APPLIED: each step the paper's law (ul_link_force, with
- * the native regulariser) is evaluated from each link's Bullet velocity and
- * applied as a force at the link centre plus a moment. ULB_FRICTION_CONTACT (dry
- * or hybrid): gravity and a ground plane; each link's mass hangs on its own
- * vertical slider with a sphere at the link centre, so each link carries exactly
- * its own weight and the normal load comes from Bullet's contact solver; the
- * links' own contact friction is 0 and a custom btMultiBodyConstraint gives every
- * link two rows, along its own tangent and normal, bounded by mu_t N dt and
- * mu_n N dt (true Coulomb stiction, independent of yaw). Any viscous part of a
- * hybrid environment is applied as forces.
+ * Friction. ULB_FRICTION_APPLIED: the paper's law with the native regulariser, sgn(v) ~
+ * tanh(v / eps) per component, as a constraint row per link component solved at the
+ * end-of-step velocity (backward Euler: impulse -mu m g dt tanh(v1 / eps)), so the
+ * regularised friction is stable at any step instead of chattering once dt > 2 eps /
+ * (mu_n g). ULB_FRICTION_CONTACT (dry or hybrid): every link has two Coulomb rows along its
+ * own tangent and normal, velocity 0 within +-mu N dt (true stiction, independent of yaw),
+ * with N = m g (normal_load = weight) or the normal impulse of Bullet's contact solver on
+ * a sphere at the link centre (normal_load = ground: gravity, a ground plane, a vertical
+ * slider per link). Viscous drag and the joint dampers are rows too (backward Euler); the
+ * joint springs are explicit unless the body is stiff and overdamped (C. elegans).
  *
- * Ledger. Every impulse Bullet applies in a step (motor, friction forces or rows,
- * joint damping, contact normals, gravity) is multiplied by the midpoint of the
- * generalised velocities before and after the step; U is the kinetic energy of
- * Bullet's link velocities plus the joint springs' elastic energy. The residual
- * |W - Ed - dU| / W is first order in dt (~3e-6 on the base case at the default step).
+ * Solver. The rows of a step are solved exactly (Newton; twin_rows.h), not by Bullet's
+ * Gauss-Seidel sweeps; with ground contacts, by Bullet's sweeps.
+ *
+ * Step and error estimate. The run is repeated at h, 2h and 4h; the result is the
+ * Richardson extrapolation 2 run(h) - run(2h) when all of speed, COT and power converge
+ * at first order, else the run at h, and the twin reports its own estimate of the relative
+ * error of speed, COT and power (bullet_levels.h). With the automatic step (dt = 0) h
+ * starts at period / ULB_STEPS_PER_CYCLE (smaller if an undamped joint mode needs it) and
+ * is halved, up to max_refine times, until the estimate is within tol.
+ *
+ * Ledger. Every impulse Bullet applies in a step (motor, rows, joint torques, contact
+ * normals, gravity) is multiplied by the midpoint of the generalised velocities before
+ * and after the step; U is the kinetic energy of Bullet's link velocities plus the joint
+ * springs' elastic energy. The residual |W - Ed - dU| / W is first order in dt.
  *
  * Units. Inside Bullet everything is in body units (length L, mass M, time 1/omega),
  * because Bullet zeroes the inverse articulated inertia of a joint below 2.2e-16
  * (a C. elegans link would freeze in SI); this API is SI throughout.
- *
- * Steps are fixed: semi-implicit Euler (Bullet's), with the drive, springs, dampers
- * and applied friction explicit. Contact mode uses Bullet's iterative constraint
- * solver (solver_iterations).
  *
  * Protocols run through core's ul_run_stepper (the twin is a ulStepper), so windows,
  * the periodic settle test, sampling and the blow-up checks are those of every engine.
@@ -57,40 +62,53 @@
 extern "C" {
 #endif
 
-/* Default time step of the twin, s. The convergence study `test_bullet dt_study`
- * (tests/bullet/test_bullet.c): at this step the applied-mode discrepancies to native
- * on speed, COT and power are at most 0.1% on the base case (dry; 0.03% viscous) and
- * 0.04% on the corn snake, a tenth of the 1% gate; they fall first order in dt (about
- * 2x per halving), and the energy residual is ~3e-6. Halving it doubles the wall time.
- * ulb_dt_default() caps it for bodies with fast explicit modes. */
-#define ULB_DT_DEFAULT 5e-5
+/* The automatic step: the finest level starts at period / ULB_STEPS_PER_CYCLE (the
+ * survey in README.md: from there the three levels are in the asymptotic range on most
+ * of the box), is capped so that the coarsest level (4 h) keeps an undamped joint mode
+ * stable, and is halved up to ULB_MAX_REFINE times while the twin's error estimate of
+ * speed, COT or power exceeds ULB_TOL_DEFAULT: a fifth of the 0.25% the twin is to
+ * agree with the native model to. */
+#define ULB_STEPS_PER_CYCLE 512
+#define ULB_TOL_DEFAULT 5e-4
+#define ULB_MAX_REFINE 4
 
 typedef enum ulbFriction {
-  ULB_FRICTION_APPLIED = 0, /* the paper's law as forces from each link's velocity */
-  ULB_FRICTION_CONTACT,     /* ground contact + per-link Coulomb constraint rows (dry, hybrid) */
+  ULB_FRICTION_APPLIED = 0, /* the paper's regularised law as rows (dry, viscous, hybrid) */
+  ULB_FRICTION_CONTACT,     /* per-link Coulomb rows, true stiction (dry, hybrid) */
   ULB_FRICTION_COUNT
 } ulbFriction;
 
+typedef enum ulbNormalLoad {
+  ULB_LOAD_WEIGHT = 0, /* contact: each link's Coulomb bound from its weight m g */
+  ULB_LOAD_GROUND,     /* contact: from Bullet's contact solver (ground plane, sliders) */
+  ULB_LOAD_COUNT
+} ulbNormalLoad;
+
 typedef struct ulbOptions {
-  double dt;               /* time step, s; 0 = ulb_dt_default(p). The run lands on sample
-                              and window times by shortening steps, never lengthening them */
+  double dt;               /* step of the finest level, s; 0 = automatic (see above). The run
+                              lands on sample and window times by shortening steps */
   ulbFriction friction;
-  int solver_iterations;   /* constraint solver iterations per step (>= 1) */
+  int solver_iterations;   /* Gauss-Seidel sweeps when the exact solve is not used (>= 1) */
   double test_scale_mu_n;  /* test-only perturbation: the twin uses mu_n * this (1 = none) */
+  int extrapolate;         /* 1: levels h, 2h, 4h, Richardson and the error estimate; 0: one run */
+  double tol;              /* automatic step: target of the error estimate (relative) */
+  int max_refine;          /* automatic step: halvings allowed */
+  ulbNormalLoad normal_load;
 } ulbOptions;
 
-/* dt = 0 (the default step), applied friction, 100 solver iterations (stopping early
- * once converged), no perturbation. Inline, so that the plain-C engine descriptor
- * (bullet_engine.c) parses [bullet] keys without the Bullet module. */
+/* dt = 0 (automatic), applied friction, 100 solver iterations, no perturbation, step
+ * doubling on, tol ULB_TOL_DEFAULT, ULB_MAX_REFINE halvings, normal load from the weight.
+ * Inline, so that the plain-C engine descriptor (bullet_engine.c) parses [bullet] keys
+ * without the Bullet module. */
 static inline ulbOptions ulb_options_default(void) {
-  ulbOptions o = {0.0, ULB_FRICTION_APPLIED, 100, 1.0};
+  ulbOptions o = {0.0, ULB_FRICTION_APPLIED, 100, 1.0, 1, ULB_TOL_DEFAULT, ULB_MAX_REFINE,
+                  ULB_LOAD_WEIGHT};
   return o;
 }
 
-/* The step used when ulbOptions.dt = 0: ULB_DT_DEFAULT, capped at 0.5 / w_fast where
- * w_fast = max_j (sqrt(k_j / J) + b_j / J) + c_n l / m (J = m l^2 / 12; the viscous term
- * only in viscous and hybrid media): the joint springs, dampers and viscous drag are
- * explicit forces, stable for dt w < 2. Also capped at period / 16. s. */
+/* The starting step of the finest level when ulbOptions.dt = 0: period /
+ * ULB_STEPS_PER_CYCLE, capped so that 4 h keeps the fastest joint mode stable when it is
+ * underdamped (an explicit spring), s. */
 double ulb_dt_default(const ulParams* p);
 
 /* "applied" / "contact" ("?" if out of range). */
@@ -100,15 +118,21 @@ static inline const char* ulb_friction_name(ulbFriction f) {
 
 /* What the twin did, for reports. */
 typedef struct ulbInfo {
-  double dt;               /* nominal time step, s */
-  double tracking_error;   /* max |theta_N - drive| at the end of a step, rad */
-  double load_min, load_max; /* contact: smallest / largest normal load of a link over the run,
-                              as a fraction of its weight m g (1, 1 in applied mode) */
+  double dt;               /* step of the finest level, s */
+  double tracking_error;   /* max |theta_N - drive| at the end of a step (finest level), rad */
+  double load_min, load_max; /* contact with ground: smallest / largest normal load of a link
+                              over the run, as a fraction of its weight m g (else 1, 1) */
   const char* precision;   /* "double" (float64 Bullet) */
   const char* friction;    /* ulb_friction_name() */
   char version[32];        /* Bullet version, e.g. "3.24" */
-  long steps;              /* Bullet steps taken */
+  long steps;              /* Bullet steps taken, every level */
   double wall_time;        /* s of wall-clock time spent in the run (not part of any result) */
+  double error_estimate[3];/* relative error estimate of speed, COT, power (NAN: none) */
+  int extrapolated;        /* 1: the result is the Richardson extrapolation */
+  int runs;                /* runs made (levels, refinements included) */
+  int spring_implicit;     /* the joint springs were rows (stiff, overdamped body) */
+  int drag_implicit;       /* viscous drag as rows */
+  long fallbacks;          /* steps whose rows Bullet's sweeps solved (exact solve failed) */
 } ulbInfo;
 
 /* 1 if the twin was built with Bullet; otherwise 0 and the reason in why. Nullable: why. */
@@ -125,7 +149,8 @@ typedef struct ulbWorld ulbWorld; /* opaque: Bullet world, body, drive, ledger *
 ulbWorld* ulb_world_make(const ulParams* p, const ulbOptions* o, char* err, size_t err_sz);
 void ulb_world_free(ulbWorld* w); /* NULL is a no-op */
 
-/* One step of the nominal dt. UL_OK, or UL_ERR_NUMERIC (non-finite state, runaway
+/* One step of the nominal dt (the world's own: a world is one level, no step doubling).
+ * UL_OK, or UL_ERR_NUMERIC (non-finite state, runaway
  * energy, lost energy balance) or UL_ERR_BACKEND with a message. Nullable: err. */
 ulStatus ulb_step(ulbWorld* w, char* err, size_t err_sz);
 
@@ -141,9 +166,11 @@ void ulb_world_info(const ulbWorld* w, ulbInfo* out);
 /* Runs p's protocol in the twin with the same semantics as ul_run (window
  * [t_start, t_end] from the initial state; periodic: cycle by cycle until per-cycle
  * speed and power settle to periodic_tol twice in a row, then measure the next
- * periodic_cycles cycles), samples every sample_dt into traj if not NULL, and fills
- * out with ul_metrics_compute over the twin's own ledger. out->stats: steps = Bullet
- * steps, fevals = steps, h_min/h_max the step sizes used. Nullable: o, traj,
+ * periodic_cycles cycles; the coarser levels measure over the finest level's window),
+ * samples every sample_dt into traj if not NULL (with step doubling: the same
+ * combination of the levels as the result), and fills out with ul_metrics_compute over
+ * the twin's own ledger, and out->error_estimate. out->stats: steps = Bullet steps of
+ * every level, fevals = steps, h_min/h_max the finest level's steps. Nullable: o, traj,
  * progress, info, err. */
 ulStatus ulb_run(const ulParams* p, const ulbOptions* o, ulTrajectory* traj, ulProgressFn progress,
                  void* user, ulResult* out, ulbInfo* info, char* err, size_t err_sz);

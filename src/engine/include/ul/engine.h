@@ -37,6 +37,15 @@ extern "C" {
 #define ULE_MAX_EXTRAS 8     /* extra result keys of one engine */
 #define ULE_TEXT_MAX 32      /* a text extra value, with the NUL */
 
+/* The scale on which near-zero speeds are compared: a speed error counts relative to
+ * max(|v|, ULE_SPEED_SCALE L f) (L body length, f = omega / 2 pi the drive frequency),
+ * so that a body that hardly moves is not judged on the relative error of a residue.
+ * Used by every engine that estimates its own error and by compare's verdicts. */
+#define ULE_SPEED_SCALE 1e-3
+static inline double ule_speed_scale(const ulParams* p) {
+  return ULE_SPEED_SCALE * p->length * p->omega / (2.0 * UL_PI);
+}
+
 /* Storage for any engine's options block, aligned for any type (engines cast it to
  * their own options struct). */
 typedef union uleOptionsBlock {
@@ -135,6 +144,7 @@ struct uleEngine {
   int n_extras;
   const char* extras_note;   /* one line for --help about its results ("" none) */
   int stick_slip;            /* 1: fills ulResult.events and stick_fraction (dry friction) */
+  int error_estimate;        /* 1: fills ulResult.error_estimate (its own discretisation error) */
   /* The native model's dry-friction law that this engine, with options opts, is to be
      compared with in dry and hybrid media: an engine that applies friction as explicit
      forces uses the regularised law (UL_FRICTION_TANH, same width), one with true stiction
