@@ -6,6 +6,10 @@
 
 #include "ul/engine.h"
 
+/* The error estimate of an extrapolated result is at least this fraction of the
+   first-order correction |m(h) - m(2h)| (relative). */
+static const double kFloor = 0.01;
+
 static double key(const ulMetrics* m, int k) {
   return k == ULB_EST_SPEED ? m->speed : k == ULB_EST_COT ? m->cot : m->power;
 }
@@ -63,9 +67,15 @@ ulStatus ulb_levels_combine(const ulParams* p, const ulResult* r0, const ulResul
     const double e1 = ulb_rel_size(p, &r0->metrics, k, d1), e2 = ulb_rel_size(p, &r0->metrics, k, d2);
     cc.ratio[k] = (d1 != 0.0) ? d2 / d1 : NAN;
     const int ok = fabs(2.0 * d1 - d2) <= fabs(d1) || fmax(e1, e2) <= 0.25 * tol;
-    asymptotic = asymptotic && ok;
+    /* COT = Ed / (M D) follows from the ledger's distance and dissipation: judged through
+       speed and power (near a zero speed COT ~ 1 / D is far from linear in h even when
+       D and Ed are asymptotic) */
+    if (k != ULB_EST_COT) asymptotic = asymptotic && ok;
     raw[k] = fmax(e1, 0.5 * e2);
-    cc.est[k] = ulb_rel_size(p, &R1, k, key(&R1, k) - key(&R2, k)) / 3.0;
+    /* the next term of the expansion, but no less than 1% of the first-order correction:
+       with coarse levels outside the asymptotic range R(h) and R(2h) can agree by chance
+       (seen in the box sample: 0.4% off with |R(h) - R(2h)| / 3 = 1e-4) */
+    cc.est[k] = fmax(ulb_rel_size(p, &R1, k, key(&R1, k) - key(&R2, k)) / 3.0, kFloor * e1);
   }
   *out = *r0;
   if (asymptotic) {

@@ -5,12 +5,15 @@
  *
  * The twin's scheme is first order in its step h. With m(h) a metric of the run at h:
  *   d1 = m(h) - m(2h), d2 = m(2h) - m(4h); in the asymptotic range d2 = 2 d1.
- * If every key metric (speed, COT, power) is asymptotic (|2 d1 - d2| <= |d1|, i.e. the
- * observed ratio d2 / d1 within [1, 3], or both differences negligible against tol / 4),
+ * If the ledger's key metrics speed and power are asymptotic (|2 d1 - d2| <= |d1|, i.e. the
+ * observed ratio d2 / d1 within [1, 3], or both differences negligible against tol / 4;
+ * COT = Ed / (M D) follows from them and near a zero speed is far from linear in h),
  * the result is the Richardson extrapolation R(h) = 2 run(h) - run(2h), taken on the
  * ledger samples that bound the window (positions, work, dissipation, energy), so every
  * metric (COT = Ed / (M D), efficiency, residual) is that of one extrapolated ledger; its
- * error estimate is |R(h) - R(2h)| / 3 (the size of the next term of the expansion).
+ * error estimate is |R(h) - R(2h)| / 3 (the size of the next term of the expansion), but
+ * at least 1% of the first-order correction |m(h) - m(2h)| (coarse levels outside the
+ * asymptotic range can make R(h) and R(2h) agree by chance).
  * Otherwise the result is the run at h as it is, with the estimate max(|d1|, |d2| / 2)
  * (the error of a first-order result).
  *

@@ -590,7 +590,7 @@ ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, ulb
   ulbOptions o = o_in ? *o_in : ulb_options_default();
   if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
   if (o.dt == 0.0) o.dt = default_dt(*p);
-  *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT, springs_implicit(*p, o.dt));
+  *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT, !o.test_explicit_springs && springs_implicit(*p, o.dt));
   return UL_OK;
 }
 
@@ -976,28 +976,61 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
   std::memset(&comb, 0, sizeof comb);
   int runs = 0;
   const bool periodic = (p->protocol != UL_PROTOCOL_WINDOW);
-  st = run_level(p, o, h, 0.0, 0.0, traj, progress, user, &r[0], &inf, &counts, err, err_sz);
-  runs++;
-  const double h_fine_min = r[0].stats.h_min, h_fine_max = r[0].stats.h_max;
-  double hmin = h_fine_min, hmax = h_fine_max;
-  steps += r[0].stats.steps;
-  if (st == UL_OK && o.extrapolate) {
-    double t0 = r[0].start.t, t1 = r[0].end.t;
-    for (int lv = 1; lv < 3 && st == UL_OK; ++lv, ++runs) {
-      st = run_level(p, o, h * (1 << lv), t0, t1, nullptr, nullptr, nullptr, &r[lv], nullptr, &counts, err, err_sz);
-      steps += r[lv].stats.steps;
+  /* trajectories of the two finest levels (combined like the ledger at the end) */
+  ulTrajectory tr[2];
+  ul_trajectory_init(&tr[0], p->nlink);
+  ul_trajectory_init(&tr[1], p->nlink);
+  struct Guard {
+    ulTrajectory* t;
+    ~Guard() {
+      ul_trajectory_destroy(&t[0]);
+      ul_trajectory_destroy(&t[1]);
     }
-    if (st == UL_OK) st = ulb_levels_combine(p, &r[0], &r[1], &r[2], o.tol, out, &comb, err, err_sz);
-    for (int refine = 0; st == UL_OK && automatic && refine < o.max_refine && ulb_combination_worst(&comb) > o.tol;
-         ++refine) {
+  } guard{tr};
+  ulTrajectory* t_fine = traj ? &tr[0] : nullptr;
+  ulTrajectory* t_two = traj ? &tr[1] : nullptr;
+  int refine = 0, retry = 0;
+  double hmin = 0.0, hmax = 0.0, t0 = 0.0, t1 = 0.0;
+  for (;;) {
+    /* the three levels; with the automatic step a numeric failure of any of them (a
+       coarse level beyond a stability limit) halves h and starts again */
+    st = run_level(p, o, h, 0.0, 0.0, t_fine, progress, user, &r[0], &inf, &counts, err, err_sz);
+    runs++;
+    hmin = r[0].stats.h_min;
+    hmax = r[0].stats.h_max;
+    steps += r[0].stats.steps;
+    if (st == UL_OK && o.extrapolate) {
+      t0 = r[0].start.t;
+      t1 = r[0].end.t;
+      for (int lv = 1; lv < 3 && st == UL_OK; ++lv, ++runs) {
+        st = run_level(p, o, h * (1 << lv), t0, t1, lv == 1 ? t_two : nullptr, nullptr, nullptr, &r[lv], nullptr,
+                       &counts, err, err_sz);
+        steps += r[lv].stats.steps;
+      }
+    }
+    if (st == UL_ERR_NUMERIC && automatic && retry < o.max_refine) {
+      retry++;
+      h *= 0.5;
+      for (ulTrajectory& t : tr) {
+        ul_trajectory_destroy(&t);
+        ul_trajectory_init(&t, p->nlink);
+      }
+      continue;
+    }
+    break;
+  }
+  if (st == UL_OK && o.extrapolate) {
+    st = ulb_levels_combine(p, &r[0], &r[1], &r[2], o.tol, out, &comb, err, err_sz);
+    for (; st == UL_OK && automatic && refine < o.max_refine && ulb_combination_worst(&comb) > o.tol; ++refine) {
       h *= 0.5;
       ulResult fine;
       std::memset(&fine, 0, sizeof fine);
-      if (traj) {
-        ul_trajectory_destroy(traj);
-        ul_trajectory_init(traj, p->nlink);
+      if (traj) { /* the finer level's trajectory in tr[0], the last finest one in tr[1] */
+        ul_trajectory_destroy(&tr[1]);
+        tr[1] = tr[0];
+        ul_trajectory_init(&tr[0], p->nlink);
       }
-      st = run_level(p, o, h, 0.0, 0.0, traj, progress, user, &fine, &inf, &counts, err, err_sz);
+      st = run_level(p, o, h, 0.0, 0.0, t_fine, progress, user, &fine, &inf, &counts, err, err_sz);
       runs++;
       if (st != UL_OK) break;
       steps += fine.stats.steps;
@@ -1008,9 +1041,13 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
         t0 = fine.start.t;
         t1 = fine.end.t;
         r[0] = fine;
+        if (traj) {
+          ul_trajectory_destroy(&tr[1]);
+          ul_trajectory_init(&tr[1], p->nlink);
+        }
         for (int lv = 1; lv < 3 && st == UL_OK; ++lv, ++runs) {
-          st = run_level(p, o, h * (1 << lv), t0, t1, nullptr, nullptr, nullptr, &r[lv], nullptr, &counts, err,
-                         err_sz);
+          st = run_level(p, o, h * (1 << lv), t0, t1, lv == 1 ? t_two : nullptr, nullptr, nullptr, &r[lv], nullptr,
+                         &counts, err, err_sz);
           steps += r[lv].stats.steps;
         }
       } else {
@@ -1025,6 +1062,19 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
     }
   } else if (st == UL_OK) {
     *out = r[0];
+  }
+  if (st == UL_OK && traj) {
+    /* the trajectory: the same combination of the levels as the result (sample by
+       sample, 2 x(h) - x(2h), when extrapolated and the samples coincide), else the
+       finest level's */
+    ul_trajectory_init(traj, p->nlink);
+    const bool combine = comb.extrapolated && tr[0].count == tr[1].count;
+    for (size_t i = 0; i < tr[0].count && st == UL_OK; ++i) {
+      ulSample smp = tr[0].samples[i];
+      if (combine && tr[1].samples[i].t == smp.t) ulb_sample_extrapolate(&tr[0].samples[i], &tr[1].samples[i], p->nlink, &smp);
+      st = ul_trajectory_push(traj, &smp);
+    }
+    if (st != UL_OK) ul_fail(st, err, err_sz, "bullet twin: out of memory (trajectory)");
   }
   if (st == UL_OK) {
     out->stats.steps = steps;

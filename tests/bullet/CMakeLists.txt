@@ -4,16 +4,20 @@ add_executable(test_bullet test_bullet.c)
 target_link_libraries(test_bullet PRIVATE ul_bullet ul_scene ul_core ul_test_support m)
 # private test hooks of the twin (bullet_testing.h), on purpose
 target_include_directories(test_bullet PRIVATE ${CMAKE_SOURCE_DIR}/src/bullet)
+# the box sample's points (box_points.txt, written by box_points.py)
+target_compile_definitions(test_bullet PRIVATE UL_BULLET_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_test(NAME bullet COMMAND test_bullet)
 set_tests_properties(bullet PROPERTIES LABELS "bullet" SKIP_RETURN_CODE 77 TIMEOUT 300)
 
-# Longer runs, by name: the second contact scene, the periodic protocol, the dt
-# convergence study behind ULB_DT_DEFAULT, and the benchmark.
+# Longer runs, by name: the full contact windows, the periodic protocol, the seeded
+# box sample of issue 11 (24 points, ~5 min), the dt convergence study and the benchmark.
 foreach(t contact_full_base_dry contact_full_corn_snake periodic)
   add_test(NAME bullet_${t} COMMAND test_bullet ${t})
   set_tests_properties(bullet_${t} PROPERTIES LABELS "bullet;slow" SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
+add_test(NAME bullet_box_sample COMMAND test_bullet box_sample)
+set_tests_properties(bullet_box_sample PROPERTIES LABELS "bullet;slow" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 add_test(NAME bullet_dt_study COMMAND test_bullet dt_study)
 set_tests_properties(bullet_dt_study PROPERTIES LABELS "bullet;slow" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 add_test(NAME bullet_bench COMMAND test_bullet bench)
@@ -36,14 +40,16 @@ if(UL_BULLET_FOUND)
   add_test(NAME bullet.cli.json_values
            COMMAND ${UL_BULLET_EXPECT} -o "\"engine\": \"bullet\"" -o "\"dt\": 5\\.0000000000000002e-05,"
                    -o "\"precision\": \"double\"" -o "\"friction\": \"contact\""
+                   -o "\"error_estimate\": \\{\"speed\": [0-9.e+-]+, \"cot\": [0-9.e+-]+, \"power\": [0-9.e+-]+\\}"
                    0 "" -- $<TARGET_FILE:undulab> run ${UL_BULLET_SCENES}/base_dry.ini --engine bullet
-                   --json --set run.end=0.5 --set bullet.friction=contact)
+                   --json --set run.end=0.5 --set bullet.friction=contact --set bullet.dt=5e-5)
   add_test(NAME bullet.cli.table
            COMMAND ${UL_BULLET_EXPECT} -o "^bullet +Bullet 3\\.[0-9]+, double precision, friction applied, dt 0\\.0001 s"
                    0 "" -- $<TARGET_FILE:undulab> run --engine bullet --set run.end=1 --set bullet.dt=1e-4)
   add_test(NAME bullet.cli.blowup
            COMMAND ${UL_BULLET_EXPECT} -n 3 "numeric failure: bullet twin: .*bullet\\.dt = 0\\.01 s"
-                   -- $<TARGET_FILE:undulab> run --engine bullet --set run.end=1 --set bullet.dt=0.01)
+                   -- $<TARGET_FILE:undulab> run --engine bullet --set run.end=1 --set bullet.dt=0.01
+                   --set body.stiffness=1e6)
   set_tests_properties(bullet.cli.json_values bullet.cli.table bullet.cli.blowup
                        PROPERTIES LABELS "bullet;cli" TIMEOUT 120)
 else()

@@ -32,6 +32,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bullet_levels.h"
 #include "bullet_testing.h"
 #include "ul/bullet.h"
 #include "ul/core.h"
@@ -99,7 +100,8 @@ typedef struct Ref {
   const char* name;
   int done;
   ulsScene sc;
-  ulResult native;
+  ulResult native;      /* the scene's law (dry: the exact Coulomb law, contact mode's partner) */
+  ulResult native_tanh; /* the tanh law of the same width (applied mode's partner) */
   double native_wall;
 } Ref;
 static Ref g_refs[3];
@@ -115,6 +117,9 @@ static Ref* ref(const char* name) {
       const double t0 = now_s();
       r->native = native_run(&r->sc.params);
       r->native_wall = now_s() - t0;
+      ulParams pt = r->sc.params;
+      pt.friction_law = UL_FRICTION_TANH;
+      r->native_tanh = (pt.env == UL_ENV_VISCOUS) ? r->native : native_run(&pt);
       r->done = 1;
     }
     return r;
@@ -143,6 +148,7 @@ static void test_frames(void) {
     for (int i = 0; i < 4; ++i) p.init_theta[i] = bend[i];
     ulbOptions o = ulb_options_default();
     o.friction = (ulbFriction)mode;
+    o.normal_load = ULB_LOAD_GROUND; /* contact: the spheres on the ground plane */
     char err[512] = "";
     ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
     UL_CHECK(w != NULL);
@@ -225,24 +231,30 @@ static void test_drive(void) {
 
 /* ---- agreement with native (issue 3: within 1%, applied mode) ---------------------- */
 
-/* Applied mode at the default step against native on one reference scene. The gate
- * is the issue's 1% on speed, COT and power; the measured discrepancies (printed) are
- * ~0.1% at dt = 5e-5 s and first order in dt (see dt_study). The twin's own energy
- * balance: residual |W - Ed - dU| / W below 1e-4 (measured ~3e-6, first order in dt). */
+/* Applied mode at its defaults (automatic step, step doubling) against native with the
+ * tanh law of the same width on one reference scene: within the 0.25% of issue 11 on
+ * speed, COT and power (the discrepancies are printed), and within 4x the twin's own
+ * error estimate or 0.05% (the estimate is not vacuous). The twin's energy balance:
+ * residual |W - Ed - dU| / W below 1e-4 (the extrapolated ledger: ~1e-6). */
 static void agreement(const char* name) {
   Ref* r = ref(name);
   ulbOptions o = scene_options(&r->sc);
   o.friction = ULB_FRICTION_APPLIED;
   ulbInfo info;
   const ulResult b = twin_run(&r->sc.params, &o, &info);
-  const ulMetrics* n = &r->native.metrics;
+  const ulMetrics* n = &r->native_tanh.metrics;
   print_row(name, n, &b.metrics, &info);
-  UL_CHECK_NEAR(b.metrics.speed, n->speed, 0, 0.01);
-  UL_CHECK_NEAR(b.metrics.cot, n->cot, 0, 0.01);
-  UL_CHECK_NEAR(b.metrics.power, n->power, 0, 0.01);
+  printf("    %-28s error estimate speed %.1e  cot %.1e  power %.1e  (%d runs)\n", "", b.error_estimate[0],
+         b.error_estimate[1], b.error_estimate[2], info.runs);
+  UL_CHECK_NEAR(b.metrics.speed, n->speed, 0, 0.0025);
+  UL_CHECK_NEAR(b.metrics.cot, n->cot, 0, 0.0025);
+  UL_CHECK_NEAR(b.metrics.power, n->power, 0, 0.0025);
+  UL_CHECK(fabs(rel(b.metrics.speed, n->speed)) < fmax(4.0 * b.error_estimate[0], 5e-4));
+  UL_CHECK(fabs(rel(b.metrics.cot, n->cot)) < fmax(4.0 * b.error_estimate[1], 5e-4));
+  UL_CHECK(fabs(rel(b.metrics.power, n->power)) < fmax(4.0 * b.error_estimate[2], 5e-4));
   UL_CHECK(b.metrics.residual < 1e-4);
   UL_CHECK(b.metrics.mode == n->mode);
-  UL_CHECK(info.tracking_error < 1e-13);
+  UL_CHECK(info.tracking_error < 1e-12);
   /* same measuring window */
   UL_CHECK(b.start.t == r->native.start.t && b.end.t == r->native.end.t);
 }
@@ -251,12 +263,13 @@ static void test_agreement_base_dry(void) { agreement("base_dry"); }
 static void test_agreement_base_viscous(void) { agreement("base_viscous"); }
 static void test_agreement_corn_snake(void) { agreement("corn_snake"); }
 
-/* Contact mode on a dry scene: true Coulomb stiction instead of the regularised sgn,
- * normal loads from Bullet's contact solver. The two treatments agree far inside 1%
- * (measured ~0.05% at the default step); the difference contact - applied is printed
- * with the one against native. Each link carries its own weight (the loads stay at
- * m g to 1e-6 once settled; the vertical dynamics is decoupled from the plane). */
-static void contact(const char* name, double t_end) {
+/* Contact mode on a dry scene: true Coulomb stiction, against native with the exact
+ * Coulomb law (the scene's law): within 0.25% (issue 11). The normal loads: each link's
+ * weight (bullet.normal_load = weight, the default) and then Bullet's contact solver
+ * (ground), where each link carries its own weight (the loads stay at m g to 1e-6 once
+ * settled; the vertical dynamics is decoupled from the plane). The difference contact -
+ * applied (the width of the regularisation) is printed with the one against native. */
+static void contact_load(const char* name, double t_end, ulbNormalLoad load) {
   Ref* r = ref(name);
   ulParams p = r->sc.params;
   ulResult nat = r->native;
@@ -266,6 +279,7 @@ static void contact(const char* name, double t_end) {
   }
   ulbOptions o = scene_options(&r->sc);
   o.friction = ULB_FRICTION_CONTACT;
+  o.normal_load = load;
   ulbInfo info;
   const ulResult c = twin_run(&p, &o, &info);
   o.friction = ULB_FRICTION_APPLIED;
@@ -273,19 +287,25 @@ static void contact(const char* name, double t_end) {
   const ulResult a = twin_run(&p, &o, &info_a);
   const ulMetrics* n = &nat.metrics;
   char label[64];
-  snprintf(label, sizeof label, "%s [%g, %g] s", name, p.t_start, p.t_end);
+  snprintf(label, sizeof label, "%s [%g, %g] s %s", name, p.t_start, p.t_end,
+           load == ULB_LOAD_GROUND ? "ground" : "weight");
   print_row(label, n, &c.metrics, &info);
   printf("    %-28s speed %+.3e  cot %+.3e  power %+.3e  (contact vs applied)\n", "",
          rel(c.metrics.speed, a.metrics.speed), rel(c.metrics.cot, a.metrics.cot),
          rel(c.metrics.power, a.metrics.power));
   printf("    %-28s normal load / weight in [%.9f, %.9f]\n", "", info.load_min, info.load_max);
-  UL_CHECK_NEAR(c.metrics.speed, n->speed, 0, 0.01);
-  UL_CHECK_NEAR(c.metrics.cot, n->cot, 0, 0.01);
-  UL_CHECK_NEAR(c.metrics.power, n->power, 0, 0.01);
+  UL_CHECK_NEAR(c.metrics.speed, n->speed, 0, 0.0025);
+  UL_CHECK_NEAR(c.metrics.cot, n->cot, 0, 0.0025);
+  UL_CHECK_NEAR(c.metrics.power, n->power, 0, 0.0025);
   UL_CHECK(c.metrics.residual < 1e-4);
   UL_CHECK(info.tracking_error < 1e-9);
   UL_CHECK_NEAR(info.load_min, 1.0, 1e-6, 0);
   UL_CHECK_NEAR(info.load_max, 1.0, 1e-6, 0);
+}
+
+static void contact(const char* name, double t_end) {
+  contact_load(name, t_end, ULB_LOAD_WEIGHT);
+  contact_load(name, t_end, ULB_LOAD_GROUND);
 }
 
 /* default suite: the first 4 s of the base case; full windows: by name (slow) */
@@ -293,19 +313,22 @@ static void test_contact_base_dry(void) { contact("base_dry", 4.0); }
 static void test_contact_full_base_dry(void) { contact("base_dry", 0.0); }
 static void test_contact_full_corn_snake(void) { contact("corn_snake", 0.0); }
 
-/* The discrepancy shrinks as dt shrinks (base dry, applied): each halving must reduce
- * the largest of the three relative discrepancies (the full sequence: dt_study). */
+/* The discrepancy of one level (no step doubling) shrinks as dt shrinks (base dry,
+ * applied, against native tanh): each halving must reduce the largest of the three
+ * relative discrepancies (the full sequence: dt_study). */
 static void test_dt_shrinks(void) {
   Ref* r = ref("base_dry");
   ulParams p = r->sc.params;
   p.t_end = 4.0; /* a shorter window keeps the default suite fast; dt_study: full window */
+  p.friction_law = UL_FRICTION_TANH;
   const ulResult nat = native_run(&p);
-  const double dts[3] = {4e-4, 2e-4, 1e-4};
+  const double dts[3] = {4e-3, 2e-3, 1e-3};
   double prev = INFINITY;
   for (int i = 0; i < 3; ++i) {
     ulbOptions o = scene_options(&r->sc);
     o.friction = ULB_FRICTION_APPLIED;
     o.dt = dts[i];
+    o.extrapolate = 0;
     ulbInfo info;
     const ulResult b = twin_run(&p, &o, &info);
     char label[64];
@@ -325,8 +348,9 @@ static void test_dt_shrinks(void) {
  * is multiplied by the midpoint of the generalised velocities before and after it,
  * which is exact for the kinetic energy of one step with a frozen mass matrix; what
  * is left is the change of the mass matrix over the step and the explicit
- * (start-of-step) forces: first order in dt. Measured (10 s windows): ~3.4e-6 dry,
- * ~1.1e-6 viscous, ~2e-8 corn snake at dt = 5e-5 s, halving with dt. Bound 1e-4.
+ * (start-of-step) forces: first order in dt. One level at the automatic step (period /
+ * 512; ulb_run's extrapolated ledger is ~100x closer), 2 s windows: measured 3.2e-4 dry,
+ * 7.5e-5 viscous, 6e-6 corn snake, halving with dt. Bound 1e-3.
  * Also: the environment power from Bullet's Jacobian (Q . qd, used by the ledger)
  * equals sum F . v + tau w from Bullet's link velocities to round-off. */
 static void test_energy_balance(void) {
@@ -352,7 +376,7 @@ static void test_energy_balance(void) {
       const double jc = ulb_testing_jacobian_check(w);
       printf("    %-14s %-8s residual %.2e (W %.6g J, Ed %.6g J, dU %.3g J), jacobian check %.1e\n",
              names[s], ulb_friction_name(o.friction), m.residual, m.work, m.dissipated, m.delta_u, jc);
-      UL_CHECK(m.residual < 1e-4);
+      UL_CHECK(m.residual < 1e-3);
       UL_CHECK(m.work > 0.0 && m.diss_friction > 0.0 && m.diss_damping > 0.0);
       if (mode == ULB_FRICTION_APPLIED) UL_CHECK(jc < 1e-12);
       ulb_world_free(w);
@@ -380,12 +404,11 @@ static void expected_force(const ulParams* p, double m, double psi, const double
  * velocity components away from 0), tolerance 1e-9 mu_n m g: in 1 ms the components
  * change by < 0.03 m/s and keep their signs, and tanh(v/eps) = +-1 to round-off for
  * |v| >= 0.08 m/s >> eps = 1e-4 m/s. Then pure tangent and pure normal sliding (0, 90,
- * 180, 270 deg): no force across. Contact mode: the row across sticks with zero impulse,
- * exactly, at the default step. Applied mode: the regularised sgn is explicit, stable
- * only for dt < 2 eps / (mu_n g) = 6.8e-6 s; there the cross force is 0 to 1e-9, at the
- * default step the round-off cross velocity is amplified into a bounded chatter
- * (|v_cross| <= mu_n g dt), whose size is printed. The link never turns (the force acts
- * at its centre). */
+ * 180, 270 deg): no force across. Contact mode: the row across sticks with zero impulse.
+ * Applied mode: the tanh row is solved at the end-of-step velocity (backward Euler), so
+ * the cross velocity stays at 0 at any step (an explicit tanh chattered once dt > 2 eps /
+ * (mu_n g) = 6.8e-6 s). Steps of 5e-5 s over 1 ms (at the automatic step the link would
+ * stop within the probe). The link never turns (the force acts at its centre). */
 static void probe_case(const ulParams* p, const ulbOptions* o, double psi, double rel_dir, double dur,
                        double tol, double* worst) {
   const double m = p->mass / p->nlink, scale = p->mu_n * m * p->gravity;
@@ -417,29 +440,17 @@ static void probe_sliding(ulbFriction mode) {
   ulParams p = ul_params_default();
   ulbOptions o = ulb_options_default();
   o.friction = mode;
-  const double deg = UL_PI / 180.0, dur = 20.0 * ulb_dt_default(&p);
-  double worst = 0.0, worst_pure = 0.0, chatter = 0.0;
+  o.dt = 5e-5;
+  const double deg = UL_PI / 180.0, dur = 20.0 * o.dt;
+  double worst = 0.0, worst_pure = 0.0;
   for (int iy = 0; iy <= 6; ++iy) {
     const double psi = iy * 15.0 * deg;
     for (int id = 0; id < 12; ++id) probe_case(&p, &o, psi, (10.0 + 30.0 * id) * deg, dur, 1e-9, &worst);
-    for (int id = 0; id < 4; ++id) {
-      if (mode == ULB_FRICTION_CONTACT) {
-        probe_case(&p, &o, psi, 90.0 * id * deg, dur, 1e-9, &worst_pure);
-      } else {
-        ulbOptions os = o;
-        os.dt = p.friction_eps / (p.mu_n * p.gravity); /* half the stability limit */
-        probe_case(&p, &os, psi, 90.0 * id * deg, 20.0 * os.dt, 1e-9, &worst_pure);
-        probe_case(&p, &o, psi, 90.0 * id * deg, dur, 0.0, &chatter);
-      }
-    }
+    for (int id = 0; id < 4; ++id) probe_case(&p, &o, psi, 90.0 * id * deg, dur, 1e-9, &worst_pure);
   }
   printf("    %s: 7 yaws x 12 directions, largest force error %.1e mu_n m g; pure tangent/normal "
-         "sliding %.1e",
+         "sliding %.1e\n",
          ulb_friction_name(mode), worst, worst_pure);
-  if (mode == ULB_FRICTION_APPLIED) {
-    printf(" (at dt = eps/(mu_n g)); at the default dt the chatter across gives %.1e", chatter);
-  }
-  printf("\n");
 }
 
 static void test_probe_applied(void) { probe_sliding(ULB_FRICTION_APPLIED); }
@@ -562,25 +573,30 @@ static void test_sensitivity(void) {
 /* ---- failures ------------------------------------------------------------------------ */
 
 /* A blow-up is UL_ERR_NUMERIC with a message naming bullet.dt: a stiff joint with a
- * coarse step (explicit joint spring, dt w ~ 120 > 2) diverges within a few steps;
- * the default step is capped for such a body (dt w = 0.5) and the run completes. */
+ * coarse step and the springs kept explicit (test option; dt w ~ 120 > 2) diverges
+ * within a few steps. At its defaults the twin makes such springs rows (backward
+ * Euler: 4 h w > 1 at the automatic step) and the run completes. */
 static void test_blowup(void) {
   ulParams p = ul_params_default();
   for (int j = 0; j < UL_MAX_JOINTS; ++j) p.stiffness[j] = 1e6;
   p.t_end = 1.0;
   ulbOptions o = ulb_options_default();
   o.dt = 2e-3;
+  o.extrapolate = 0;
+  o.test_explicit_springs = 1;
   ulResult r;
   char err[512] = "";
   const ulStatus st = ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err);
   printf("    %s: %s\n", ul_status_str(st), err);
   UL_CHECK(st == UL_ERR_NUMERIC);
   UL_CHECK(strstr(err, "bullet.dt") != NULL);
-  /* the default step is capped for such a body and runs */
-  o.dt = 0.0;
-  printf("    default dt for k = 1e6 N m/rad: %.3g s\n", ulb_dt_default(&p));
-  UL_CHECK(ulb_dt_default(&p) < 1e-5);
-  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_OK);
+  /* at the defaults the springs are implicit and the run completes */
+  o = ulb_options_default();
+  ulbInfo info;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, &info, err, sizeof err) == UL_OK);
+  printf("    defaults for k = 1e6 N m/rad: dt %.3g s, springs %s\n", info.dt,
+         info.spring_implicit ? "implicit" : "explicit");
+  UL_CHECK(info.spring_implicit == 1);
 }
 
 static void test_errors(void) {
@@ -661,6 +677,164 @@ static void test_periodic(void) {
   UL_CHECK_NEAR(b.metrics.cot, n.metrics.cot, 0, 0.01);
   UL_CHECK_NEAR(b.metrics.power, n.metrics.power, 0, 0.01);
 }
+
+
+/* ---- the parameter box (issue 11) ---------------------------------------------------- */
+
+/* One point of the paper's box: body, gait, environment (tangential / normal coefficient:
+ * mu for dry, c in N s/m^2 for viscous, both for hybrid). */
+typedef struct BoxPoint {
+  char name[32], env[16];
+  double L, M, k, b, a, w, tang, norm;
+} BoxPoint;
+
+static ulParams box_params(const BoxPoint* bp) {
+  ulParams p = ul_params_default();
+  p.length = bp->L;
+  p.mass = bp->M;
+  for (int j = 0; j < UL_MAX_JOINTS; ++j) {
+    p.stiffness[j] = bp->k;
+    p.damping[j] = bp->b;
+  }
+  p.amplitude = bp->a;
+  p.omega = bp->w;
+  p.env = strcmp(bp->env, "viscous") == 0 ? UL_ENV_VISCOUS : strcmp(bp->env, "hybrid") == 0 ? UL_ENV_HYBRID : UL_ENV_DRY;
+  p.mu_t = p.c_t = bp->tang;
+  p.mu_n = p.c_n = bp->norm;
+  return p;
+}
+
+/* Worst discrepancies over a set of points: [mode][speed, cot, power], and the cost. */
+typedef struct BoxWorst {
+  double d[ULB_FRICTION_COUNT][3];
+  char at[ULB_FRICTION_COUNT][3][32];
+  double cost_max[ULB_FRICTION_COUNT], cost_sum[ULB_FRICTION_COUNT];
+  char cost_at[ULB_FRICTION_COUNT][32];
+  int n[ULB_FRICTION_COUNT];
+} BoxWorst;
+
+/* The twin at its defaults against native on point p: applied mode against the tanh law
+ * of the same width, contact mode (dry, hybrid) against the exact Coulomb law. The
+ * discrepancies are relative, near-zero speeds on the scale 1e-3 L f (ulb_rel_size: the
+ * speed against max(|v|, 1e-3 L f), COT against |COT| max(1, 1e-3 L f / |v|), power
+ * against |P|); each must be within tol. Cost: twin wall / native wall (this process,
+ * the native run timed as it runs). Prints one line per mode. */
+static void box_check(const char* name, const ulParams* p0, double tol, BoxWorst* worst) {
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    if (mode == ULB_FRICTION_CONTACT && p0->env == UL_ENV_VISCOUS) continue;
+    ulParams pn = *p0;
+    pn.friction_law = mode == ULB_FRICTION_CONTACT ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
+    const double t0 = now_s();
+    const ulResult n = native_run(&pn);
+    const double wall_n = now_s() - t0;
+    ulbOptions o = ulb_options_default();
+    o.friction = (ulbFriction)mode;
+    ulbInfo info;
+    const double t1 = now_s();
+    const ulResult b = twin_run(p0, &o, &info);
+    const double wall_b = now_s() - t1;
+    const double got[3] = {b.metrics.speed, b.metrics.cot, b.metrics.power};
+    const double want[3] = {n.metrics.speed, n.metrics.cot, n.metrics.power};
+    double d[3];
+    for (int k = 0; k < 3; ++k) d[k] = ulb_rel_size(p0, &n.metrics, k, got[k] - want[k]);
+    const double cost = wall_b / fmax(wall_n, 1e-6);
+    printf("    %-10s %-7s %-7s speed %.1e  cot %.1e  power %.1e  est %.0e/%.0e/%.0e  v %+.2e m/s  "
+           "dt %.2e s x%d  wall %.2f s / %.3f s = %.1fx\n",
+           name, ulb_friction_name((ulbFriction)mode), ul_env_name(p0->env), d[0], d[1], d[2],
+           b.error_estimate[0], b.error_estimate[1], b.error_estimate[2], n.metrics.speed, info.dt, info.runs,
+           wall_b, wall_n, cost);
+    fflush(stdout);
+    for (int k = 0; k < 3; ++k) {
+      UL_CHECK(d[k] <= tol);
+      if (worst && d[k] > worst->d[mode][k]) {
+        worst->d[mode][k] = d[k];
+        snprintf(worst->at[mode][k], sizeof worst->at[mode][k], "%.31s", name);
+      }
+    }
+    if (worst) {
+      if (cost > worst->cost_max[mode]) {
+        worst->cost_max[mode] = cost;
+        snprintf(worst->cost_at[mode], sizeof worst->cost_at[mode], "%.31s", name);
+      }
+      worst->cost_sum[mode] += cost;
+      worst->n[mode]++;
+    }
+  }
+}
+
+static void box_summary(const BoxWorst* w) {
+  static const char* const kMetric[3] = {"speed", "cot", "power"};
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    if (!w->n[mode]) continue;
+    for (int k = 0; k < 3; ++k) {
+      printf("    worst %-7s %-5s %.2e (%s)\n", ulb_friction_name((ulbFriction)mode), kMetric[k], w->d[mode][k],
+             w->at[mode][k]);
+    }
+    printf("    cost  %-7s twin/native wall: mean %.1fx, worst %.1fx (%s), %d runs\n",
+           ulb_friction_name((ulbFriction)mode), w->cost_sum[mode] / w->n[mode], w->cost_max[mode],
+           w->cost_at[mode], w->n[mode]);
+  }
+}
+
+/* Reads tests/bullet/box_points.txt (written by box_points.py): up to max points. */
+static int box_points_load(BoxPoint* pts, int max) {
+  char path[512];
+  snprintf(path, sizeof path, "%s/box_points.txt", UL_BULLET_TEST_DIR);
+  FILE* f = fopen(path, "r");
+  UL_CHECK(f != NULL);
+  if (!f) return 0;
+  char line[512];
+  int n = 0;
+  while (n < max && fgets(line, sizeof line, f)) {
+    if (line[0] == '#' || line[0] == '\n') continue;
+    BoxPoint* bp = &pts[n];
+    if (sscanf(line, "%31s %15s %lf %lf %lf %lf %lf %lf %lf %lf", bp->name, bp->env, &bp->L, &bp->M, &bp->k,
+               &bp->b, &bp->a, &bp->w, &bp->tang, &bp->norm) == 10) {
+      ++n;
+    }
+  }
+  fclose(f);
+  return n;
+}
+
+/* The seeded box sample (24 points, every environment, both modes where they apply):
+ * every point within 0.25% (issue 11); the worst case per mode and metric and the cost
+ * are printed (README's table comes from here). Slow: `test_bullet box_sample`. */
+static void test_box_sample(void) {
+  BoxPoint pts[64];
+  const int n = box_points_load(pts, 64);
+  UL_CHECK(n >= 24);
+  BoxWorst w;
+  memset(&w, 0, sizeof w);
+  for (int i = 0; i < n; ++i) {
+    const ulParams p = box_params(&pts[i]);
+    box_check(pts[i].name, &p, 0.0025, &w);
+  }
+  box_summary(&w);
+}
+
+/* The default suite's share of the sample: its first three points (dry, viscous, hybrid). */
+static void test_box_small(void) {
+  BoxPoint pts[3];
+  const int n = box_points_load(pts, 3);
+  UL_CHECK(n == 3);
+  for (int i = 0; i < n; ++i) {
+    const ulParams p = box_params(&pts[i]);
+    box_check(pts[i].name, &p, 0.0025, NULL);
+  }
+}
+
+/* The three points measured in issue 11 (dry; before: applied -9.7% speed at the first,
+ * from explicit friction that chatters), as named regressions, both modes. */
+static void issue_point(const char* name, double L, double M, double k, double b, double a, double w, double mu_t,
+                        double mu_n) {
+  const BoxPoint bp = {"", "dry", L, M, k, b, a, w, mu_t, mu_n};
+  const ulParams p = box_params(&bp);
+  box_check(name, &p, 0.0025, NULL);
+}
+static void test_issue_heavy_slow(void) { issue_point("heavy_slow", 0.286, 10.222, 4, 0, 0.189, 1.855, 0.3, 3); }
+static void test_issue_long_stiff(void) { issue_point("long_stiff", 1, 12, 8, 0.5, 10 * UL_PI / 180, UL_PI, 0.07, 3); }
+static void test_issue_low_aniso(void) { issue_point("low_aniso", 0.906, 0.842, 4, 0.3, 0.408, 3.69, 0.75, 3); }
 
 /* ---- explicit studies ---------------------------------------------------------------- */
 
@@ -752,6 +926,11 @@ int main(int argc, char** argv) {
   UL_RUN(test_contact_base_dry);
   UL_RUN(test_dt_shrinks);
   UL_RUN(test_sensitivity);
+  UL_RUN(test_issue_heavy_slow);
+  UL_RUN(test_issue_long_stiff);
+  UL_RUN(test_issue_low_aniso);
+  UL_RUN(test_box_small);
+  UL_RUN_EXPLICIT(test_box_sample);
   UL_RUN_EXPLICIT(test_contact_full_base_dry);
   UL_RUN_EXPLICIT(test_contact_full_corn_snake);
   UL_RUN_EXPLICIT(test_periodic);

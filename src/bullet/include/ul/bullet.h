@@ -94,6 +94,7 @@ typedef struct ulbOptions {
   double tol;              /* automatic step: target of the error estimate (relative) */
   int max_refine;          /* automatic step: halvings allowed */
   ulbNormalLoad normal_load;
+  int test_explicit_springs; /* test-only: 1 keeps the joint springs explicit at any step (0) */
 } ulbOptions;
 
 /* dt = 0 (automatic), applied friction, 100 solver iterations, no perturbation, step
@@ -102,7 +103,7 @@ typedef struct ulbOptions {
  * without the Bullet module. */
 static inline ulbOptions ulb_options_default(void) {
   ulbOptions o = {0.0, ULB_FRICTION_APPLIED, 100, 1.0, 1, ULB_TOL_DEFAULT, ULB_MAX_REFINE,
-                  ULB_LOAD_WEIGHT};
+                  ULB_LOAD_WEIGHT, 0};
   return o;
 }
 
