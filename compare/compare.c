@@ -456,6 +456,31 @@ static void dt_verdict(ulcDtRow* row, int levels, double ref) {
   }
 }
 
+/* ---- the engine's own error estimate ------------------------------------------------------------ */
+
+/* The discrepancy of speed, cot, power on the scale of the estimate (ulResult.error_estimate:
+ * speed against max(|v|, ule_speed_scale), COT against |COT| max(1, scale / |v|), power
+ * against |P|, all of the reference) over the estimate. */
+static void estimate_verdicts(const ulParams* p, const ulResult* ref, ulcEngineRun* e, int is_ref) {
+  const double* est = e->result.error_estimate;
+  int has = !is_ref;
+  for (int k = 0; k < 3; ++k) has = has && isfinite(est[k]) && est[k] > 0.0;
+  const double s = ule_speed_scale(p), v = fabs(ref->metrics.speed);
+  const double got[3] = {e->result.metrics.speed, e->result.metrics.cot, e->result.metrics.power};
+  const double want[3] = {ref->metrics.speed, ref->metrics.cot, ref->metrics.power};
+  const double scale[3] = {fmax(v, s), fabs(want[1]) * (v > 0.0 ? fmax(1.0, s / v) : INFINITY), fabs(want[2])};
+  for (int k = 0; k < 3; ++k) {
+    e->est_ratio[k] = NAN;
+    e->est_verdict[k] = -1;
+    if (!has) continue;
+    const double d = scale[k] > 0.0 ? fabs(got[k] - want[k]) / scale[k] : NAN;
+    e->est_ratio[k] = d / est[k];
+    e->est_verdict[k] = d < ULC_ESTIMATE_AGREE                       ? ULC_VERDICT_AGREE
+                        : e->est_ratio[k] <= ULC_ESTIMATE_FACTOR ? ULC_VERDICT_NUMERICAL
+                                                                 : ULC_VERDICT_MODEL;
+  }
+}
+
 /* ---- the comparison ----------------------------------------------------------------------------- */
 
 ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, int n,
@@ -629,6 +654,9 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
       }
     }
   }
+
+  /* engines with their own error estimate: is the discrepancy within it? */
+  for (int i = 0; i < n; ++i) estimate_verdicts(p, &r->engine[ref].result, &r->engine[i], i == ref);
 
   /* dt study: every fixed-step engine again at dt/2, dt/4, ... */
   if (o.dt_levels > 0) {

@@ -248,6 +248,23 @@ static void dt_text(FILE* f, const ulcReport* r, const ulcDtStudy* d, int md) {
   fputc('\n', f);
 }
 
+/* Engines with their own error estimate: the estimate and whether each key discrepancy is
+ * within it (nothing for engines without one). */
+static void estimates_text(FILE* f, const ulcReport* r, int md) {
+  static const char* const kKey[3] = {"speed", "cot", "power"};
+  for (int i = 0; i < r->n_engines; ++i) {
+    const ulcEngineRun* e = &r->engine[i];
+    if (e->est_verdict[0] < 0) continue;
+    fprintf(f, md ? "\n- `%s` error estimate (relative):" : "\n  %s error estimate (relative):", e->name);
+    for (int k = 0; k < 3; ++k) fprintf(f, " %s %.2g%s", kKey[k], e->result.error_estimate[k], k < 2 ? "," : ";");
+    fputs(" discrepancy / estimate:", f);
+    for (int k = 0; k < 3; ++k) {
+      fprintf(f, " %s %.2g (%s)%s", kKey[k], e->est_ratio[k], ulc_verdict_name((ulcVerdict)e->est_verdict[k]),
+              k < 2 ? "," : "\n");
+    }
+  }
+}
+
 static void write_text(FILE* f, const ulcReport* r, int md) {
   const ulParams* p = &r->scene.params;
   if (md) {
@@ -267,6 +284,7 @@ static void write_text(FILE* f, const ulcReport* r, int md) {
   fputc('\n', f);
   table_header(f, r, md);
   for (int k = 0; k < r->n_rows; ++k) table_row(f, r, &r->rows[k], md);
+  estimates_text(f, r, md);
   for (int k = 0; k < r->n_dt; ++k) dt_text(f, r, &r->dt[k], md);
   if (md) {
     fprintf(f, "\n%d passed, %d failed (this scene)\n", r->n_passed, r->n_failed);
@@ -424,6 +442,20 @@ static ulStatus write_json(FILE* f, const ulcReport* r, int index) {
     json_num(f, e->info.tracking_error);
     fprintf(f, ", \"steps\": %ld, \"rejected\": %ld,\n        \"metrics\": ", e->info.steps, e->result.stats.rejected);
     json_metrics(f, &r->scene.params, &e->result);
+    if (e->est_verdict[0] >= 0) {
+      static const char* const kKey[3] = {"speed", "cot", "power"};
+      fputs(",\n        \"error_estimate\": {", f);
+      for (int k = 0; k < 3; ++k) {
+        fprintf(f, "%s\"%s\": ", k ? ", " : "", kKey[k]);
+        json_num(f, e->result.error_estimate[k]);
+      }
+      fputs("}, \"estimate_verdict\": {", f);
+      for (int k = 0; k < 3; ++k) {
+        fprintf(f, "%s\"%s\": ", k ? ", " : "", kKey[k]);
+        ulc_json_string(f, ulc_verdict_name((ulcVerdict)e->est_verdict[k]));
+      }
+      fputc('}', f);
+    }
     fputc('}', f);
   }
   fputs("],\n     \"rows\": [", f);

@@ -201,7 +201,19 @@ typedef struct ulcEngineRun {
   char name[ULC_NAME_MAX];
   ulcEngineInfo info;
   ulResult result;
+  /* An engine that estimates its own discretisation error (result.error_estimate finite
+     and > 0, the Bullet twin): per key metric speed [0], cot [1], power [2] the relative
+     discrepancy to the reference on the estimate's scale (near-zero speeds on
+     ule_speed_scale) over the estimate, and the verdict: ULC_VERDICT_AGREE below
+     ULC_ESTIMATE_AGREE, else ULC_VERDICT_NUMERICAL when within ULC_ESTIMATE_FACTOR times
+     the estimate (the engine's own step error explains it), ULC_VERDICT_MODEL beyond; -1
+     for the reference or an engine without an estimate. */
+  double est_ratio[3];
+  int est_verdict[3];
 } ulcEngineRun;
+
+#define ULC_ESTIMATE_FACTOR 3.0
+#define ULC_ESTIMATE_AGREE 1e-4 /* relative: below the Bullet twin's default target (5e-4) */
 
 /* dt study of one fixed-step engine against the reference. Per row: observed order p and
  * the Richardson-extrapolated value from the last three steps, d_inf its relative
