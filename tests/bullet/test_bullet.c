@@ -4,11 +4,14 @@
  * Default suite (label bullet, a few tens of seconds):
  *   frames          the mapping of the native pose into Bullet's 3-D frames and back
  *   drive           link N lands on ul_drive() at the end of every step
- *   agreement_*     applied mode vs native within 1% on speed, COT and power on
- *                   scenes/base_dry.ini, base_viscous.ini, corn_snake.ini (default dt)
- *   contact_*       contact mode (ground, per-link Coulomb rows) vs native and applied
- *                   (first 4 s of the base case; full windows by name)
- *   dt_shrinks      the discrepancy shrinks as bullet.dt shrinks (base dry)
+ *   agreement_*     applied mode vs native tanh within 0.25% on speed, COT and power on
+ *                   scenes/base_dry.ini, base_viscous.ini, corn_snake.ini (defaults)
+ *   contact_*       contact mode (per-link Coulomb rows; weight and ground loads) vs
+ *                   native Coulomb and applied (first 4 s of the base case; full windows
+ *                   by name)
+ *   dt_shrinks      one level's discrepancy shrinks as bullet.dt shrinks (base dry)
+ *   issue_*         the three points of issue 11, both modes, within 0.25%
+ *   box_small       the first three points of the box sample, both modes, within 0.25%
  *   energy_balance  the twin's ledger closes (residual stated below)
  *   probe_*         a single link sliding at yaw 0..90 deg in 15 deg steps in many
  *                   directions feels the per-component law in both modes; in contact
@@ -20,7 +23,8 @@
  * Explicit only (label slow / bench; run as `test_bullet NAME`):
  *   contact_full_*  contact mode on the full windows of base_dry and corn_snake
  *   periodic        the periodic protocol in both engines
- *   dt_study        the convergence study that chose ULB_DT_DEFAULT (prints the sequence)
+ *   dt_study        one level against h (order, Richardson pairs) and the defaults
+ *   box_sample      the seeded box sample of issue 11 (tests/bullet/box_points.txt)
  *   bench           wall time per simulated second, Bullet vs native, same scenes
  *
  * Built without Bullet, the program exits 77 (skip).
@@ -838,37 +842,62 @@ static void test_issue_low_aniso(void) { issue_point("low_aniso", 0.906, 0.842, 
 
 /* ---- explicit studies ---------------------------------------------------------------- */
 
-/* The convergence study behind ULB_DT_DEFAULT: relative discrepancy to native of speed,
- * COT, power and the twin's residual for dt = 4e-4 ... 1.25e-5 s on the three
- * reference scenes (applied mode) and the two dry ones (contact mode). Checks that
- * the discrepancy at the finest step is below that at the coarsest. */
+/* The dt study of the scheme: one level (no step doubling) at h = period / 128 ...
+ * period / 2048 on the three reference scenes (applied mode against native tanh, contact
+ * mode against native Coulomb): the relative discrepancy of speed, COT, power, the
+ * observed order of the largest from the last three levels, and the discrepancy of the
+ * Richardson extrapolation 2 run(h) - run(2h) of each pair; then the twin at its
+ * defaults (automatic step, step doubling) with its wall time. Checks that the
+ * discrepancy of one level at the finest step is below that at the coarsest, and the
+ * defaults within 0.25%. */
 static void test_dt_study(void) {
   const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
-  const double dts[6] = {4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5};
-  printf("    %-13s %-8s %-9s %-11s %-11s %-11s %-9s %s\n", "scene", "friction", "dt [s]", "d speed",
-         "d cot", "d power", "residual", "wall [s]");
+  const int per[5] = {128, 256, 512, 1024, 2048};
+  printf("    %-13s %-8s %-10s %-11s %-11s %-11s %-11s %s\n", "scene", "friction", "h [s]", "d speed", "d cot",
+         "d power", "R(h) max|d|", "wall [s]");
   for (int s = 0; s < 3; ++s) {
     Ref* r = ref(names[s]);
     for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
       if (mode == ULB_FRICTION_CONTACT && r->sc.params.env == UL_ENV_VISCOUS) continue;
-      double first = 0.0, last = 0.0;
-      for (int i = 0; i < 6; ++i) {
+      const ulMetrics* n = mode == ULB_FRICTION_CONTACT ? &r->native.metrics : &r->native_tanh.metrics;
+      double first = 0.0, last = 0.0, dm[5] = {0}, prev[3] = {0};
+      const double period = 2.0 * UL_PI / r->sc.params.omega;
+      for (int i = 0; i < 5; ++i) {
         ulbOptions o = scene_options(&r->sc);
         o.friction = (ulbFriction)mode;
-        o.dt = dts[i];
+        o.dt = period / per[i];
+        o.extrapolate = 0;
         ulbInfo info;
         const ulResult b = twin_run(&r->sc.params, &o, &info);
-        const ulMetrics* n = &r->native.metrics;
-        const double ds = rel(b.metrics.speed, n->speed), dc = rel(b.metrics.cot, n->cot),
-                     dp = rel(b.metrics.power, n->power);
-        printf("    %-13s %-8s %-9.3g %+.3e %+.3e %+.3e %.2e %.2f\n", names[s], ulb_friction_name(o.friction),
-               dts[i], ds, dc, dp, b.metrics.residual, info.wall_time);
+        const double v[3] = {b.metrics.speed, b.metrics.cot, b.metrics.power};
+        const double d[3] = {rel(v[0], n->speed), rel(v[1], n->cot), rel(v[2], n->power)};
+        double rx = NAN;
+        if (i > 0) {
+          rx = fmax(fabs(rel(2.0 * v[0] - prev[0], n->speed)),
+                    fmax(fabs(rel(2.0 * v[1] - prev[1], n->cot)), fabs(rel(2.0 * v[2] - prev[2], n->power))));
+        }
+        printf("    %-13s %-8s %-10.3g %+.3e %+.3e %+.3e %.3e   %.2f\n", names[s], ulb_friction_name(o.friction),
+               o.dt, d[0], d[1], d[2], rx, info.wall_time);
         fflush(stdout);
-        const double d = fmax(fabs(ds), fmax(fabs(dc), fabs(dp)));
-        if (i == 0) first = d;
-        last = d;
+        for (int k = 0; k < 3; ++k) prev[k] = v[k];
+        dm[i] = fmax(fabs(d[0]), fmax(fabs(d[1]), fabs(d[2])));
+        if (i == 0) first = dm[i];
+        last = dm[i];
       }
+      const double order = log2(fabs(dm[2] - dm[3]) / fabs(dm[3] - dm[4]));
+      ulbOptions o = scene_options(&r->sc);
+      o.friction = (ulbFriction)mode;
+      ulbInfo info;
+      const ulResult b = twin_run(&r->sc.params, &o, &info);
+      const double d[3] = {rel(b.metrics.speed, n->speed), rel(b.metrics.cot, n->cot),
+                           rel(b.metrics.power, n->power)};
+      printf("    %-13s %-8s observed order %.2f; defaults: h %.3g s x%d runs %+.3e %+.3e %+.3e  est %.1e  "
+             "wall %.2f s (native %.3f s)\n",
+             names[s], ulb_friction_name(o.friction), order, info.dt, info.runs, d[0], d[1], d[2],
+             fmax(b.error_estimate[0], fmax(b.error_estimate[1], b.error_estimate[2])), info.wall_time,
+             r->native_wall);
       UL_CHECK(last < first);
+      for (int k = 0; k < 3; ++k) UL_CHECK(fabs(d[k]) < 0.0025);
     }
   }
 }

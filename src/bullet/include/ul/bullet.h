@@ -8,7 +8,7 @@
  * driven link, whose joint angle is its absolute angle theta_N), and revolute z
  * joints run down the chain to link 1 (joint angle theta_i - theta_{i+1}). Links
  * have mass M/N, length L/N and in-plane inertia m l^2/12 about their centres.
- * Joint springs and dampers are joint torques -k q - b q' each step; link N follows
+ * Joint springs are joint torques -k q, dampers rows (below); link N follows
  * ul_drive() through a btMultiBodyJointMotor position servo that lands exactly on
  * the prescribed angle at the end of every step (tracking error reported).
  *
@@ -21,17 +21,20 @@
  * with N = m g (normal_load = weight) or the normal impulse of Bullet's contact solver on
  * a sphere at the link centre (normal_load = ground: gravity, a ground plane, a vertical
  * slider per link). Viscous drag and the joint dampers are rows too (backward Euler); the
- * joint springs are explicit unless the body is stiff and overdamped (C. elegans).
+ * joint springs are explicit (symplectic Euler) unless 4 h sqrt(k / J) > 1 at the level's
+ * step h (J = m l^2 / 12), then rows too (h^2 k added to the damper's row: backward Euler).
  *
  * Solver. The rows of a step are solved exactly (Newton; twin_rows.h), not by Bullet's
  * Gauss-Seidel sweeps; with ground contacts, by Bullet's sweeps.
  *
- * Step and error estimate. The run is repeated at h, 2h and 4h; the result is the
- * Richardson extrapolation 2 run(h) - run(2h) when all of speed, COT and power converge
- * at first order, else the run at h, and the twin reports its own estimate of the relative
- * error of speed, COT and power (bullet_levels.h). With the automatic step (dt = 0) h
- * starts at period / ULB_STEPS_PER_CYCLE (smaller if an undamped joint mode needs it) and
- * is halved, up to max_refine times, until the estimate is within tol.
+ * Step and error estimate. The run is repeated at h, 2h and 4h (the coarser levels over
+ * the finest level's window); the result is the Richardson extrapolation 2 run(h) -
+ * run(2h) of the ledger (and of the trajectory, sample by sample) when speed and power
+ * converge at first order, else the run at h, and the twin reports its own estimate of
+ * the relative error of speed, COT and power (bullet_levels.h). With the automatic step
+ * (dt = 0) h starts at period / ULB_STEPS_PER_CYCLE and is halved, up to max_refine
+ * times, until the estimate is within tol; a level that fails numerically (a coarse step
+ * beyond a stability limit) also halves h, up to max_refine times.
  *
  * Ledger. Every impulse Bullet applies in a step (motor, rows, joint torques, contact
  * normals, gravity) is multiplied by the midpoint of the generalised velocities before
@@ -62,12 +65,10 @@
 extern "C" {
 #endif
 
-/* The automatic step: the finest level starts at period / ULB_STEPS_PER_CYCLE (the
- * survey in README.md: from there the three levels are in the asymptotic range on most
- * of the box), is capped so that the coarsest level (4 h) keeps an undamped joint mode
- * stable, and is halved up to ULB_MAX_REFINE times while the twin's error estimate of
- * speed, COT or power exceeds ULB_TOL_DEFAULT: a fifth of the 0.25% the twin is to
- * agree with the native model to. */
+/* The automatic step: the finest level starts at period / ULB_STEPS_PER_CYCLE and is
+ * halved up to ULB_MAX_REFINE times while the twin's error estimate of speed, COT or
+ * power exceeds ULB_TOL_DEFAULT: a fifth of the 0.25% the twin is to agree with the
+ * native model to (the box sample, `test_bullet box_sample`, and README.md). */
 #define ULB_STEPS_PER_CYCLE 512
 #define ULB_TOL_DEFAULT 5e-4
 #define ULB_MAX_REFINE 4
@@ -108,8 +109,7 @@ static inline ulbOptions ulb_options_default(void) {
 }
 
 /* The starting step of the finest level when ulbOptions.dt = 0: period /
- * ULB_STEPS_PER_CYCLE, capped so that 4 h keeps the fastest joint mode stable when it is
- * underdamped (an explicit spring), s. */
+ * ULB_STEPS_PER_CYCLE, s (0 for NULL). */
 double ulb_dt_default(const ulParams* p);
 
 /* "applied" / "contact" ("?" if out of range). */
