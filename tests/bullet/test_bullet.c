@@ -11,7 +11,7 @@
  *                   by name)
  *   dt_shrinks      one level's discrepancy shrinks as bullet.dt shrinks (base dry)
  *   issue_*         the three points of issue 11, both modes, within 0.25%
- *   box_small       the first three points of the box sample, both modes, within 0.25%
+ *   box_small       three points of the box sample, both modes, within 0.25%
  *   energy_balance  the twin's ledger closes (residual stated below)
  *   probe_*         a single link sliding at yaw 0..90 deg in 15 deg steps in many
  *                   directions feels the per-component law in both modes; in contact
@@ -817,15 +817,22 @@ static void test_box_sample(void) {
   box_summary(&w);
 }
 
-/* The default suite's share of the sample: its first three points (dry, viscous, hybrid). */
+/* The default suite's share of the sample: three of its cheaper points, one per
+ * environment (viscous box04, hybrid box08, dry box15), both modes where they apply. */
 static void test_box_small(void) {
-  BoxPoint pts[3];
-  const int n = box_points_load(pts, 3);
-  UL_CHECK(n == 3);
+  BoxPoint pts[64];
+  const int n = box_points_load(pts, 64);
+  static const char* const kPick[3] = {"box04", "box08", "box15"};
+  int found = 0;
   for (int i = 0; i < n; ++i) {
-    const ulParams p = box_params(&pts[i]);
-    box_check(pts[i].name, &p, 0.0025, NULL);
+    for (int k = 0; k < 3; ++k) {
+      if (strcmp(pts[i].name, kPick[k]) != 0) continue;
+      const ulParams p = box_params(&pts[i]);
+      box_check(pts[i].name, &p, 0.0025, NULL);
+      found++;
+    }
   }
+  UL_CHECK(found == 3);
 }
 
 /* The three points measured in issue 11 (dry; before: applied -9.7% speed at the first,
