@@ -733,6 +733,8 @@ static void box_check(const char* name, const ulParams* p0, double tol, BoxWorst
     const double wall_n = now_s() - t0;
     ulbOptions o = ulb_options_default();
     o.friction = (ulbFriction)mode;
+    /* UL_BULLET_TOL=x: the sample at another bullet.tol (studies only) */
+    if (getenv("UL_BULLET_TOL")) o.tol = atof(getenv("UL_BULLET_TOL"));
     ulbInfo info;
     const double t1 = now_s();
     const ulResult b = twin_run(p0, &o, &info);
