@@ -43,7 +43,6 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <memory>
@@ -896,6 +895,11 @@ void info_of(const ulbWorld* w, ulbInfo* out) {
   out->friction = ulb_friction_name(w->o.friction);
   std::snprintf(out->version, sizeof out->version, "%d.%02d", btGetVersion() / 100, btGetVersion() % 100);
   out->steps = w->steps;
+  out->runs = 1;
+  for (double& e : out->error_estimate) e = NAN;
+  out->spring_implicit = w->spring_implicit;
+  out->drag_implicit = w->has_visc;
+  out->fallbacks = w->solver->fallbacks;
 }
 
 /* The twin as a ulStepper: core's protocol runner (ul_run_stepper) drives it exactly as
@@ -919,9 +923,14 @@ void stepper_stats(const void* self, ulRunStats* out) {
   out->h_max = w->h_max;
 }
 
+/* Solver counters summed over the levels of a run. */
+struct SolveCounts {
+  long solves = 0, fallbacks = 0;
+};
+
 /* One level: p's protocol (or the window [t0, t1] when t1 > t0) at the finest step h. */
 ulStatus run_level(const ulParams* p, const ulbOptions& o, double h, double t0, double t1, ulTrajectory* traj,
-                   ulProgressFn progress, void* user, ulResult* out, ulbInfo* info, TwinSolver* counts,
+                   ulProgressFn progress, void* user, ulResult* out, ulbInfo* info, SolveCounts* counts,
                    char* err, size_t err_sz) {
   ulParams pl = *p;
   if (t1 > t0) {
@@ -941,8 +950,6 @@ ulStatus run_level(const ulParams* p, const ulbOptions& o, double h, double t0, 
   for (double& e : out->error_estimate) e = NAN;
   if (info) {
     info_of(w.get(), info);
-    info->spring_implicit = w->spring_implicit;
-    info->drag_implicit = w->has_visc;
   }
   if (counts) {
     counts->solves += w->solver->solves;
@@ -968,7 +975,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
   if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
   const bool automatic = (o.dt == 0.0);
   double h = automatic ? default_dt(*p) : o.dt;
-  TwinSolver counts;
+  SolveCounts counts;
   ulResult r[3];
   std::memset(r, 0, sizeof r);
   long steps = 0;
