@@ -2,14 +2,17 @@
 """Writes tests/bullet/box_points.txt: a seeded sample of the paper's parameter box for the
 twin-vs-native agreement test (test_bullet box_sample). Run from the repository root:
     python3 tests/bullet/box_points.py > tests/bullet/box_points.txt
+(optional arguments: seed and number of points, for other samples; test_bullet box_sample
+reads one through UL_BULLET_BOX_POINTS=FILE)
 L 0.05-1 m, M 0.1-12 kg, k 0.5-8 N m/rad, omega pi/2-8 pi rad/s and anisotropy 2-42.8
 log-uniform; b 0-1 N m s/rad and amplitude 10-40 deg uniform; environments in turn dry,
 viscous, hybrid. The normal coefficient is 3 (mu_n, c_n N s/m^2), the tangential one 3 /
 anisotropy (the base cases' 3 and 0.07 at anisotropy 42.8)."""
 import math
 
-SEED = 20261216
-N = 24
+import sys
+SEED = int(sys.argv[1]) if len(sys.argv) > 1 else 20261216
+N = int(sys.argv[2]) if len(sys.argv) > 2 else 24
 
 
 def splitmix64(state):

@@ -786,6 +786,8 @@ static void box_summary(const BoxWorst* w) {
 static int box_points_load(BoxPoint* pts, int max) {
   char path[512];
   snprintf(path, sizeof path, "%s/box_points.txt", UL_BULLET_TEST_DIR);
+  /* UL_BULLET_BOX_POINTS=FILE: another sample (studies) */
+  if (getenv("UL_BULLET_BOX_POINTS")) snprintf(path, sizeof path, "%s", getenv("UL_BULLET_BOX_POINTS"));
   FILE* f = fopen(path, "r");
   UL_CHECK(f != NULL);
   if (!f) return 0;
@@ -809,7 +811,7 @@ static int box_points_load(BoxPoint* pts, int max) {
 static void test_box_sample(void) {
   BoxPoint pts[64];
   const int n = box_points_load(pts, 64);
-  UL_CHECK(n >= 24);
+  UL_CHECK(n >= (getenv("UL_BULLET_BOX_POINTS") ? 1 : 24));
   BoxWorst w;
   memset(&w, 0, sizeof w);
   for (int i = 0; i < n; ++i) {
