@@ -4,11 +4,14 @@
  * Default suite (label bullet, a few tens of seconds):
  *   frames          the mapping of the native pose into Bullet's 3-D frames and back
  *   drive           link N lands on ul_drive() at the end of every step
- *   agreement_*     applied mode vs native within 1% on speed, COT and power on
- *                   scenes/base_dry.ini, base_viscous.ini, corn_snake.ini (default dt)
- *   contact_*       contact mode (ground, per-link Coulomb rows) vs native and applied
- *                   (first 4 s of the base case; full windows by name)
- *   dt_shrinks      the discrepancy shrinks as bullet.dt shrinks (base dry)
+ *   agreement_*     applied mode vs native tanh within 0.25% on speed, COT and power on
+ *                   scenes/base_dry.ini, base_viscous.ini, corn_snake.ini (defaults)
+ *   contact_*       contact mode (per-link Coulomb rows; weight and ground loads) vs
+ *                   native Coulomb and applied (first 4 s of the base case; full windows
+ *                   by name)
+ *   dt_shrinks      one level's discrepancy shrinks as bullet.dt shrinks (base dry)
+ *   issue_*         the three points of issue 11, both modes, within 0.25%
+ *   box_small       three points of the box sample, both modes, within 0.25%
  *   energy_balance  the twin's ledger closes (residual stated below)
  *   probe_*         a single link sliding at yaw 0..90 deg in 15 deg steps in many
  *                   directions feels the per-component law in both modes; in contact
@@ -20,7 +23,8 @@
  * Explicit only (label slow / bench; run as `test_bullet NAME`):
  *   contact_full_*  contact mode on the full windows of base_dry and corn_snake
  *   periodic        the periodic protocol in both engines
- *   dt_study        the convergence study that chose ULB_DT_DEFAULT (prints the sequence)
+ *   dt_study        one level against h (order, Richardson pairs) and the defaults
+ *   box_sample      the seeded box sample of issue 11 (tests/bullet/box_points.txt)
  *   bench           wall time per simulated second, Bullet vs native, same scenes
  *
  * Built without Bullet, the program exits 77 (skip).
@@ -32,6 +36,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bullet_levels.h"
 #include "bullet_testing.h"
 #include "ul/bullet.h"
 #include "ul/core.h"
@@ -99,7 +104,8 @@ typedef struct Ref {
   const char* name;
   int done;
   ulsScene sc;
-  ulResult native;
+  ulResult native;      /* the scene's law (dry: the exact Coulomb law, contact mode's partner) */
+  ulResult native_tanh; /* the tanh law of the same width (applied mode's partner) */
   double native_wall;
 } Ref;
 static Ref g_refs[3];
@@ -115,6 +121,9 @@ static Ref* ref(const char* name) {
       const double t0 = now_s();
       r->native = native_run(&r->sc.params);
       r->native_wall = now_s() - t0;
+      ulParams pt = r->sc.params;
+      pt.friction_law = UL_FRICTION_TANH;
+      r->native_tanh = (pt.env == UL_ENV_VISCOUS) ? r->native : native_run(&pt);
       r->done = 1;
     }
     return r;
@@ -143,6 +152,7 @@ static void test_frames(void) {
     for (int i = 0; i < 4; ++i) p.init_theta[i] = bend[i];
     ulbOptions o = ulb_options_default();
     o.friction = (ulbFriction)mode;
+    o.normal_load = ULB_LOAD_GROUND; /* contact: the spheres on the ground plane */
     char err[512] = "";
     ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
     UL_CHECK(w != NULL);
@@ -225,24 +235,30 @@ static void test_drive(void) {
 
 /* ---- agreement with native (issue 3: within 1%, applied mode) ---------------------- */
 
-/* Applied mode at the default step against native on one reference scene. The gate
- * is the issue's 1% on speed, COT and power; the measured discrepancies (printed) are
- * ~0.1% at dt = 5e-5 s and first order in dt (see dt_study). The twin's own energy
- * balance: residual |W - Ed - dU| / W below 1e-4 (measured ~3e-6, first order in dt). */
+/* Applied mode at its defaults (automatic step, step doubling) against native with the
+ * tanh law of the same width on one reference scene: within the 0.25% of issue 11 on
+ * speed, COT and power (the discrepancies are printed), and within 4x the twin's own
+ * error estimate or 0.05% (the estimate is not vacuous). The twin's energy balance:
+ * residual |W - Ed - dU| / W below 1e-4 (the extrapolated ledger: ~1e-6). */
 static void agreement(const char* name) {
   Ref* r = ref(name);
   ulbOptions o = scene_options(&r->sc);
   o.friction = ULB_FRICTION_APPLIED;
   ulbInfo info;
   const ulResult b = twin_run(&r->sc.params, &o, &info);
-  const ulMetrics* n = &r->native.metrics;
+  const ulMetrics* n = &r->native_tanh.metrics;
   print_row(name, n, &b.metrics, &info);
-  UL_CHECK_NEAR(b.metrics.speed, n->speed, 0, 0.01);
-  UL_CHECK_NEAR(b.metrics.cot, n->cot, 0, 0.01);
-  UL_CHECK_NEAR(b.metrics.power, n->power, 0, 0.01);
+  printf("    %-28s error estimate speed %.1e  cot %.1e  power %.1e  (%d runs)\n", "", b.error_estimate[0],
+         b.error_estimate[1], b.error_estimate[2], info.runs);
+  UL_CHECK_NEAR(b.metrics.speed, n->speed, 0, 0.0025);
+  UL_CHECK_NEAR(b.metrics.cot, n->cot, 0, 0.0025);
+  UL_CHECK_NEAR(b.metrics.power, n->power, 0, 0.0025);
+  UL_CHECK(fabs(rel(b.metrics.speed, n->speed)) < fmax(4.0 * b.error_estimate[0], 5e-4));
+  UL_CHECK(fabs(rel(b.metrics.cot, n->cot)) < fmax(4.0 * b.error_estimate[1], 5e-4));
+  UL_CHECK(fabs(rel(b.metrics.power, n->power)) < fmax(4.0 * b.error_estimate[2], 5e-4));
   UL_CHECK(b.metrics.residual < 1e-4);
   UL_CHECK(b.metrics.mode == n->mode);
-  UL_CHECK(info.tracking_error < 1e-13);
+  UL_CHECK(info.tracking_error < 1e-12);
   /* same measuring window */
   UL_CHECK(b.start.t == r->native.start.t && b.end.t == r->native.end.t);
 }
@@ -251,12 +267,13 @@ static void test_agreement_base_dry(void) { agreement("base_dry"); }
 static void test_agreement_base_viscous(void) { agreement("base_viscous"); }
 static void test_agreement_corn_snake(void) { agreement("corn_snake"); }
 
-/* Contact mode on a dry scene: true Coulomb stiction instead of the regularised sgn,
- * normal loads from Bullet's contact solver. The two treatments agree far inside 1%
- * (measured ~0.05% at the default step); the difference contact - applied is printed
- * with the one against native. Each link carries its own weight (the loads stay at
- * m g to 1e-6 once settled; the vertical dynamics is decoupled from the plane). */
-static void contact(const char* name, double t_end) {
+/* Contact mode on a dry scene: true Coulomb stiction, against native with the exact
+ * Coulomb law (the scene's law): within 0.25% (issue 11). The normal loads: each link's
+ * weight (bullet.normal_load = weight, the default) and then Bullet's contact solver
+ * (ground), where each link carries its own weight (the loads stay at m g to 1e-6 once
+ * settled; the vertical dynamics is decoupled from the plane). The difference contact -
+ * applied (the width of the regularisation) is printed with the one against native. */
+static void contact_load(const char* name, double t_end, ulbNormalLoad load) {
   Ref* r = ref(name);
   ulParams p = r->sc.params;
   ulResult nat = r->native;
@@ -266,6 +283,7 @@ static void contact(const char* name, double t_end) {
   }
   ulbOptions o = scene_options(&r->sc);
   o.friction = ULB_FRICTION_CONTACT;
+  o.normal_load = load;
   ulbInfo info;
   const ulResult c = twin_run(&p, &o, &info);
   o.friction = ULB_FRICTION_APPLIED;
@@ -273,19 +291,25 @@ static void contact(const char* name, double t_end) {
   const ulResult a = twin_run(&p, &o, &info_a);
   const ulMetrics* n = &nat.metrics;
   char label[64];
-  snprintf(label, sizeof label, "%s [%g, %g] s", name, p.t_start, p.t_end);
+  snprintf(label, sizeof label, "%s [%g, %g] s %s", name, p.t_start, p.t_end,
+           load == ULB_LOAD_GROUND ? "ground" : "weight");
   print_row(label, n, &c.metrics, &info);
   printf("    %-28s speed %+.3e  cot %+.3e  power %+.3e  (contact vs applied)\n", "",
          rel(c.metrics.speed, a.metrics.speed), rel(c.metrics.cot, a.metrics.cot),
          rel(c.metrics.power, a.metrics.power));
   printf("    %-28s normal load / weight in [%.9f, %.9f]\n", "", info.load_min, info.load_max);
-  UL_CHECK_NEAR(c.metrics.speed, n->speed, 0, 0.01);
-  UL_CHECK_NEAR(c.metrics.cot, n->cot, 0, 0.01);
-  UL_CHECK_NEAR(c.metrics.power, n->power, 0, 0.01);
+  UL_CHECK_NEAR(c.metrics.speed, n->speed, 0, 0.0025);
+  UL_CHECK_NEAR(c.metrics.cot, n->cot, 0, 0.0025);
+  UL_CHECK_NEAR(c.metrics.power, n->power, 0, 0.0025);
   UL_CHECK(c.metrics.residual < 1e-4);
   UL_CHECK(info.tracking_error < 1e-9);
   UL_CHECK_NEAR(info.load_min, 1.0, 1e-6, 0);
   UL_CHECK_NEAR(info.load_max, 1.0, 1e-6, 0);
+}
+
+static void contact(const char* name, double t_end) {
+  contact_load(name, t_end, ULB_LOAD_WEIGHT);
+  contact_load(name, t_end, ULB_LOAD_GROUND);
 }
 
 /* default suite: the first 4 s of the base case; full windows: by name (slow) */
@@ -293,19 +317,22 @@ static void test_contact_base_dry(void) { contact("base_dry", 4.0); }
 static void test_contact_full_base_dry(void) { contact("base_dry", 0.0); }
 static void test_contact_full_corn_snake(void) { contact("corn_snake", 0.0); }
 
-/* The discrepancy shrinks as dt shrinks (base dry, applied): each halving must reduce
- * the largest of the three relative discrepancies (the full sequence: dt_study). */
+/* The discrepancy of one level (no step doubling) shrinks as dt shrinks (base dry,
+ * applied, against native tanh): each halving must reduce the largest of the three
+ * relative discrepancies (the full sequence: dt_study). */
 static void test_dt_shrinks(void) {
   Ref* r = ref("base_dry");
   ulParams p = r->sc.params;
   p.t_end = 4.0; /* a shorter window keeps the default suite fast; dt_study: full window */
+  p.friction_law = UL_FRICTION_TANH;
   const ulResult nat = native_run(&p);
-  const double dts[3] = {4e-4, 2e-4, 1e-4};
+  const double dts[3] = {4e-3, 2e-3, 1e-3};
   double prev = INFINITY;
   for (int i = 0; i < 3; ++i) {
     ulbOptions o = scene_options(&r->sc);
     o.friction = ULB_FRICTION_APPLIED;
     o.dt = dts[i];
+    o.extrapolate = 0;
     ulbInfo info;
     const ulResult b = twin_run(&p, &o, &info);
     char label[64];
@@ -325,8 +352,9 @@ static void test_dt_shrinks(void) {
  * is multiplied by the midpoint of the generalised velocities before and after it,
  * which is exact for the kinetic energy of one step with a frozen mass matrix; what
  * is left is the change of the mass matrix over the step and the explicit
- * (start-of-step) forces: first order in dt. Measured (10 s windows): ~3.4e-6 dry,
- * ~1.1e-6 viscous, ~2e-8 corn snake at dt = 5e-5 s, halving with dt. Bound 1e-4.
+ * (start-of-step) forces: first order in dt. One level at the automatic step (period /
+ * 512; ulb_run's extrapolated ledger is ~100x closer), 2 s windows: measured 3.2e-4 dry,
+ * 7.5e-5 viscous, 6e-6 corn snake, halving with dt. Bound 1e-3.
  * Also: the environment power from Bullet's Jacobian (Q . qd, used by the ledger)
  * equals sum F . v + tau w from Bullet's link velocities to round-off. */
 static void test_energy_balance(void) {
@@ -352,7 +380,7 @@ static void test_energy_balance(void) {
       const double jc = ulb_testing_jacobian_check(w);
       printf("    %-14s %-8s residual %.2e (W %.6g J, Ed %.6g J, dU %.3g J), jacobian check %.1e\n",
              names[s], ulb_friction_name(o.friction), m.residual, m.work, m.dissipated, m.delta_u, jc);
-      UL_CHECK(m.residual < 1e-4);
+      UL_CHECK(m.residual < 1e-3);
       UL_CHECK(m.work > 0.0 && m.diss_friction > 0.0 && m.diss_damping > 0.0);
       if (mode == ULB_FRICTION_APPLIED) UL_CHECK(jc < 1e-12);
       ulb_world_free(w);
@@ -380,12 +408,11 @@ static void expected_force(const ulParams* p, double m, double psi, const double
  * velocity components away from 0), tolerance 1e-9 mu_n m g: in 1 ms the components
  * change by < 0.03 m/s and keep their signs, and tanh(v/eps) = +-1 to round-off for
  * |v| >= 0.08 m/s >> eps = 1e-4 m/s. Then pure tangent and pure normal sliding (0, 90,
- * 180, 270 deg): no force across. Contact mode: the row across sticks with zero impulse,
- * exactly, at the default step. Applied mode: the regularised sgn is explicit, stable
- * only for dt < 2 eps / (mu_n g) = 6.8e-6 s; there the cross force is 0 to 1e-9, at the
- * default step the round-off cross velocity is amplified into a bounded chatter
- * (|v_cross| <= mu_n g dt), whose size is printed. The link never turns (the force acts
- * at its centre). */
+ * 180, 270 deg): no force across. Contact mode: the row across sticks with zero impulse.
+ * Applied mode: the tanh row is solved at the end-of-step velocity (backward Euler), so
+ * the cross velocity stays at 0 at any step (an explicit tanh chattered once dt > 2 eps /
+ * (mu_n g) = 6.8e-6 s). Steps of 5e-5 s over 1 ms (at the automatic step the link would
+ * stop within the probe). The link never turns (the force acts at its centre). */
 static void probe_case(const ulParams* p, const ulbOptions* o, double psi, double rel_dir, double dur,
                        double tol, double* worst) {
   const double m = p->mass / p->nlink, scale = p->mu_n * m * p->gravity;
@@ -417,29 +444,17 @@ static void probe_sliding(ulbFriction mode) {
   ulParams p = ul_params_default();
   ulbOptions o = ulb_options_default();
   o.friction = mode;
-  const double deg = UL_PI / 180.0, dur = 20.0 * ulb_dt_default(&p);
-  double worst = 0.0, worst_pure = 0.0, chatter = 0.0;
+  o.dt = 5e-5;
+  const double deg = UL_PI / 180.0, dur = 20.0 * o.dt;
+  double worst = 0.0, worst_pure = 0.0;
   for (int iy = 0; iy <= 6; ++iy) {
     const double psi = iy * 15.0 * deg;
     for (int id = 0; id < 12; ++id) probe_case(&p, &o, psi, (10.0 + 30.0 * id) * deg, dur, 1e-9, &worst);
-    for (int id = 0; id < 4; ++id) {
-      if (mode == ULB_FRICTION_CONTACT) {
-        probe_case(&p, &o, psi, 90.0 * id * deg, dur, 1e-9, &worst_pure);
-      } else {
-        ulbOptions os = o;
-        os.dt = p.friction_eps / (p.mu_n * p.gravity); /* half the stability limit */
-        probe_case(&p, &os, psi, 90.0 * id * deg, 20.0 * os.dt, 1e-9, &worst_pure);
-        probe_case(&p, &o, psi, 90.0 * id * deg, dur, 0.0, &chatter);
-      }
-    }
+    for (int id = 0; id < 4; ++id) probe_case(&p, &o, psi, 90.0 * id * deg, dur, 1e-9, &worst_pure);
   }
   printf("    %s: 7 yaws x 12 directions, largest force error %.1e mu_n m g; pure tangent/normal "
-         "sliding %.1e",
+         "sliding %.1e\n",
          ulb_friction_name(mode), worst, worst_pure);
-  if (mode == ULB_FRICTION_APPLIED) {
-    printf(" (at dt = eps/(mu_n g)); at the default dt the chatter across gives %.1e", chatter);
-  }
-  printf("\n");
 }
 
 static void test_probe_applied(void) { probe_sliding(ULB_FRICTION_APPLIED); }
@@ -562,25 +577,30 @@ static void test_sensitivity(void) {
 /* ---- failures ------------------------------------------------------------------------ */
 
 /* A blow-up is UL_ERR_NUMERIC with a message naming bullet.dt: a stiff joint with a
- * coarse step (explicit joint spring, dt w ~ 120 > 2) diverges within a few steps;
- * the default step is capped for such a body (dt w = 0.5) and the run completes. */
+ * coarse step and the springs kept explicit (test option; dt w ~ 120 > 2) diverges
+ * within a few steps. At its defaults the twin makes such springs rows (backward
+ * Euler: 4 h w > 1 at the automatic step) and the run completes. */
 static void test_blowup(void) {
   ulParams p = ul_params_default();
   for (int j = 0; j < UL_MAX_JOINTS; ++j) p.stiffness[j] = 1e6;
   p.t_end = 1.0;
   ulbOptions o = ulb_options_default();
   o.dt = 2e-3;
+  o.extrapolate = 0;
+  o.test_explicit_springs = 1;
   ulResult r;
   char err[512] = "";
   const ulStatus st = ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err);
   printf("    %s: %s\n", ul_status_str(st), err);
   UL_CHECK(st == UL_ERR_NUMERIC);
   UL_CHECK(strstr(err, "bullet.dt") != NULL);
-  /* the default step is capped for such a body and runs */
-  o.dt = 0.0;
-  printf("    default dt for k = 1e6 N m/rad: %.3g s\n", ulb_dt_default(&p));
-  UL_CHECK(ulb_dt_default(&p) < 1e-5);
-  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_OK);
+  /* at the defaults the springs are implicit and the run completes */
+  o = ulb_options_default();
+  ulbInfo info;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, &info, err, sizeof err) == UL_OK);
+  printf("    defaults for k = 1e6 N m/rad: dt %.3g s, springs %s\n", info.dt,
+         info.spring_implicit ? "implicit" : "explicit");
+  UL_CHECK(info.spring_implicit == 1);
 }
 
 static void test_errors(void) {
@@ -662,39 +682,233 @@ static void test_periodic(void) {
   UL_CHECK_NEAR(b.metrics.power, n.metrics.power, 0, 0.01);
 }
 
+
+/* ---- the parameter box (issue 11) ---------------------------------------------------- */
+
+/* One point of the paper's box: body, gait, environment (tangential / normal coefficient:
+ * mu for dry, c in N s/m^2 for viscous, both for hybrid). */
+typedef struct BoxPoint {
+  char name[32], env[16];
+  double L, M, k, b, a, w, tang, norm;
+} BoxPoint;
+
+static ulParams box_params(const BoxPoint* bp) {
+  ulParams p = ul_params_default();
+  p.length = bp->L;
+  p.mass = bp->M;
+  for (int j = 0; j < UL_MAX_JOINTS; ++j) {
+    p.stiffness[j] = bp->k;
+    p.damping[j] = bp->b;
+  }
+  p.amplitude = bp->a;
+  p.omega = bp->w;
+  p.env = strcmp(bp->env, "viscous") == 0 ? UL_ENV_VISCOUS : strcmp(bp->env, "hybrid") == 0 ? UL_ENV_HYBRID : UL_ENV_DRY;
+  p.mu_t = p.c_t = bp->tang;
+  p.mu_n = p.c_n = bp->norm;
+  return p;
+}
+
+/* Worst discrepancies over a set of points: [mode][speed, cot, power], and the cost. */
+typedef struct BoxWorst {
+  double d[ULB_FRICTION_COUNT][3];
+  char at[ULB_FRICTION_COUNT][3][32];
+  double cost_max[ULB_FRICTION_COUNT], cost_sum[ULB_FRICTION_COUNT];
+  char cost_at[ULB_FRICTION_COUNT][32];
+  int n[ULB_FRICTION_COUNT];
+} BoxWorst;
+
+/* The twin at its defaults against native on point p: applied mode against the tanh law
+ * of the same width, contact mode (dry, hybrid) against the exact Coulomb law. The
+ * discrepancies are relative, near-zero speeds on the scale 1e-3 L f (ulb_rel_size: the
+ * speed against max(|v|, 1e-3 L f), COT against |COT| max(1, 1e-3 L f / |v|), power
+ * against |P|); each must be within tol. Cost: twin wall / native wall (this process,
+ * the native run timed as it runs). Prints one line per mode. */
+static void box_check(const char* name, const ulParams* p0, double tol, BoxWorst* worst) {
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    if (mode == ULB_FRICTION_CONTACT && p0->env == UL_ENV_VISCOUS) continue;
+    ulParams pn = *p0;
+    pn.friction_law = mode == ULB_FRICTION_CONTACT ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
+    const double t0 = now_s();
+    const ulResult n = native_run(&pn);
+    const double wall_n = now_s() - t0;
+    ulbOptions o = ulb_options_default();
+    o.friction = (ulbFriction)mode;
+    /* UL_BULLET_TOL=x: the sample at another bullet.tol (studies only) */
+    if (getenv("UL_BULLET_TOL")) o.tol = atof(getenv("UL_BULLET_TOL"));
+    ulbInfo info;
+    const double t1 = now_s();
+    const ulResult b = twin_run(p0, &o, &info);
+    const double wall_b = now_s() - t1;
+    const double got[3] = {b.metrics.speed, b.metrics.cot, b.metrics.power};
+    const double want[3] = {n.metrics.speed, n.metrics.cot, n.metrics.power};
+    double d[3];
+    for (int k = 0; k < 3; ++k) d[k] = ulb_rel_size(p0, &n.metrics, k, got[k] - want[k]);
+    const double cost = wall_b / fmax(wall_n, 1e-6);
+    printf("    %-10s %-7s %-7s speed %.1e  cot %.1e  power %.1e  est %.0e/%.0e/%.0e  v %+.2e m/s  "
+           "dt %.2e s x%d  wall %.2f s / %.3f s = %.1fx\n",
+           name, ulb_friction_name((ulbFriction)mode), ul_env_name(p0->env), d[0], d[1], d[2],
+           b.error_estimate[0], b.error_estimate[1], b.error_estimate[2], n.metrics.speed, info.dt, info.runs,
+           wall_b, wall_n, cost);
+    fflush(stdout);
+    for (int k = 0; k < 3; ++k) {
+      UL_CHECK(d[k] <= tol);
+      if (worst && d[k] > worst->d[mode][k]) {
+        worst->d[mode][k] = d[k];
+        snprintf(worst->at[mode][k], sizeof worst->at[mode][k], "%.31s", name);
+      }
+    }
+    if (worst) {
+      if (cost > worst->cost_max[mode]) {
+        worst->cost_max[mode] = cost;
+        snprintf(worst->cost_at[mode], sizeof worst->cost_at[mode], "%.31s", name);
+      }
+      worst->cost_sum[mode] += cost;
+      worst->n[mode]++;
+    }
+  }
+}
+
+static void box_summary(const BoxWorst* w) {
+  static const char* const kMetric[3] = {"speed", "cot", "power"};
+  for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
+    if (!w->n[mode]) continue;
+    for (int k = 0; k < 3; ++k) {
+      printf("    worst %-7s %-5s %.2e (%s)\n", ulb_friction_name((ulbFriction)mode), kMetric[k], w->d[mode][k],
+             w->at[mode][k]);
+    }
+    printf("    cost  %-7s twin/native wall: mean %.1fx, worst %.1fx (%s), %d runs\n",
+           ulb_friction_name((ulbFriction)mode), w->cost_sum[mode] / w->n[mode], w->cost_max[mode],
+           w->cost_at[mode], w->n[mode]);
+  }
+}
+
+/* Reads tests/bullet/box_points.txt (written by box_points.py): up to max points. */
+static int box_points_load(BoxPoint* pts, int max) {
+  char path[512];
+  snprintf(path, sizeof path, "%s/box_points.txt", UL_BULLET_TEST_DIR);
+  /* UL_BULLET_BOX_POINTS=FILE: another sample (studies) */
+  if (getenv("UL_BULLET_BOX_POINTS")) snprintf(path, sizeof path, "%s", getenv("UL_BULLET_BOX_POINTS"));
+  FILE* f = fopen(path, "r");
+  UL_CHECK(f != NULL);
+  if (!f) return 0;
+  char line[512];
+  int n = 0;
+  while (n < max && fgets(line, sizeof line, f)) {
+    if (line[0] == '#' || line[0] == '\n') continue;
+    BoxPoint* bp = &pts[n];
+    if (sscanf(line, "%31s %15s %lf %lf %lf %lf %lf %lf %lf %lf", bp->name, bp->env, &bp->L, &bp->M, &bp->k,
+               &bp->b, &bp->a, &bp->w, &bp->tang, &bp->norm) == 10) {
+      ++n;
+    }
+  }
+  fclose(f);
+  return n;
+}
+
+/* The seeded box sample (24 points, every environment, both modes where they apply):
+ * every point within 0.25% (issue 11); the worst case per mode and metric and the cost
+ * are printed (README's table comes from here). Slow: `test_bullet box_sample`. */
+static void test_box_sample(void) {
+  BoxPoint pts[64];
+  const int n = box_points_load(pts, 64);
+  UL_CHECK(n >= (getenv("UL_BULLET_BOX_POINTS") ? 1 : 24));
+  BoxWorst w;
+  memset(&w, 0, sizeof w);
+  for (int i = 0; i < n; ++i) {
+    const ulParams p = box_params(&pts[i]);
+    box_check(pts[i].name, &p, 0.0025, &w);
+  }
+  box_summary(&w);
+}
+
+/* The default suite's share of the sample: three of its cheaper points, one per
+ * environment (viscous box04, hybrid box08, dry box15), both modes where they apply. */
+static void test_box_small(void) {
+  BoxPoint pts[64];
+  const int n = box_points_load(pts, 64);
+  static const char* const kPick[3] = {"box04", "box08", "box15"};
+  int found = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      if (strcmp(pts[i].name, kPick[k]) != 0) continue;
+      const ulParams p = box_params(&pts[i]);
+      box_check(pts[i].name, &p, 0.0025, NULL);
+      found++;
+    }
+  }
+  UL_CHECK(found == 3);
+}
+
+/* The three points measured in issue 11 (dry; before: applied -9.7% speed at the first,
+ * from explicit friction that chatters), as named regressions, both modes. */
+static void issue_point(const char* name, double L, double M, double k, double b, double a, double w, double mu_t,
+                        double mu_n) {
+  const BoxPoint bp = {"", "dry", L, M, k, b, a, w, mu_t, mu_n};
+  const ulParams p = box_params(&bp);
+  box_check(name, &p, 0.0025, NULL);
+}
+static void test_issue_heavy_slow(void) { issue_point("heavy_slow", 0.286, 10.222, 4, 0, 0.189, 1.855, 0.3, 3); }
+static void test_issue_long_stiff(void) { issue_point("long_stiff", 1, 12, 8, 0.5, 10 * UL_PI / 180, UL_PI, 0.07, 3); }
+static void test_issue_low_aniso(void) { issue_point("low_aniso", 0.906, 0.842, 4, 0.3, 0.408, 3.69, 0.75, 3); }
+
 /* ---- explicit studies ---------------------------------------------------------------- */
 
-/* The convergence study behind ULB_DT_DEFAULT: relative discrepancy to native of speed,
- * COT, power and the twin's residual for dt = 4e-4 ... 1.25e-5 s on the three
- * reference scenes (applied mode) and the two dry ones (contact mode). Checks that
- * the discrepancy at the finest step is below that at the coarsest. */
+/* The dt study of the scheme: one level (no step doubling) at h = period / 128 ...
+ * period / 2048 on the three reference scenes (applied mode against native tanh, contact
+ * mode against native Coulomb): the relative discrepancy of speed, COT, power, the
+ * observed order of the largest from the last three levels, and the discrepancy of the
+ * Richardson extrapolation 2 run(h) - run(2h) of each pair; then the twin at its
+ * defaults (automatic step, step doubling) with its wall time. Checks that the
+ * discrepancy of one level at the finest step is below that at the coarsest, and the
+ * defaults within 0.25%. */
 static void test_dt_study(void) {
   const char* names[3] = {"base_dry", "base_viscous", "corn_snake"};
-  const double dts[6] = {4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5};
-  printf("    %-13s %-8s %-9s %-11s %-11s %-11s %-9s %s\n", "scene", "friction", "dt [s]", "d speed",
-         "d cot", "d power", "residual", "wall [s]");
+  const int per[5] = {128, 256, 512, 1024, 2048};
+  printf("    %-13s %-8s %-10s %-11s %-11s %-11s %-11s %s\n", "scene", "friction", "h [s]", "d speed", "d cot",
+         "d power", "R(h) max|d|", "wall [s]");
   for (int s = 0; s < 3; ++s) {
     Ref* r = ref(names[s]);
     for (int mode = 0; mode < ULB_FRICTION_COUNT; ++mode) {
       if (mode == ULB_FRICTION_CONTACT && r->sc.params.env == UL_ENV_VISCOUS) continue;
-      double first = 0.0, last = 0.0;
-      for (int i = 0; i < 6; ++i) {
+      const ulMetrics* n = mode == ULB_FRICTION_CONTACT ? &r->native.metrics : &r->native_tanh.metrics;
+      double first = 0.0, last = 0.0, dm[5] = {0}, prev[3] = {0};
+      const double period = 2.0 * UL_PI / r->sc.params.omega;
+      for (int i = 0; i < 5; ++i) {
         ulbOptions o = scene_options(&r->sc);
         o.friction = (ulbFriction)mode;
-        o.dt = dts[i];
+        o.dt = period / per[i];
+        o.extrapolate = 0;
         ulbInfo info;
         const ulResult b = twin_run(&r->sc.params, &o, &info);
-        const ulMetrics* n = &r->native.metrics;
-        const double ds = rel(b.metrics.speed, n->speed), dc = rel(b.metrics.cot, n->cot),
-                     dp = rel(b.metrics.power, n->power);
-        printf("    %-13s %-8s %-9.3g %+.3e %+.3e %+.3e %.2e %.2f\n", names[s], ulb_friction_name(o.friction),
-               dts[i], ds, dc, dp, b.metrics.residual, info.wall_time);
+        const double v[3] = {b.metrics.speed, b.metrics.cot, b.metrics.power};
+        const double d[3] = {rel(v[0], n->speed), rel(v[1], n->cot), rel(v[2], n->power)};
+        double rx = NAN;
+        if (i > 0) {
+          rx = fmax(fabs(rel(2.0 * v[0] - prev[0], n->speed)),
+                    fmax(fabs(rel(2.0 * v[1] - prev[1], n->cot)), fabs(rel(2.0 * v[2] - prev[2], n->power))));
+        }
+        printf("    %-13s %-8s %-10.3g %+.3e %+.3e %+.3e %.3e   %.2f\n", names[s], ulb_friction_name(o.friction),
+               o.dt, d[0], d[1], d[2], rx, info.wall_time);
         fflush(stdout);
-        const double d = fmax(fabs(ds), fmax(fabs(dc), fabs(dp)));
-        if (i == 0) first = d;
-        last = d;
+        for (int k = 0; k < 3; ++k) prev[k] = v[k];
+        dm[i] = fmax(fabs(d[0]), fmax(fabs(d[1]), fabs(d[2])));
+        if (i == 0) first = dm[i];
+        last = dm[i];
       }
+      const double order = log2(fabs(dm[2] - dm[3]) / fabs(dm[3] - dm[4]));
+      ulbOptions o = scene_options(&r->sc);
+      o.friction = (ulbFriction)mode;
+      ulbInfo info;
+      const ulResult b = twin_run(&r->sc.params, &o, &info);
+      const double d[3] = {rel(b.metrics.speed, n->speed), rel(b.metrics.cot, n->cot),
+                           rel(b.metrics.power, n->power)};
+      printf("    %-13s %-8s observed order %.2f; defaults: h %.3g s x%d runs %+.3e %+.3e %+.3e  est %.1e  "
+             "wall %.2f s (native %.3f s)\n",
+             names[s], ulb_friction_name(o.friction), order, info.dt, info.runs, d[0], d[1], d[2],
+             fmax(b.error_estimate[0], fmax(b.error_estimate[1], b.error_estimate[2])), info.wall_time,
+             r->native_wall);
       UL_CHECK(last < first);
+      for (int k = 0; k < 3; ++k) UL_CHECK(fabs(d[k]) < 0.0025);
     }
   }
 }
@@ -752,6 +966,11 @@ int main(int argc, char** argv) {
   UL_RUN(test_contact_base_dry);
   UL_RUN(test_dt_shrinks);
   UL_RUN(test_sensitivity);
+  UL_RUN(test_issue_heavy_slow);
+  UL_RUN(test_issue_long_stiff);
+  UL_RUN(test_issue_low_aniso);
+  UL_RUN(test_box_small);
+  UL_RUN_EXPLICIT(test_box_sample);
   UL_RUN_EXPLICIT(test_contact_full_base_dry);
   UL_RUN_EXPLICIT(test_contact_full_corn_snake);
   UL_RUN_EXPLICIT(test_periodic);
