@@ -60,6 +60,40 @@ include(GNUInstallDirs)
 # seen by every target that uses ul_core and installed with the headers.
 configure_file(src/install/version.h.in ${CMAKE_BINARY_DIR}/include/ul/version.h @ONLY)
 
+# The source revision (provenance of every result: run --json, sweep CSVs, PNGs, videos,
+# reports): the git commit of the source tree at configure time, "-dirty" when tracked
+# files differ from it, "unknown" outside a git checkout (a tarball) or without git.
+# Private to ul_core (ul_source_revision()); re-run cmake to refresh it.
+set(UL_SOURCE_REVISION "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} -C ${CMAKE_SOURCE_DIR} rev-parse --show-toplevel
+                  OUTPUT_VARIABLE _ul_git_top OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE _ul_git_rc ERROR_QUIET)
+  if(_ul_git_rc EQUAL 0)
+    get_filename_component(_ul_git_top "${_ul_git_top}" REALPATH)
+    get_filename_component(_ul_src_top "${CMAKE_SOURCE_DIR}" REALPATH)
+  endif()
+  # only this project's own checkout (not a tarball unpacked inside another repository)
+  if(_ul_git_rc EQUAL 0 AND _ul_git_top STREQUAL _ul_src_top)
+    execute_process(COMMAND ${GIT_EXECUTABLE} -C ${CMAKE_SOURCE_DIR} rev-parse --short=12 HEAD
+                    OUTPUT_VARIABLE _ul_rev OUTPUT_STRIP_TRAILING_WHITESPACE
+                    RESULT_VARIABLE _ul_git_rc ERROR_QUIET)
+    if(_ul_git_rc EQUAL 0 AND _ul_rev)
+      set(UL_SOURCE_REVISION "${_ul_rev}")
+      execute_process(COMMAND ${GIT_EXECUTABLE} -C ${CMAKE_SOURCE_DIR} status --porcelain
+                              --untracked-files=no
+                      OUTPUT_VARIABLE _ul_dirty OUTPUT_STRIP_TRAILING_WHITESPACE
+                      RESULT_VARIABLE _ul_git_rc ERROR_QUIET)
+      if(_ul_git_rc EQUAL 0 AND NOT _ul_dirty STREQUAL "")
+        set(UL_SOURCE_REVISION "${UL_SOURCE_REVISION}-dirty")
+      endif()
+    endif()
+  endif()
+endif()
+message(STATUS "undulab ${PROJECT_VERSION}, source revision ${UL_SOURCE_REVISION}")
+configure_file(core/revision.h.in ${CMAKE_BINARY_DIR}/core/ul_revision.h @ONLY)
+
 # Where an install puts things relative to each other (the program and the libraries
 # find the modules and the scenes through these at run time; nothing absolute is
 # compiled in, so an install can be moved): LIBDIR from BINDIR, the scenes from LIBDIR.

@@ -7,6 +7,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "ul/metrics.h"
@@ -79,6 +80,164 @@ void ulc_run_json_help(FILE* f) {
     }
     for (int x = 0; x < e->n_extras; ++x) help_row(f, e->extras[x].name, e->extras[x].unit, e->extras[x].doc);
   }
+  fprintf(f, "  and last, the provenance:\n");
+  help_row(f, "version", "", "undulab's version that made the result");
+  help_row(f, "revision", "", "source revision of the build (git commit at configure time;\n"
+           "                               -dirty: tracked files differed; unknown: not a git checkout)");
+  help_row(f, "inputs", "", "the scene as run: \"keys\" every key with its value (SI, as in\n"
+           "                               the scene file), \"set\" the keys that came from --set\n"
+           "                               (undulab run --from FILE.json reruns it)");
+}
+
+/* ---- inputs: the scene as run -------------------------------------------------------- */
+
+/* The scene as run as INI text (uls_scene_write, the one writer of "every key
+ * explicit"), NUL-terminated, malloc'ed; NULL on failure. */
+static char* scene_ini(const ulsScene* sc) {
+  FILE* t = tmpfile();
+  if (!t) return NULL;
+  char* buf = NULL;
+  if (uls_scene_write(sc, t) != UL_OK || fflush(t) != 0) goto done;
+  long n = ftell(t);
+  if (n < 0 || fseek(t, 0, SEEK_SET) != 0) goto done;
+  buf = malloc((size_t)n + 1);
+  if (!buf) goto done;
+  if (fread(buf, 1, (size_t)n, t) != (size_t)n) {
+    free(buf);
+    buf = NULL;
+    goto done;
+  }
+  buf[n] = '\0';
+done:
+  fclose(t);
+  return buf;
+}
+
+/* 1 if s[0..n) is a JSON number (RFC 8259 grammar), so it can be copied as it is. */
+static int json_number_text(const char* s, size_t n) {
+  size_t i = 0;
+  if (i < n && s[i] == '-') ++i;
+  if (i >= n) return 0;
+  if (s[i] == '0') {
+    ++i;
+  } else if (s[i] >= '1' && s[i] <= '9') {
+    while (i < n && s[i] >= '0' && s[i] <= '9') ++i;
+  } else {
+    return 0;
+  }
+  if (i < n && s[i] == '.') {
+    ++i;
+    if (i >= n || s[i] < '0' || s[i] > '9') return 0;
+    while (i < n && s[i] >= '0' && s[i] <= '9') ++i;
+  }
+  if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < n && (s[i] == '+' || s[i] == '-')) ++i;
+    if (i >= n || s[i] < '0' || s[i] > '9') return 0;
+    while (i < n && s[i] >= '0' && s[i] <= '9') ++i;
+  }
+  return i == n;
+}
+
+/* One value of the INI text as JSON: a number as written (the shortest text that reads
+ * back to the same double), a list of numbers ("a, b, c") as an array, anything else as
+ * a string. The scene's title is always a string. */
+static void inputs_value(FILE* f, const char* sec, const char* v) {
+  if (strcmp(sec, "scene") != 0) {
+    size_t len = strlen(v);
+    if (json_number_text(v, len)) {
+      fputs(v, f);
+      return;
+    }
+    int list = strstr(v, ", ") != NULL;
+    for (const char* b = v; list && *b;) {
+      const char* c = strstr(b, ", ");
+      size_t n = c ? (size_t)(c - b) : strlen(b);
+      if (!json_number_text(b, n)) list = 0;
+      b += n + (c ? 2 : 0);
+    }
+    if (list) {
+      fputc('[', f);
+      fputs(v, f); /* "a, b, c": JSON's own separator */
+      fputc(']', f);
+      return;
+    }
+  }
+  ulc_json_string(f, v);
+}
+
+/* "inputs": {"keys": {"section.key": value, ...}, "set": ["section.key", ...]}: every key
+ * of the scene as run (uls_scene_write's keys: body, environment, gait, initial, run,
+ * [expect], [tolerance], the engines' sections), then the keys whose value came from
+ * --set. undulab run --from reads it back (src/cli/run_from.c). */
+static void inputs_json(FILE* f, const ulsScene* sc) {
+  char* ini = scene_ini(sc);
+  if (!ini) {
+    fputs("null", f);
+    return;
+  }
+  /* the INI text as "section.key" = value pairs, list continuations joined by ", " */
+  enum { CAP = ULS_MAX_KEYS + 2 * ULS_MAX_ENTRIES + ULE_MAX_ENGINES * ULS_SECTION_KEYS };
+  static const size_t kKeyMax = 128;
+  char sec[64] = "";
+  char* key[CAP];
+  char* val[CAP];
+  int owned[CAP]; /* val[i] was joined (malloc'ed), else it points into ini */
+  int n = 0, nset = 0;
+  for (char *line = ini, *next = NULL; line && *line; line = next) {
+    next = strchr(line, '\n'); /* not strtok: this writer may run on several threads */
+    if (next) *next++ = '\0';
+    if (line[0] == ';' || line[0] == '\0') continue;
+    if (line[0] == '[') {
+      char* end = strchr(line, ']');
+      if (end) *end = '\0';
+      snprintf(sec, sizeof sec, "%s", line + 1);
+      continue;
+    }
+    if (line[0] == ' ') {
+      if (n == 0) continue;
+      char* cont = line;
+      while (*cont == ' ') ++cont;
+      size_t la = strlen(val[n - 1]), lb = strlen(cont);
+      char* joined = malloc(la + 2 + lb + 1);
+      if (!joined) continue;
+      memcpy(joined, val[n - 1], la);
+      memcpy(joined + la, ", ", 2);
+      memcpy(joined + la + 2, cont, lb + 1);
+      if (owned[n - 1]) free(val[n - 1]);
+      val[n - 1] = joined;
+      owned[n - 1] = 1;
+      continue;
+    }
+    char* eq = strstr(line, " = ");
+    if (!eq || n >= CAP) continue;
+    *eq = '\0';
+    key[n] = malloc(kKeyMax);
+    if (!key[n]) continue;
+    snprintf(key[n], kKeyMax, "%s.%s", sec, line);
+    val[n] = eq + 3;
+    owned[n] = 0;
+    ++n;
+  }
+  fputs("{\n    \"keys\": {", f);
+  for (int i = 0; i < n; ++i) {
+    fputs(i ? ",\n      " : "\n      ", f);
+    ulc_json_string(f, key[i]);
+    fputs(": ", f);
+    inputs_value(f, strncmp(key[i], "scene.", 6) == 0 ? "scene" : "", val[i]);
+  }
+  fputs(n ? "\n    },\n    \"set\": [" : "},\n    \"set\": [", f);
+  for (int i = 0; i < n; ++i) {
+    if (!uls_scene_key_from_set(sc, key[i])) continue;
+    if (nset++) fputs(", ", f);
+    ulc_json_string(f, key[i]);
+  }
+  fputs("]\n  }", f);
+  for (int i = 0; i < n; ++i) {
+    free(key[i]);
+    if (owned[i]) free(val[i]);
+  }
+  free(ini);
 }
 
 void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
@@ -139,6 +298,13 @@ void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResul
       json_text(f, info->text[x]);
     }
   }
+  /* provenance: what made this result (undulab run --from reruns it) */
+  json_key(f, &first, "version");
+  json_text(f, ul_version());
+  json_key(f, &first, "revision");
+  json_text(f, ul_source_revision());
+  json_key(f, &first, "inputs");
+  inputs_json(f, sc);
   fputs("\n}\n", f);
 }
 

@@ -8,7 +8,7 @@
 find_package(Threads REQUIRED)
 
 # helpers shared by the program and its command modules
-add_library(ul_cli_util STATIC cli_util.c sweep_file.c)
+add_library(ul_cli_util STATIC cli_util.c sweep_file.c run_from.c)
 target_include_directories(ul_cli_util PUBLIC .)
 # clock_gettime, isatty, fileno (progress line on stderr)
 # (the shipped scenes are found at run time: UL_SCENES_DIR in cli_util.h)

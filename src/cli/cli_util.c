@@ -255,15 +255,37 @@ static int table_note(const ulMetricDef* m, const ulResult* r, char* note, size_
   return 6;
 }
 
+/* Joint values: one number if all joints share it, else "v1, v2, ..." in brackets. */
+static void joint_values(FILE* f, const double* v, int nj) {
+  int uniform = 1;
+  for (int j = 1; j < nj; ++j) uniform = uniform && v[j] == v[0];
+  if (uniform || nj < 1) {
+    fprintf(f, "%g", nj >= 1 ? v[0] : 0.0);
+    return;
+  }
+  fputc('[', f);
+  for (int j = 0; j < nj; ++j) fprintf(f, j ? ", %g" : "%g", v[j]);
+  fputc(']', f);
+}
+
 void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
                          const uleInfo* info) {
   const ulParams* p = &sc->params;
   const ulMetrics* m = &r->metrics;
   fprintf(f, "scene        %s%s%s%s\n", sc->path[0] ? sc->path : "(built-in default)",
           sc->title[0] ? "  \"" : "", sc->title, sc->title[0] ? "\"" : "");
-  fprintf(f, "engine       %s (%s, rtol %g, atol %g)\n", e->name, ul_integrator_name(p->integrator),
-          p->rtol, p->atol);
-  fprintf(f, "body         N = %d, L = %g m, M = %g kg\n", p->nlink, p->length, p->mass);
+  if (e->step_key && info && info->dt > 0) {
+    /* a fixed-step engine: its step and settings, not the native integrator's */
+    fprintf(f, "engine       %s (dt %g s, %s)\n", e->name, info->dt, info->settings);
+  } else {
+    fprintf(f, "engine       %s (%s, rtol %g, atol %g)\n", e->name, ul_integrator_name(p->integrator),
+            p->rtol, p->atol);
+  }
+  fprintf(f, "body         N = %d, L = %g m, M = %g kg, k = ", p->nlink, p->length, p->mass);
+  joint_values(f, p->stiffness, p->nlink - 1);
+  fputs(" N m/rad, b = ", f);
+  joint_values(f, p->damping, p->nlink - 1);
+  fputs(" N m s/rad\n", f);
   if (p->env == UL_ENV_DRY) {
     fprintf(f, "environment  dry: mu_t = %g, mu_n = %g\n", p->mu_t, p->mu_n);
   } else if (p->env == UL_ENV_VISCOUS) {

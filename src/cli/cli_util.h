@@ -92,6 +92,15 @@ int ul_cli_scene_load(const char* cmd, const ulCliSceneArgs* a, ulsScene* out);
 /* ul_cli_scene_load, then uls_scene_finish. */
 int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out);
 
+/* The scene of a saved run JSON (`undulab run --json`, its "inputs"), not finished, for
+ * `undulab run --from FILE.json`: every saved key, loaded under the saved scene's name,
+ * the keys of inputs.set applied again as overrides; the saved engine's name is copied
+ * into engine. A note on stderr if the JSON was made by another version or revision.
+ * Returns UL_EXIT_OK, or prints why and returns UL_EXIT_USAGE (unreadable, not a run
+ * JSON, no inputs, a bad key). Nullable: engine. */
+int ul_cli_scene_from_json(const char* cmd, const char* path, ulsScene* out, char* engine,
+                           size_t engine_sz);
+
 /* The directory of the shipped scenes, found at run time (uls_scenes_dir: DATADIR/
  * undulab/scenes of an install, build/share/undulab/scenes -> scenes/ in the build tree;
  * $UL_SCENE_PATH replaces it), "scenes" if there is none. UL_SCENES_DIR, which the

@@ -20,8 +20,8 @@ static void usage(FILE* f) {
   char shipped[1024];
   if (uls_scene_names(shipped, sizeof shipped) == 0) snprintf(shipped, sizeof shipped, "(none found)");
   fprintf(f,
-          "usage: undulab run [SCENE] [--set section.key=value]... [--json]\n"
-          "                   [--trajectory FILE.csv] [--engine NAME] [--quiet]\n"
+          "usage: undulab run [SCENE | --from RESULT.json] [--set section.key=value]...\n"
+          "                   [--json] [--trajectory FILE.csv] [--engine NAME] [--quiet]\n"
           "\n"
           "Runs one scene (an INI file, see scenes/README.md; without SCENE the built-in\n"
           "default: the paper's base case of figures 4/6/8 in the dry environment) and\n"
@@ -35,6 +35,10 @@ static void usage(FILE* f) {
           "  --set section.key=value  override one scene key, checked like a line of the\n"
           "                           file (repeatable; e.g. --set body.length=0.3,\n"
           "                           --set gait.frequency=2, --set body.stiffness=1,2)\n"
+          "  --from RESULT.json       rerun a saved result: the scene, the --set keys and\n"
+          "                           the engine recorded in its \"inputs\" (the scene file\n"
+          "                           is not read again); the same program prints the same\n"
+          "                           bytes. --set and --engine still apply on top\n"
           "  --json                   print one JSON object instead of the table\n"
           "  --trajectory FILE.csv    write the sampled trajectory (every run.sample_dt):\n"
           "                           t, u1, u2, com_x, com_y, theta_1..theta_N, x0, y0 ..\n"
@@ -74,9 +78,11 @@ int ul_cmd_run(int argc, char** argv) {
   ulCliSceneArgs sa;
   memset(&sa, 0, sizeof sa);
   const char* traj_path = NULL;
-  const char* engine_name = ule_engine_at(0)->name;
+  const char* engine_name = NULL;
+  const char* from = NULL;
   int json = 0, quiet = 0;
   const ulCliOpt opts[] = {
+      {"--from", UL_OPT_TEXT, &from, NULL},
       {"--json", UL_OPT_FLAG, &json, NULL},
       {"--quiet", UL_OPT_FLAG, &quiet, NULL},
       {"--set", UL_OPT_SET, &sa, NULL},
@@ -90,6 +96,20 @@ int ul_cmd_run(int argc, char** argv) {
     return UL_EXIT_OK;
   }
   if (code != UL_EXIT_OK) return code;
+  if (from && sa.path) {
+    ul_cli_error(CMD, "give a SCENE or --from RESULT.json, not both");
+    return UL_EXIT_USAGE;
+  }
+
+  /* --from: the saved scene and engine (the engine unless --engine says otherwise) */
+  ulsScene sc;
+  char saved_engine[64] = "";
+  if (from) {
+    code = ul_cli_scene_from_json(CMD, from, &sc, saved_engine, sizeof saved_engine);
+    if (code != UL_EXIT_OK) return code;
+    if (!engine_name && saved_engine[0]) engine_name = saved_engine;
+  }
+  if (!engine_name) engine_name = ule_engine_at(0)->name;
 
   /* the engine must exist (usage) before the scene is read, and be available (its
      module loads) before anything runs */
@@ -103,9 +123,19 @@ int ul_cmd_run(int argc, char** argv) {
     ul_cli_error(CMD, "unknown engine '%s' (available: %s)", engine_name, names);
     return UL_EXIT_USAGE;
   }
-  ulsScene sc;
-  code = ul_cli_scene_prepare(CMD, &sa, &sc);
-  if (code != UL_EXIT_OK) return code;
+  if (from) {
+    char msg[1024] = "";
+    ulStatus fst = UL_OK;
+    for (int i = 0; i < sa.nsets && fst == UL_OK; ++i) fst = uls_scene_override(&sc, sa.sets[i], msg, sizeof msg);
+    if (fst == UL_OK) fst = uls_scene_finish(&sc, msg, sizeof msg);
+    if (fst != UL_OK) {
+      ul_cli_error(CMD, "%s", msg[0] ? msg : ul_status_str(fst));
+      return ul_cli_exit_code(fst);
+    }
+  } else {
+    code = ul_cli_scene_prepare(CMD, &sa, &sc);
+    if (code != UL_EXIT_OK) return code;
+  }
   const uleEngine* engine = ul_cli_engine(CMD, engine_name, NULL, 0, &code);
   if (!engine) return code;
 

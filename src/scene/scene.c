@@ -1304,6 +1304,34 @@ int uls_scene_key_line(const ulsScene* sc, const char* key) {
   return 0;
 }
 
+int uls_scene_key_from_set(const ulsScene* sc, const char* key) {
+  const char* dot = key ? strchr(key, '.') : NULL;
+  if (!sc || !dot) return 0;
+  char sec[64];
+  size_t m = (size_t)(dot - key);
+  if (m >= sizeof sec) return 0;
+  memcpy(sec, key, m);
+  sec[m] = '\0';
+  const int s = section_id(sec);
+  if (s < 0) return 0;
+  if (s == S_EXPECT || s == S_TOLERANCE) {
+    /* entries of a file carry their line; an override's line is 0 */
+    const ulsEntry* e = s == S_EXPECT ? uls_scene_expect(sc, dot + 1) : uls_scene_tolerance(sc, dot + 1);
+    return e && e->line <= 0;
+  }
+  if (s >= S_COUNT) {
+    const uleOption* o = uls_scene_option(sc, key);
+    return o && o->line == ULS_LINE_SET;
+  }
+  const int k = key_id(s, dot + 1);
+  if (k < 0) return 0;
+  if (sc->src.line[k] == ULS_LINE_SET) return 1;
+  for (int j = 0; kKeys[k].group != G_NONE && j < K_COUNT; ++j) {
+    if (kKeys[j].group == kKeys[k].group && sc->src.line[j] == ULS_LINE_SET) return 1;
+  }
+  return 0;
+}
+
 int uls_metric_known(const char* name, int for_tolerance) {
   return ul_metric_accepted(ul_metric_find(name), for_tolerance);
 }

@@ -138,6 +138,21 @@ ul_cli_test(json_stick_slip_values 0 "" -o "^  \"friction_law\": \"(tanh|coulomb
             -o "^  \"expect\": \\{\\},$"
             run --json --quiet --set run.end=0.25)
 add_test(NAME cli.json_viscous_no_stick_slip
-         COMMAND sh -c "\"$0\" run \"$1\" --json --set run.end=0.5 > \"$2\" && ! grep -q -E 'friction_law|stick_fraction' \"$2\""
+         COMMAND sh -c "\"$0\" run \"$1\" --json --set run.end=0.5 > \"$2\" && ! grep -q -E '^  \"(friction_law|stick_fraction)\"' \"$2\""
                  ${UNDULAB} ${UL_SCENES}/base_viscous.ini ${CMAKE_CURRENT_BINARY_DIR}/viscous_keys.json)
 set_tests_properties(cli.json_stick_slip cli.json_viscous_no_stick_slip PROPERTIES LABELS "cli" TIMEOUT 60)
+
+# provenance (issue 17): a saved run JSON reruns to the same bytes (run --from), with the
+# --set keys (one an alias: gait.frequency -> gait.omega) and [expect] entries recorded
+add_test(NAME cli.run_from
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_from.sh ${UNDULAB} ${UL_SCENES}/corn_snake.ini
+                 --set run.end=1 --set gait.frequency=1.2 --set expect.speed=0.1 --set body.mass=0.8)
+add_test(NAME cli.run_from_default
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_from.sh ${UNDULAB} --set run.end=0.3)
+add_test(NAME cli.run_from_ratio
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_from.sh ${UNDULAB} ${UL_SCENES}/celegans_a.ini
+                 --set run.end=0.5 --set environment.c_t=2)
+set_tests_properties(cli.run_from cli.run_from_default cli.run_from_ratio PROPERTIES LABELS "cli" TIMEOUT 60)
+ul_cli_test(run_from_and_scene 2 "give a SCENE or --from RESULT.json, not both" run corn_snake --from x.json)
+ul_cli_test(run_from_missing 2 "--from .*nonexistent.json: cannot read" run --from ${CMAKE_CURRENT_BINARY_DIR}/nonexistent.json)
+ul_cli_test(run_from_not_json 2 "not a run JSON" run --from ${UL_SCENES}/corn_snake.ini)

@@ -55,6 +55,13 @@ typedef enum ulStatus {
 /* Short English name of a status ("ok", "numeric failure", ...). Never NULL. */
 const char* ul_status_str(ulStatus s);
 
+/* The libraries' version ("0.1.0", UL_VERSION_STRING of the build) and the source
+ * revision they were built from (the git commit at configure time, "-dirty" if tracked
+ * files differed; "unknown" outside a git checkout). Static strings, never NULL: the
+ * provenance that every output (run JSON, sweep CSV, PNG, video, report) carries. */
+const char* ul_version(void);
+const char* ul_source_revision(void);
+
 /* Formats a message (printf-style) into err, if err is not NULL, and returns s: the one
  * error-reporting helper of every module. Nullable: err. */
 ulStatus ul_fail(ulStatus s, char* err, size_t err_sz, const char* fmt, ...)

@@ -373,7 +373,8 @@ CLI_COMMANDS_WITHOUT_PYTHON = {
 #: checks this against ``undulab COMMAND --help`` and the docstrings).
 CLI_OPTIONS = {
     "run": {"SCENE": "scene", "--set": "overrides", "--json": None, "--trajectory": "trajectory",
-            "--engine": "engine", "--quiet": None, "--help": None},
+            "--engine": "engine", "--quiet": None, "--help": None,
+            "--from": None},  # a saved run's "inputs": json.load(f)["inputs"] in Python
     "sweep": {"SCENE": "scene", "--vary": "vary", "--set": "overrides", "--log": "log",
               "--engines": "engines", "--threads": "threads", "--out": None, "--resume": None,
               "--count": None, "--bench-fig4": None, "--quiet": None, "--help": None},

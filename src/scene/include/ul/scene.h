@@ -163,6 +163,12 @@ ulStatus uls_scene_run(const ulsScene* sc, const uleEngine* e, const char* varia
  * [tolerance] entries carry their own ulsEntry.line. */
 int uls_scene_key_line(const ulsScene* sc, const char* key);
 
+/* 1 if the value of "section.key" came from an override (--set, uls_scene_set,
+ * uls_scene_override): a key of the table in any of its spellings (gait.omega also
+ * when gait.frequency was set), an engine key, an [expect] or [tolerance] entry;
+ * else 0 (the file, the default, or not a key). For the inputs of a run's JSON. */
+int uls_scene_key_from_set(const ulsScene* sc, const char* key);
+
 /* 1 if name is a metric allowed in [expect] (for_tolerance = 0) or in [tolerance]
  * (for_tolerance = 1), else 0: the metrics table of ul/metrics.h. */
 int uls_metric_known(const char* name, int for_tolerance);
