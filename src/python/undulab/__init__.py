@@ -166,6 +166,8 @@ def run(scene=None, *, engine="native", overrides=None, trajectory=False):
     value; nothing runs) or :class:`RunError` (exit code 3: numeric failure of the run, or
     the engine is not available), with the program's message. ``--quiet`` has no
     counterpart (nothing is printed); the GIL is released while the scene loads and runs.
+    ``--from`` has none either: a saved result's ``json.load(f)["inputs"]`` holds its keys
+    (``"keys"``) and the ones that came from ``--set`` (``"set"``).
     """
     try:
         text, traj = _undulab.run(_scene(scene), engine, _assignments(overrides), bool(trajectory))
