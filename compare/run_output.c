@@ -91,28 +91,6 @@ void ulc_run_json_help(FILE* f) {
 
 /* ---- inputs: the scene as run -------------------------------------------------------- */
 
-/* The scene as run as INI text (uls_scene_write, the one writer of "every key
- * explicit"), NUL-terminated, malloc'ed; NULL on failure. */
-static char* scene_ini(const ulsScene* sc) {
-  FILE* t = tmpfile();
-  if (!t) return NULL;
-  char* buf = NULL;
-  if (uls_scene_write(sc, t) != UL_OK || fflush(t) != 0) goto done;
-  long n = ftell(t);
-  if (n < 0 || fseek(t, 0, SEEK_SET) != 0) goto done;
-  buf = malloc((size_t)n + 1);
-  if (!buf) goto done;
-  if (fread(buf, 1, (size_t)n, t) != (size_t)n) {
-    free(buf);
-    buf = NULL;
-    goto done;
-  }
-  buf[n] = '\0';
-done:
-  fclose(t);
-  return buf;
-}
-
 /* 1 if s[0..n) is a JSON number (RFC 8259 grammar), so it can be copied as it is. */
 static int json_number_text(const char* s, size_t n) {
   size_t i = 0;
@@ -170,74 +148,34 @@ static void inputs_value(FILE* f, const char* sec, const char* v) {
  * of the scene as run (uls_scene_write's keys: body, environment, gait, initial, run,
  * [expect], [tolerance], the engines' sections), then the keys whose value came from
  * --set. undulab run --from reads it back (src/cli/run_from.c). */
+typedef struct InputsWriter {
+  FILE* f;
+  int n;       /* keys written */
+  int pass;    /* 0: "keys", 1: "set" */
+} InputsWriter;
+
+static void inputs_key(const char* key, const char* value, int from_set, void* user) {
+  InputsWriter* w = user;
+  if (w->pass == 0) {
+    fputs(w->n++ ? ",\n      " : "\n      ", w->f);
+    ulc_json_string(w->f, key);
+    fputs(": ", w->f);
+    inputs_value(w->f, strncmp(key, "scene.", 6) == 0 ? "scene" : "", value);
+  } else if (from_set) {
+    if (w->n++) fputs(", ", w->f);
+    ulc_json_string(w->f, key);
+  }
+}
+
 static void inputs_json(FILE* f, const ulsScene* sc) {
-  char* ini = scene_ini(sc);
-  if (!ini) {
-    fputs("null", f);
-    return;
-  }
-  /* the INI text as "section.key" = value pairs, list continuations joined by ", " */
-  enum { CAP = ULS_MAX_KEYS + 2 * ULS_MAX_ENTRIES + ULE_MAX_ENGINES * ULS_SECTION_KEYS };
-  static const size_t kKeyMax = 128;
-  char sec[64] = "";
-  char* key[CAP];
-  char* val[CAP];
-  int owned[CAP]; /* val[i] was joined (malloc'ed), else it points into ini */
-  int n = 0, nset = 0;
-  for (char *line = ini, *next = NULL; line && *line; line = next) {
-    next = strchr(line, '\n'); /* not strtok: this writer may run on several threads */
-    if (next) *next++ = '\0';
-    if (line[0] == ';' || line[0] == '\0') continue;
-    if (line[0] == '[') {
-      char* end = strchr(line, ']');
-      if (end) *end = '\0';
-      snprintf(sec, sizeof sec, "%s", line + 1);
-      continue;
-    }
-    if (line[0] == ' ') {
-      if (n == 0) continue;
-      char* cont = line;
-      while (*cont == ' ') ++cont;
-      size_t la = strlen(val[n - 1]), lb = strlen(cont);
-      char* joined = malloc(la + 2 + lb + 1);
-      if (!joined) continue;
-      memcpy(joined, val[n - 1], la);
-      memcpy(joined + la, ", ", 2);
-      memcpy(joined + la + 2, cont, lb + 1);
-      if (owned[n - 1]) free(val[n - 1]);
-      val[n - 1] = joined;
-      owned[n - 1] = 1;
-      continue;
-    }
-    char* eq = strstr(line, " = ");
-    if (!eq || n >= CAP) continue;
-    *eq = '\0';
-    key[n] = malloc(kKeyMax);
-    if (!key[n]) continue;
-    snprintf(key[n], kKeyMax, "%s.%s", sec, line);
-    val[n] = eq + 3;
-    owned[n] = 0;
-    ++n;
-  }
+  InputsWriter w = {f, 0, 0};
   fputs("{\n    \"keys\": {", f);
-  for (int i = 0; i < n; ++i) {
-    fputs(i ? ",\n      " : "\n      ", f);
-    ulc_json_string(f, key[i]);
-    fputs(": ", f);
-    inputs_value(f, strncmp(key[i], "scene.", 6) == 0 ? "scene" : "", val[i]);
-  }
-  fputs(n ? "\n    },\n    \"set\": [" : "},\n    \"set\": [", f);
-  for (int i = 0; i < n; ++i) {
-    if (!uls_scene_key_from_set(sc, key[i])) continue;
-    if (nset++) fputs(", ", f);
-    ulc_json_string(f, key[i]);
-  }
+  uls_scene_each_key(sc, inputs_key, &w);
+  fputs(w.n ? "\n    },\n    \"set\": [" : "},\n    \"set\": [", f);
+  w.n = 0;
+  w.pass = 1;
+  uls_scene_each_key(sc, inputs_key, &w);
   fputs("]\n  }", f);
-  for (int i = 0; i < n; ++i) {
-    free(key[i]);
-    if (owned[i]) free(val[i]);
-  }
-  free(ini);
 }
 
 void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,

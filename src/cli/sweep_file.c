@@ -181,7 +181,8 @@ int ul_cli_sweep_file(const char* cmd, const ulwPlan* plan, const char* out_path
     rc = UL_EXIT_NUMERIC;
     goto done;
   }
-  if (ulw_csv_header(plan, header, ULW_ROW_MAX) != UL_OK) {
+  if (ulw_csv_preamble(plan, header, ULW_ROW_MAX) != UL_OK ||
+      ulw_csv_header(plan, header + strlen(header), ULW_ROW_MAX - strlen(header)) != UL_OK) {
     ul_cli_error(cmd, "too many columns for one CSV line");
     rc = UL_EXIT_USAGE;
     goto done;

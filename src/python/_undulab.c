@@ -393,7 +393,9 @@ static void sweep_job(SweepJob* j) {
     outcome_fail(&j->o, 3, "out of memory (%zu points)", j->total);
     goto done;
   }
-  if (ulw_csv_header(plan, j->header, ULW_ROW_MAX) != UL_OK) {
+  /* the program's text: the comment lines of the plan, then the header */
+  if (ulw_csv_preamble(plan, j->header, ULW_ROW_MAX) != UL_OK ||
+      ulw_csv_header(plan, j->header + strlen(j->header), ULW_ROW_MAX - strlen(j->header)) != UL_OK) {
     outcome_fail(&j->o, 2, "too many columns for one CSV line");
     goto done;
   }

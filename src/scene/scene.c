@@ -1462,3 +1462,77 @@ ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
   if (fflush(f) != 0 || ferror(f)) return UL_ERR_IO;
   return UL_OK;
 }
+
+/* ---- public: every key ------------------------------------------------------------------- */
+
+ulStatus uls_scene_each_key(const ulsScene* sc, ulsKeyFn fn, void* user) {
+  if (!sc || !fn) return UL_ERR_ARG;
+  /* the writer's text is the one list of "every key explicit": split it */
+  FILE* t = tmpfile();
+  if (!t) return UL_ERR_IO;
+  char* ini = NULL;
+  ulStatus st = uls_scene_write(sc, t);
+  long len = st == UL_OK && fflush(t) == 0 ? ftell(t) : -1;
+  if (st == UL_OK && (len < 0 || fseek(t, 0, SEEK_SET) != 0)) st = UL_ERR_IO;
+  if (st == UL_OK && !(ini = malloc((size_t)len + 1))) st = UL_ERR_NOMEM;
+  if (st == UL_OK && fread(ini, 1, (size_t)len, t) != (size_t)len) st = UL_ERR_IO;
+  fclose(t);
+  if (st != UL_OK) {
+    free(ini);
+    return st;
+  }
+  ini[len] = '\0';
+  /* "section.key" = value pairs; an indented continuation joins its list with ", " */
+  enum { CAP = ULS_MAX_KEYS + 2 * ULS_MAX_ENTRIES + ULE_MAX_ENGINES * ULS_SECTION_KEYS };
+  char sec[64] = "";
+  char(*key)[128] = malloc(CAP * sizeof *key);
+  char** val = malloc(CAP * sizeof *val);
+  int* owned = calloc(CAP, sizeof *owned);
+  int n = 0;
+  if (!key || !val || !owned) st = UL_ERR_NOMEM;
+  for (char *line = ini, *next = NULL; st == UL_OK && line && *line; line = next) {
+    next = strchr(line, '\n');
+    if (next) *next++ = '\0';
+    if (line[0] == ';' || line[0] == '\0') continue;
+    if (line[0] == '[') {
+      char* end = strchr(line, ']');
+      if (end) *end = '\0';
+      snprintf(sec, sizeof sec, "%s", line + 1);
+      continue;
+    }
+    if (line[0] == ' ') {
+      if (n == 0) continue;
+      char* cont = line;
+      while (*cont == ' ') ++cont;
+      size_t la = strlen(val[n - 1]), lb = strlen(cont);
+      char* joined = malloc(la + 2 + lb + 1);
+      if (!joined) {
+        st = UL_ERR_NOMEM;
+        break;
+      }
+      memcpy(joined, val[n - 1], la);
+      memcpy(joined + la, ", ", 2);
+      memcpy(joined + la + 2, cont, lb + 1);
+      if (owned[n - 1]) free(val[n - 1]);
+      val[n - 1] = joined;
+      owned[n - 1] = 1;
+      continue;
+    }
+    char* eq = strstr(line, " = ");
+    if (!eq || n >= CAP) continue;
+    *eq = '\0';
+    snprintf(key[n], sizeof key[n], "%s.%s", sec, line);
+    val[n] = eq + 3;
+    owned[n] = 0;
+    ++n;
+  }
+  for (int i = 0; st == UL_OK && i < n; ++i) fn(key[i], val[i], uls_scene_key_from_set(sc, key[i]), user);
+  for (int i = 0; owned && i < n; ++i) {
+    if (owned[i]) free(val[i]);
+  }
+  free(owned);
+  free(val);
+  free(key);
+  free(ini);
+  return st;
+}

@@ -488,6 +488,45 @@ static void bprintf(Buf* b, const char* fmt, ...) {
   b->n += (size_t)w;
 }
 
+/* The base scene's --set keys for the preamble: "key=value" joined by "; ". */
+static void preamble_set(const char* key, const char* value, int from_set, void* user) {
+  Buf* b = user;
+  if (!from_set) return;
+  bprintf(b, "%s%s=%s", b->n > 0 && b->p[b->n - 1] != ' ' ? "; " : "", key, value);
+}
+
+ulStatus ulw_csv_preamble(const ulwPlan* plan, char* buf, size_t sz) {
+  Buf b = {buf, sz, 0, 0};
+  bprintf(&b, "# undulab sweep: undulab %s, revision %s\n", ul_version(), ul_source_revision());
+  bprintf(&b, "# scene: %s\n", plan->base.path[0] ? plan->base.path : "(built-in default)");
+  /* the --set keys of the base with their values as run (a finished copy, if it finishes:
+     a list given once is then every joint's) */
+  ulsScene* fin = malloc(sizeof *fin);
+  const ulsScene* shown = &plan->base;
+  if (fin) {
+    *fin = plan->base;
+    if (uls_scene_finish(fin, NULL, 0) == UL_OK) shown = fin;
+  }
+  bprintf(&b, "# set: ");
+  size_t before = b.n;
+  if (uls_scene_each_key(shown, preamble_set, &b) != UL_OK) bprintf(&b, "?");
+  if (b.n == before) bprintf(&b, "(none)");
+  bprintf(&b, "\n");
+  free(fin);
+  for (int i = 0; i < plan->naxes; ++i) {
+    const ulwAxis* a = &plan->axes[i];
+    bprintf(&b, "# vary: %s = ", a->name);
+    for (int k = 0; k < a->count; ++k) bprintf(&b, "%s%s", k ? ", " : "", a->values[k]);
+    bprintf(&b, " (%d value%s%s)\n", a->count, a->count == 1 ? "" : "s", a->log ? ", log-spaced" : "");
+  }
+  bprintf(&b, "# engines:");
+  for (int e = 0; e < ule_engine_count(); ++e) {
+    if (plan->engines & (1u << e)) bprintf(&b, " %s", ulw_engine_name(e));
+  }
+  bprintf(&b, "\n");
+  return b.overflow ? UL_ERR_RANGE : UL_OK;
+}
+
 ulStatus ulw_csv_header(const ulwPlan* plan, char* buf, size_t sz) {
   Buf b = {buf, sz, 0, 0};
   bprintf(&b, "index");
@@ -787,7 +826,13 @@ ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char*
     goto done;
   }
   if ((st = ulw_csv_header(plan, header, ULW_ROW_MAX)) != UL_OK) goto done;
+  long lineno = 1;
   if (!fgets(line, ULW_ROW_MAX, f)) goto done; /* empty file: nothing to resume */
+  /* the comment lines of the preamble (plan, version) come before the header */
+  while (line[0] == '#') {
+    if (!fgets(line, ULW_ROW_MAX, f)) goto done; /* only comments: nothing to resume */
+    ++lineno;
+  }
   if (strcmp(line, header) != 0) {
     set_err(err, err_sz,
             "%s: its header is not this sweep's (other --vary keys or engines); use another "
@@ -796,7 +841,6 @@ ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char*
     st = UL_ERR_PARSE;
     goto done;
   }
-  long lineno = 1;
   while (fgets(line, ULW_ROW_MAX, f)) {
     ++lineno;
     size_t idx = 0;
@@ -846,7 +890,11 @@ ulStatus ulw_rows_write(const ulwPlan* plan, const char* path, char* const* rows
   }
   memcpy(tmp, path, plen);
   memcpy(tmp + plen, ".tmp", 5);
-  if ((st = ulw_csv_header(plan, header, ULW_ROW_MAX)) != UL_OK) goto done;
+  if ((st = ulw_csv_preamble(plan, header, ULW_ROW_MAX)) != UL_OK) goto done;
+  {
+    size_t pl = strlen(header);
+    if ((st = ulw_csv_header(plan, header + pl, ULW_ROW_MAX - pl)) != UL_OK) goto done;
+  }
   f = fopen(tmp, "w");
   if (!f) {
     set_err(err, err_sz, "%s: %s", tmp, strerror(errno));

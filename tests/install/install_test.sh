@@ -135,7 +135,7 @@ for d in ex-pc ex-cmake; do
   run_clean "$W/$d/sweep_key" base_viscous body.length=0.2:0.6:3 run.end=1 2 >"$d.sweep" || fail "$d/sweep_key"
   cat "$d.sweep"
   # the speeds of the sweep are the program's native.speed column (the 5th)
-  [ "$(sed 1d "$d.sweep" | awk '{print $2}')" = "$(sed 1d cli_sweep.csv | cut -d, -f5)" ] ||
+  [ "$(sed 1d "$d.sweep" | awk '{print $2}')" = "$(grep -v '^#' cli_sweep.csv | sed 1d | cut -d, -f5)" ] ||
     fail "$d/sweep_key: speeds differ from undulab sweep"
   if [ "$BULLET" = 1 ]; then
     run_clean "$W/$d/two_engines" base_viscous run.end=1 >"$d.two" || fail "$d/two_engines"

@@ -187,7 +187,7 @@ optima() {
 import csv, json, sys, os
 d = sys.argv[1]
 def gbest(name):
-    rows = [r for r in csv.DictReader(open(os.path.join(d, name + ".csv"))) if r["status"] == "ok"]
+    rows = [r for r in csv.DictReader(l for l in open(os.path.join(d, name + ".csv")) if not l.startswith("#")) if r["status"] == "ok"]
     keys = [k for k in rows[0] if k not in ("index", "status") and not k.startswith("native.") and k != "message"]
     fwd = [r for r in rows if float(r["native.speed"]) >= 0]
     b = min(fwd, key=lambda r: float(r["native.cot"]))
@@ -243,7 +243,7 @@ design() {
 import csv, json, sys, os
 d = sys.argv[1]
 j = json.load(open(os.path.join(d, "design.json")))
-rows = [r for r in csv.DictReader(open(os.path.join(d, "design.csv"))) if r["status"] == "ok"]
+rows = [r for r in csv.DictReader(l for l in open(os.path.join(d, "design.csv")) if not l.startswith("#")) if r["status"] == "ok"]
 feas = [r for r in rows if float(r["native.speed"]) >= 0.5]
 b = min(feas, key=lambda r: float(r["native.cot"]))
 print("\n### Design example: base dry body, minimise COT subject to speed >= 0.5 m/s\n")

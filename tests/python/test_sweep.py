@@ -39,7 +39,8 @@ def test_same_csv(cli, scene, sets, vary, engines):
     header, rows = _undulab.sweep(scene, sets, vary, engines, 0, False)
     assert header + "".join(rows) == out
     got = undulab.sweep(scene, vary=vary, overrides=sets, engines=engines.split(","))
-    ref = list(csv.DictReader(io.StringIO(out)))
+    assert out.startswith("# undulab sweep: undulab ")  # the plan and version first
+    ref = list(csv.DictReader(io.StringIO("".join(l for l in out.splitlines(True) if not l.startswith("#")))))
     assert len(got) == len(ref)
     for g, r in zip(got, ref):
         assert list(g) == list(r)

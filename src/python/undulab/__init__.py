@@ -239,7 +239,8 @@ def sweep(scene=None, *, vary, overrides=None, threads=None, engines=("native",)
                                       _engine_list(engines), int(threads), bool(log))
     except _undulab.Failure as f:
         _raise(f)
-    names = next(_csv.reader([header.rstrip("\n")]))
+    # the header's last line: the comment lines before it hold the plan and version
+    names = next(_csv.reader([header.rstrip("\n").split("\n")[-1]]))
     out = []
     for line in rows:
         fields = next(_csv.reader([line.rstrip("\n")]))

@@ -180,6 +180,14 @@ int uls_metric_known(const char* name, int for_tolerance);
  * (control characters, surrounding blanks, a leading ';' or a blank followed by ';'). */
 ulStatus uls_scene_write(const ulsScene* sc, FILE* f);
 
+/* Every key of the scene as run, in the order uls_scene_write writes them: fn(key
+ * "section.key", value as written there (a list as "a, b, c"), from_set
+ * (uls_scene_key_from_set), user) once per key. For the provenance of outputs (the run
+ * JSON's inputs, the sweep CSV's comment lines). UL_OK, or uls_scene_write's status /
+ * UL_ERR_NOMEM (fn not called). */
+typedef void (*ulsKeyFn)(const char* key, const char* value, int from_set, void* user);
+ulStatus uls_scene_each_key(const ulsScene* sc, ulsKeyFn fn, void* user);
+
 #ifdef __cplusplus
 }
 #endif

@@ -137,6 +137,12 @@ ulStatus ulw_point_run(const ulwPlan* plan, size_t idx, ulwPoint* out);
  * message (quoted; empty when ok). Metrics of a failed engine are empty. Numbers
  * print with %.17g. Nothing depends on the wall clock. */
 
+/* The comment lines a sweep file starts with (each "# ...\n"), its provenance: the
+ * version and source revision, the base scene (path, its --set keys with values), every
+ * axis with its values, the engines. Readers skip lines starting with '#' before the
+ * header (ulw_rows_load does). UL_ERR_RANGE if they do not fit. */
+ulStatus ulw_csv_preamble(const ulwPlan* plan, char* buf, size_t sz);
+
 /* Header line (with newline). UL_ERR_RANGE if it does not fit. */
 ulStatus ulw_csv_header(const ulwPlan* plan, char* buf, size_t sz);
 
@@ -181,7 +187,7 @@ ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char*
                        size_t err_sz);
 void ulw_rows_free(char** rows, size_t n); /* frees the strings, not the array */
 
-/* Writes header + the non-NULL rows in grid order to path (through path.tmp and a
+/* Writes the preamble, the header and the non-NULL rows in grid order to path (through path.tmp and a
  * rename, so a reader never sees half a file). UL_ERR_IO on failure. */
 ulStatus ulw_rows_write(const ulwPlan* plan, const char* path, char* const* rows, char* err,
                         size_t err_sz);
