@@ -55,6 +55,31 @@ double ul_cli_wall(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+void ul_cli_command_text(int argc, char** argv, char* out, size_t sz) {
+  size_t n = (size_t)snprintf(out, sz, "undulab");
+  for (int i = 0; i < argc && n < sz; ++i) {
+    const char* a = argv[i];
+    int plain = a[0] != '\0';
+    for (const char* c = a; *c; ++c) {
+      plain &= (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
+               strchr("-_./=:,+@%", *c) != NULL;
+    }
+    if (plain) {
+      n += (size_t)snprintf(out + n, sz - n, " %s", a);
+    } else {
+      n += (size_t)snprintf(out + n, sz - n, " '");
+      for (const char* c = a; *c && n < sz; ++c) {
+        n += (size_t)snprintf(out + n, sz - n, *c == '\'' ? "'\\''" : "%c", *c);
+      }
+      if (n < sz) n += (size_t)snprintf(out + n, sz - n, "'");
+    }
+  }
+}
+
+void ul_cli_software_text(char* out, size_t sz) {
+  snprintf(out, sz, "undulab %s, revision %s", ul_version(), ul_source_revision());
+}
+
 /* ---- options -------------------------------------------------------------------------- */
 
 /* Matches option `name` at argv[*i], as "--name VALUE" or "--name=VALUE". 1 (value set,

@@ -38,6 +38,13 @@ void ul_cli_wrap(FILE* f, const char* indent, const char* list, int width);
 /* Monotonic wall clock, s. */
 double ul_cli_wall(void);
 
+/* The command line "undulab ARGV..." as one shell-quoted text, into out (truncated):
+ * argv[0] is the subcommand. For the provenance in a file's metadata. */
+void ul_cli_command_text(int argc, char** argv, char* out, size_t sz);
+
+/* "undulab VERSION, revision REV" (the provenance's software line) into out. */
+void ul_cli_software_text(char* out, size_t sz);
+
 /* ---- options -------------------------------------------------------------------------- */
 
 typedef enum ulCliOptKind {

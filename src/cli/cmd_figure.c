@@ -233,24 +233,7 @@ typedef struct Common {
 
 /* The command line as one shell-quoted text (for the metadata of the file). */
 static void command_text(int argc, char** argv, char* out, size_t sz) {
-  size_t n = (size_t)snprintf(out, sz, "undulab");
-  for (int i = 0; i < argc && n < sz; ++i) {
-    const char* a = argv[i];
-    int plain = a[0] != '\0';
-    for (const char* c = a; *c; ++c) {
-      plain &= (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
-               strchr("-_./=:,+@%", *c) != NULL;
-    }
-    if (plain) {
-      n += (size_t)snprintf(out + n, sz - n, " %s", a);
-    } else {
-      n += (size_t)snprintf(out + n, sz - n, " '");
-      for (const char* c = a; *c && n < sz; ++c) {
-        n += (size_t)snprintf(out + n, sz - n, *c == '\'' ? "'\\''" : "%c", *c);
-      }
-      if (n < sz) n += (size_t)snprintf(out + n, sz - n, "'");
-    }
-  }
+  ul_cli_command_text(argc, argv, out, sz);
 }
 
 /* The preset file of NAME (a name in scenes/figures or a path). 0, or exit code 2 with

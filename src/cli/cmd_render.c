@@ -520,6 +520,12 @@ typedef struct Render {
   ulrView fixed_view;
 } Render;
 
+/* The provenance every file of this command carries: PNG text chunks (Software,
+ * Command) and the MP4's metadata (description, comment). Set once in render_main. */
+static char g_software[160], g_command[4096];
+static const ulrText g_png_text[2] = {{"Software", g_software}, {"Command", g_command}};
+static const ulrText g_video_text[2] = {{"description", g_software}, {"comment", g_command}};
+
 /* Files written so far, for clean-up after a failure. */
 typedef struct Outputs {
   const char* frames_dir;  /* NULL if no frames */
@@ -618,6 +624,10 @@ static int render_sequence(const Render* r, const char* frames_dir, const char* 
     }
     out->frames_dir = frames_dir;
     pool = ulr_png_pool_make(threads, 2 * threads, 3, err, sizeof err);
+    if (pool && ulr_png_pool_set_text(pool, g_png_text, 2, err, sizeof err) != UL_OK) {
+      ulr_png_pool_free(pool);
+      pool = NULL;
+    }
     if (!pool) {
       ul_cli_error(CMD, "cannot write PNG frames: %s", err);
       code = UL_EXIT_NUMERIC;
@@ -625,7 +635,8 @@ static int render_sequence(const Render* r, const char* frames_dir, const char* 
     }
   }
   if (video_path) {
-    video = ulr_video_make(video_path, r->width, r->height, r->fps, 0, err, sizeof err);
+    video = ulr_video_make_text(video_path, r->width, r->height, r->fps, 0, g_video_text, 2, err,
+                                sizeof err);
     if (!video) {
       ul_cli_error(CMD, "--video %s", err);
       code = UL_EXIT_NUMERIC;
@@ -715,7 +726,7 @@ static int render_strobe(const Render* r, const char* path, int poses, double t0
                                 sizeof err);
   if (st == UL_OK) st = ulr_image_init(&im, r->width, r->height);
   if (st == UL_OK) st = ulr_context_read(ctx, &im, err, sizeof err);
-  if (st == UL_OK) st = ulr_png_save(path, &im, 9, err, sizeof err);
+  if (st == UL_OK) st = ulr_png_save_text(path, &im, 9, g_png_text, 2, err, sizeof err);
   ulr_image_destroy(&im);
   ulr_context_free(ctx);
   if (st != UL_OK) {
@@ -860,6 +871,8 @@ static int render_main(int argc, char** argv) {
   }
   if (code != UL_EXIT_OK) return code;
   if (o.bench) return bench(&o);
+  ul_cli_software_text(g_software, sizeof g_software);
+  ul_cli_command_text(argc, argv, g_command, sizeof g_command);
 
   /* outputs first: a bad path fails before the run */
   const char* frames_dir = o.frames_dir;
@@ -875,6 +888,11 @@ static int render_main(int argc, char** argv) {
                    o.width, o.height);
       return UL_EXIT_USAGE;
     }
+  }
+  if (o.strobe && !has_suffix(o.strobe, ".png")) {
+    /* the strobe is a PNG: a name that says otherwise would mislead (issue 17) */
+    ul_cli_error(CMD, "--strobe %s: the file name must end in .png (the picture is a PNG)", o.strobe);
+    return UL_EXIT_USAGE;
   }
   if (o.strobe && check_out_file("--strobe", o.strobe) != 0) return UL_EXIT_USAGE;
   if (frames_dir && check_frames_dir("--frames", frames_dir) != 0) return UL_EXIT_USAGE;

@@ -827,11 +827,12 @@ static ulStatus plot_figure(const ulfPreset* p, const ulfSeries* panels, const u
   }
   {
     /* metadata, then the file in its place */
-    char title[ULF_TXT], desc[6200], software[64];
+    char title[ULF_TXT], desc[6200], software[128];
     ulf_plain_text(p->title, title, sizeof title);
     snprintf(desc, sizeof desc, "Fixed: %s.%s%s", fixed, overrides[0] ? " Overrides: " : "",
              overrides);
-    snprintf(software, sizeof software, "undulab %s (PLplot, cairo)", UL_VERSION);
+    snprintf(software, sizeof software, "undulab %s, revision %s (PLplot, cairo)", UL_VERSION,
+             ul_source_revision());
     FILE* f = fopen(tmp, "rb");
     long size = -1;
     if (f) {

@@ -35,7 +35,8 @@ static void on_png_warning(png_structp png, png_const_charp msg) {
 }
 
 /* Encodes im to f. 0 on success, else -1 with ctx->msg set. */
-static int write_stream(FILE* f, const ulrImage* im, int level, PngCtx* ctx) {
+static int write_stream(FILE* f, const ulrImage* im, int level, const ulrText* text, int ntext,
+                        PngCtx* ctx) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, ctx, on_png_error,
                                             on_png_warning);
   if (!png) {
@@ -60,6 +61,16 @@ static int write_stream(FILE* f, const ulrImage* im, int level, PngCtx* ctx) {
    * choice, which is kept for the slower, smaller levels). */
   png_set_compression_level(png, level);
   png_set_filter(png, PNG_FILTER_TYPE_BASE, level <= 3 ? PNG_FILTER_UP : PNG_ALL_FILTERS);
+  /* provenance (tEXt): libpng copies the texts */
+  for (int i = 0; text && i < ntext; ++i) {
+    png_text t;
+    memset(&t, 0, sizeof t);
+    t.compression = PNG_TEXT_COMPRESSION_NONE;
+    t.key = (png_charp)text[i].key;
+    t.text = (png_charp)(text[i].value ? text[i].value : "");
+    t.text_length = strlen(t.text);
+    png_set_text(png, info, &t, 1);
+  }
   png_write_info(png, info);
   for (int row = 0; row < im->height; ++row) {
     png_write_row(png, im->data + (size_t)row * (size_t)im->width * 3u);
@@ -70,6 +81,51 @@ static int write_stream(FILE* f, const ulrImage* im, int level, PngCtx* ctx) {
 }
 
 ulStatus ulr_png_save(const char* path, const ulrImage* im, int level, char* err, size_t err_sz) {
+  return ulr_png_save_text(path, im, level, NULL, 0, err, err_sz);
+}
+
+int ulr_png_get_text(const char* path, const char* key, char* out, size_t out_sz) {
+  if (!path || !key || !out || out_sz == 0) return -1;
+  out[0] = '\0';
+  FILE* f = fopen(path, "rb");
+  if (!f) return -1;
+  PngCtx ctx;
+  memset(&ctx, 0, sizeof ctx);
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, on_png_error, on_png_warning);
+  png_infop info = png ? png_create_info_struct(png) : NULL;
+  int found = -1;
+  if (!png || !info) goto done;
+  if (setjmp(png_jmpbuf(png))) {
+    found = -1;
+    goto done;
+  }
+  png_init_io(png, f);
+  png_read_info(png, info); /* the chunks before the image data: where ours are */
+  png_textp t = NULL;
+  int n = png_get_text(png, info, &t, NULL);
+  found = 0;
+  for (int i = 0; i < n; ++i) {
+    if (strcmp(t[i].key, key) == 0) {
+      snprintf(out, out_sz, "%s", t[i].text ? t[i].text : "");
+      found = 1;
+      break;
+    }
+  }
+done:
+  if (png) png_destroy_read_struct(&png, info ? &info : NULL, NULL);
+  fclose(f);
+  return found;
+}
+
+ulStatus ulr_png_save_text(const char* path, const ulrImage* im, int level, const ulrText* text,
+                           int ntext, char* err, size_t err_sz) {
+  for (int i = 0; text && i < ntext; ++i) {
+    size_t kl = text[i].key ? strlen(text[i].key) : 0;
+    if (kl < 1 || kl > 79) {
+      ulr_set_err(err, err_sz, "PNG text key '%s': 1 to 79 characters", text[i].key ? text[i].key : "");
+      return UL_ERR_ARG;
+    }
+  }
   if (!path || !path[0] || !im || !im->data || im->width < 1 || im->height < 1) {
     ulr_set_err(err, err_sz, "ulr_png_save: no path or an empty image");
     return UL_ERR_ARG;
@@ -104,7 +160,7 @@ ulStatus ulr_png_save(const char* path, const ulrImage* im, int level, char* err
   }
   PngCtx ctx;
   memset(&ctx, 0, sizeof ctx);
-  int rc = write_stream(f, im, level, &ctx);
+  int rc = write_stream(f, im, level, text, ntext, &ctx);
   int write_errno = ferror(f) ? errno : 0;
   if (fclose(f) != 0 && !write_errno) {
     write_errno = errno ? errno : EIO;
@@ -219,6 +275,17 @@ ulStatus ulr_png_load(const char* path, ulrImage* im, char* err, size_t err_sz) 
 #else /* !UL_RENDER_HAVE_PNG */
 
 int ulr_have_png(void) { return 0; }
+
+ulStatus ulr_png_save_text(const char* path, const ulrImage* im, int level, const ulrText* text,
+                           int n, char* err, size_t err_sz) {
+  (void)text, (void)n;
+  return ulr_png_save(path, im, level, err, err_sz);
+}
+
+int ulr_png_get_text(const char* path, const char* key, char* out, size_t out_sz) {
+  (void)path, (void)key, (void)out, (void)out_sz;
+  return -1;
+}
 
 ulStatus ulr_png_save(const char* path, const ulrImage* im, int level, char* err, size_t err_sz) {
   (void)path, (void)im, (void)level;

@@ -24,6 +24,8 @@ struct ulrPngPool {
   int busy;                  /* jobs being written */
   int stop;
   int level;                 /* zlib level */
+  ulrText* text;             /* text chunks of every image (owned copies) */
+  int ntext;
   ulStatus status;           /* first error, UL_OK if none */
   char msg[512];
   pthread_t* threads;
@@ -56,7 +58,7 @@ static void* worker(void* arg) {
     pthread_mutex_unlock(&p->mu);
 
     char msg[512] = "";
-    ulStatus s = skip ? UL_OK : ulr_png_save(job.path, &job.im, p->level, msg, sizeof msg);
+    ulStatus s = skip ? UL_OK : ulr_png_save_text(job.path, &job.im, p->level, p->text, p->ntext, msg, sizeof msg);
     job_free(&job);
 
     pthread_mutex_lock(&p->mu);
@@ -70,6 +72,50 @@ static void* worker(void* arg) {
     }
     pthread_mutex_unlock(&p->mu);
   }
+}
+
+static void free_text(ulrText* t, int n) {
+  for (int i = 0; t && i < n; ++i) {
+    free((char*)t[i].key);
+    free((char*)t[i].value);
+  }
+  free(t);
+}
+
+static char* copy_str(const char* s) {
+  size_t n = strlen(s ? s : "") + 1;
+  char* d = malloc(n);
+  if (d) memcpy(d, s ? s : "", n);
+  return d;
+}
+
+ulStatus ulr_png_pool_set_text(ulrPngPool* p, const ulrText* text, int n, char* err, size_t err_sz) {
+  if (!p || n < 0 || (n > 0 && !text)) {
+    ulr_set_err(err, err_sz, "ulr_png_pool_set_text: bad arguments");
+    return UL_ERR_ARG;
+  }
+  ulrText* t = n ? calloc((size_t)n, sizeof *t) : NULL;
+  if (n && !t) {
+    ulr_set_err(err, err_sz, "out of memory");
+    return UL_ERR_NOMEM;
+  }
+  for (int i = 0; i < n; ++i) {
+    t[i].key = copy_str(text[i].key);
+    t[i].value = copy_str(text[i].value);
+    if (!t[i].key || !t[i].value) {
+      free_text(t, n);
+      ulr_set_err(err, err_sz, "out of memory");
+      return UL_ERR_NOMEM;
+    }
+  }
+  pthread_mutex_lock(&p->mu);
+  /* no worker reads the old texts while the queue is drained first */
+  while (p->count > 0 || p->busy > 0) pthread_cond_wait(&p->idle, &p->mu);
+  free_text(p->text, p->ntext);
+  p->text = t;
+  p->ntext = n;
+  pthread_mutex_unlock(&p->mu);
+  return UL_OK;
 }
 
 ulrPngPool* ulr_png_pool_make(int threads, int queue, int level, char* err, size_t err_sz) {
@@ -184,5 +230,6 @@ void ulr_png_pool_free(ulrPngPool* p) {
   pthread_mutex_destroy(&p->mu);
   free(p->threads);
   free(p->ring);
+  free_text(p->text, p->ntext);
   free(p);
 }

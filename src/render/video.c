@@ -71,6 +71,23 @@ static void* encoder_thread(void* arg);
 
 ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int crf, char* err,
                          size_t err_sz) {
+  return ulr_video_make_text(path, width, height, fps, crf, NULL, 0, err, err_sz);
+}
+
+int ulr_video_get_text(const char* path, const char* key, char* out, size_t out_sz) {
+  if (!path || !key || !out || out_sz == 0) return -1;
+  out[0] = '\0';
+  AVFormatContext* ic = NULL;
+  if (avformat_open_input(&ic, path, NULL, NULL) < 0) return -1;
+  const AVDictionaryEntry* e = av_dict_get(ic->metadata, key, NULL, 0);
+  int found = e != NULL;
+  if (e) snprintf(out, out_sz, "%s", e->value);
+  avformat_close_input(&ic);
+  return found;
+}
+
+ulrVideo* ulr_video_make_text(const char* path, int width, int height, int fps, int crf,
+                              const ulrText* text, int ntext, char* err, size_t err_sz) {
   if (!path || !path[0]) {
     ulr_set_err(err, err_sz, "video: no output path");
     return NULL;
@@ -183,6 +200,10 @@ ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int c
   if (rc < 0) {
     av_err(err, err_sz, "cannot open for writing", path, rc);
     goto fail;
+  }
+  /* provenance: the MP4's metadata (udta) */
+  for (int i = 0; text && i < ntext; ++i) {
+    if (text[i].key && text[i].key[0]) av_dict_set(&v->oc->metadata, text[i].key, text[i].value ? text[i].value : "", 0);
   }
   {
     AVDictionary* opts = NULL;
@@ -446,6 +467,17 @@ long ulr_video_frames(const ulrVideo* v) { return v ? v->frames : 0; }
 #else /* !UL_RENDER_HAVE_FFMPEG */
 
 int ulr_have_video(void) { return 0; }
+
+ulrVideo* ulr_video_make_text(const char* path, int width, int height, int fps, int crf,
+                              const ulrText* text, int n, char* err, size_t err_sz) {
+  (void)text, (void)n;
+  return ulr_video_make(path, width, height, fps, crf, err, err_sz);
+}
+
+int ulr_video_get_text(const char* path, const char* key, char* out, size_t out_sz) {
+  (void)path, (void)key, (void)out, (void)out_sz;
+  return -1;
+}
 
 ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int crf, char* err,
                          size_t err_sz) {

@@ -33,3 +33,13 @@ set_tests_properties(render_cli PROPERTIES LABELS render SKIP_RETURN_CODE 77
 add_test(NAME render_bench COMMAND undulab render --bench CONFIGURATIONS bench)
 set_tests_properties(render_bench PROPERTIES LABELS "bench;render" SKIP_RETURN_CODE 77
   ENVIRONMENT "${UL_RENDER_TEST_ENV}")
+
+# Provenance (issue 17): a sweep CSV, a strobe PNG, an MP4 and a figure PNG carry the
+# version, the revision and the command, read back by provenance_get.
+add_executable(provenance_get provenance_get.c)
+target_link_libraries(provenance_get PRIVATE ul_render)
+add_test(NAME render.provenance
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/provenance.sh $<TARGET_FILE:undulab> $<TARGET_FILE:provenance_get>
+          ${CMAKE_CURRENT_BINARY_DIR}/provenance_work)
+set_tests_properties(render.provenance PROPERTIES LABELS "render;cli" SKIP_RETURN_CODE 77 TIMEOUT 120
+  ENVIRONMENT "${UL_RENDER_TEST_ENV}")

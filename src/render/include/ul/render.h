@@ -253,6 +253,24 @@ double ulr_strobe_time(const ulTrajectory* tr, double t0, double t1, int i, int 
 
 /* ---- PNG (libpng) --------------------------------------------------------------------------- */
 
+/* One text entry of a file's metadata (PNG tEXt chunk, MP4 metadata): the provenance
+ * of a picture, e.g. {"Software", "undulab 0.1.0, revision abc"}, {"Command", "undulab
+ * render ..."}. key: 1..79 Latin-1 characters (PNG's rule). Both point to the caller's
+ * text, copied where kept. */
+typedef struct ulrText {
+  const char* key;
+  const char* value;
+} ulrText;
+
+/* ulr_png_save with n text chunks (tEXt, uncompressed) before the image data.
+ * Nullable: text (n = 0). */
+ulStatus ulr_png_save_text(const char* path, const ulrImage* im, int level, const ulrText* text,
+                           int n, char* err, size_t err_sz);
+
+/* The text of the first tEXt / iTXt / zTXt chunk named key in the PNG at path, into out
+ * (truncated to out_sz). 1 found, 0 not found, -1 not readable as PNG. */
+int ulr_png_get_text(const char* path, const char* key, char* out, size_t out_sz);
+
 /* Writes im as an 8-bit RGB PNG at zlib level `level` (0..9; 1 is fast and
  * good for these flat pictures). The file is written next to path under a
  * temporary name and renamed over path only when complete, so path never holds
@@ -277,6 +295,10 @@ ulrPngPool* ulr_png_pool_make(int threads, int queue, int level, char* err, size
 ulStatus ulr_png_pool_submit(ulrPngPool* p, const char* path, ulrImage* im, char* err,
                              size_t err_sz);
 
+/* The text chunks of every image the pool writes from now on (ulr_png_save_text;
+ * copied). UL_ERR_NOMEM, UL_ERR_ARG for a bad key. Nullable: text (n = 0, none). */
+ulStatus ulr_png_pool_set_text(ulrPngPool* p, const ulrText* text, int n, char* err, size_t err_sz);
+
 /* Waits until every queued image is written. UL_OK or the first error. The
  * pool can take more work afterwards. */
 ulStatus ulr_png_pool_wait(ulrPngPool* p, char* err, size_t err_sz);
@@ -296,6 +318,15 @@ typedef struct ulrVideo ulrVideo;  /* opaque: muxer, encoder, scaler, temporary 
  * the library never prints; FFmpeg's errors come back as messages instead. */
 ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int crf, char* err,
                          size_t err_sz);
+
+/* ulr_video_make with n metadata entries of the MP4 (its "udta" box: keys such as
+ * "comment", "description", "title"; FFmpeg's names). Nullable: text (n = 0). */
+ulrVideo* ulr_video_make_text(const char* path, int width, int height, int fps, int crf,
+                              const ulrText* text, int n, char* err, size_t err_sz);
+
+/* The metadata entry key of the video file at path (as FFmpeg reads it back), into out.
+ * 1 found, 0 not found, -1 not readable (or no FFmpeg). */
+int ulr_video_get_text(const char* path, const char* key, char* out, size_t out_sz);
 
 /* Queues one frame (the next in time; im must be width x height). It is converted
  * to yuv420p (BT.709, limited range) on the calling thread, so im is free again on
