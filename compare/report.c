@@ -520,8 +520,23 @@ ulStatus ulc_format_parse(const char* name, ulcFormat* out) {
   return UL_ERR_RANGE;
 }
 
-ulStatus ulc_write_begin(FILE* f, ulcFormat fmt) {
+ulStatus ulc_write_begin(FILE* f, ulcFormat fmt) { return ulc_write_begin_command(f, fmt, NULL); }
+
+ulStatus ulc_write_begin_command(FILE* f, ulcFormat fmt, const char* command) {
   if (!f) return UL_ERR_ARG;
+  /* the header: what made the report (version, revision, the command) */
+  switch (fmt) {
+    case ULC_FORMAT_TABLE:
+      fprintf(f, "undulab compare: undulab %s, revision %s\n", UL_VERSION, ul_source_revision());
+      if (command) fprintf(f, "command: %s\n", command);
+      break;
+    case ULC_FORMAT_CSV:
+      fprintf(f, "# undulab compare: undulab %s, revision %s\n", UL_VERSION, ul_source_revision());
+      if (command) fprintf(f, "# command: %s\n", command);
+      break;
+    default:
+      break;
+  }
   switch (fmt) {
     case ULC_FORMAT_CSV:
       fputs("scene,section,metric,unit,kind,engine,reference,dt,value,reference_value,abs_diff,"
@@ -529,10 +544,20 @@ ulStatus ulc_write_begin(FILE* f, ulcFormat fmt) {
             f);
       break;
     case ULC_FORMAT_JSON:
-      fprintf(f, "{\"undulab\": \"%s\", \"reports\": [", UL_VERSION);
+      fprintf(f, "{\"undulab\": \"%s\", \"revision\": ", UL_VERSION);
+      ulc_json_string(f, ul_source_revision());
+      fputs(", \"reports\": [", f);
       break;
     case ULC_FORMAT_MARKDOWN:
-      fputs("# undulab compare\n\n"
+      fputs("# undulab compare\n\n", f);
+      fprintf(f, "Made by undulab %s, revision %s", UL_VERSION, ul_source_revision());
+      if (command) {
+        fputs(": `", f);
+        fputs(command, f);
+        fputc('`', f);
+      }
+      fputs(".\n\n", f);
+      fputs(
             "Columns: each engine's value; the difference to the reference engine and its relative\n"
             "size; the check against the tolerance (relative, from the scene's `[tolerance]` line or\n"
             "an option); the scene's `[expect]` value. `head_rms` (head = P_N, the leading end of the\n"

@@ -88,12 +88,23 @@ static void usage(FILE* f) {
           "                          discrepancy: numerical (shrinks with dt; observed order,\n"
           "                          Richardson-extrapolated value) or model (levels off)\n"
           "  --dt-levels N           number of steps in the dt study, 3..%d (default 3)\n"
+          "  --min-checks N          the gate needs at least N checks (default 1; fewer: exit\n"
+          "                          1). A compare that checks nothing is never a pass: it\n"
+          "                          exits 2 with nothing on stdout\n"
+          "  --no-gates              a report without gates: no tolerance needed, exit 0\n"
+          "                          whatever the checks (engine failures still exit 3)\n"
           "  --quiet                 no progress lines on stderr (shown only on a terminal)\n"
           "  --test-scale-mu-n X     TESTS ONLY: every engine but the reference uses mu_n * X\n"
           "                          (shows that a tolerance gate can fail)\n"
           "  -h, --help              this text\n"
-          "\n"
-          "json: {\"undulab\": version, \"reports\": [one object per scene: scene, title,\n"
+          "\n",
+          ule_engine_at(0)->name, ule_engine_count() > 1 ? ule_engine_at(1)->name : "", names,
+          example[0] ? example : "none", fixed, ULC_MAX_DT);
+  fprintf(f,
+          "Every format starts with a header naming the version, the revision of the\n"
+          "build and (but json) the command line.\n"
+          "json: {\"undulab\": version, \"revision\": source revision, \"reports\": [one\n"
+          "  object per scene: scene, title,\n"
           "  scene_as_run (the INI text of the scene as run), env, links, protocol, sample_dt,\n"
           "  window, reference, engines (name, version, precision, settings, dt,\n"
           "  tracking_error, steps, rejected, metrics), rows (name, kind, unit,\n"
@@ -106,12 +117,12 @@ static void usage(FILE* f) {
           "carries json or csv).\n"
           "\n"
           "exit codes:\n"
-          "  0  every tolerance holds\n"
-          "  1  at least one tolerance is exceeded (flagged FAIL)\n"
-          "  2  bad usage or bad input; nothing runs\n"
-          "  3  an engine failed or is not available\n",
-          ule_engine_at(0)->name, ule_engine_count() > 1 ? ule_engine_at(1)->name : "", names,
-          example[0] ? example : "none", fixed, ULC_MAX_DT);
+          "  0  every tolerance holds (at least --min-checks of them), or --no-gates\n"
+          "  1  at least one tolerance is exceeded (flagged FAIL), or fewer checks than\n"
+          "     --min-checks\n"
+          "  2  bad usage or bad input, or nothing checked (without --no-gates); nothing on\n"
+          "     stdout\n"
+          "  3  an engine failed or is not available\n");
 }
 
 /* Splits LIST at commas into slots. Returns the number of engines, or -1 (message printed). */
@@ -197,6 +208,17 @@ static int take_levels(const char* cmd, const char* opt, const char* v, void* ta
   return 0;
 }
 
+static int take_min_checks(const char* cmd, const char* opt, const char* v, void* target) {
+  (void)opt;
+  long n = 0;
+  if (ul_cli_parse_long(v, 1, 1000000, &n) != 0) {
+    ul_cli_error(cmd, "--min-checks '%s': must be an integer >= 1", v);
+    return -1;
+  }
+  *(int*)target = (int)n;
+  return 0;
+}
+
 static int take_scale(const char* cmd, const char* opt, const char* v, void* target) {
   (void)opt;
   double x = 0;
@@ -230,11 +252,13 @@ int ul_cmd_compare(int argc, char** argv) {
   const char* engines_arg = default_engines;
   const char* format_arg = "table";
   const char* report_path = NULL;
-  int dt_study = 0, dt_levels = 3, quiet = 0;
+  int dt_study = 0, dt_levels = 3, quiet = 0, no_gates = 0, min_checks = 1;
   double scale = 1.0;
   ulcNativeLaw native_law = ULC_NATIVE_PAIRED;
   const ulCliOpt opts[] = {
       {"--dt-study", UL_OPT_FLAG, &dt_study, NULL},
+      {"--no-gates", UL_OPT_FLAG, &no_gates, NULL},
+      {"--min-checks", UL_OPT_CALL, &min_checks, take_min_checks},
       {"--quiet", UL_OPT_FLAG, &quiet, NULL},
       {"--set", UL_OPT_SET, &sa, NULL},
       {"--engines", UL_OPT_TEXT, &engines_arg, NULL},
@@ -340,9 +364,29 @@ int ul_cmd_compare(int argc, char** argv) {
     }
   }
 
+  /* a gate that checks nothing is not a pass (issue 17): bad input, or no tolerance at
+     all, exits 2 with nothing on stdout, unless a report without gates was asked for */
+  const int checks = passed + failed;
+  if (bad_input || (!engine_failed && checks == 0 && !no_gates)) {
+    if (!bad_input) {
+      ul_cli_error(CMD, "nothing was checked (0 checks: no [tolerance] in the scene%s and no "
+                   "--tolerance, or a single engine); that is not a pass. Give tolerances, or "
+                   "--no-gates for a report without gates", n_scenes > 1 ? "s" : "");
+    }
+    if (rf) {
+      fclose(rf);
+      rf = NULL;
+      remove(report_path);
+    }
+    code = UL_EXIT_USAGE;
+    goto done;
+  }
+
   /* write: the chosen format to the report file or stdout; the table to stdout with a file */
   FILE* main_out = rf ? rf : stdout;
-  int io_error = ulc_write_begin(main_out, fmt) != UL_OK;
+  char command[4096];
+  ul_cli_command_text(argc, argv, command, sizeof command);
+  int io_error = ulc_write_begin_command(main_out, fmt, command) != UL_OK;
   for (int s = 0, k = 0; s < n_reports; ++s) {
     if (!reports[s]) continue;
     io_error |= ulc_write_report(main_out, fmt, reports[s], k++) != UL_OK;
@@ -362,10 +406,14 @@ int ul_cmd_compare(int argc, char** argv) {
     ul_cli_error(CMD, "cannot write the report%s%s", report_path ? " to " : "",
                  report_path ? report_path : "");
     code = UL_EXIT_USAGE;
-  } else if (bad_input) {
-    code = UL_EXIT_USAGE;
   } else if (engine_failed) {
     code = UL_EXIT_NUMERIC;
+  } else if (no_gates) {
+    code = UL_EXIT_OK; /* a report, not a gate */
+  } else if (checks < min_checks) {
+    ul_cli_error(CMD, "only %d checks, fewer than --min-checks %d: the gate is not complete",
+                 checks, min_checks);
+    code = UL_EXIT_TOLERANCE;
   } else {
     code = failed > 0 ? UL_EXIT_TOLERANCE : UL_EXIT_OK;
   }

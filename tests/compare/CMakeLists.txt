@@ -27,6 +27,10 @@ set(UL_EXPECT sh ${CMAKE_SOURCE_DIR}/tests/cli/expect.sh)
 set(UL_SCENES ${CMAKE_SOURCE_DIR}/scenes)
 set(UNDULAB $<TARGET_FILE:undulab>)
 set(UL_NO_BULLET "is not available: built without Bullet")
+# every gate asserts its number of checks (issue 17): each shipped scene's [tolerance]
+# gives 14 checks against one twin (speed, cot, ..., head_rms, path_rms, amplitude and
+# phase_lag per joint); a gate with fewer exits 1
+set(UL_GATE_CHECKS 14)
 
 # ul_compare_test(NAME LABELS TIMEOUT CODE ERE [-o ERE]... ARGS...): `undulab compare ARGS`
 # exits CODE, stderr matches ERE, stdout each -o ERE.
@@ -66,9 +70,23 @@ ul_compare_test(cli.missing_scene "compare" 30 2 "no/such\\.ini: cannot open" -n
 ul_compare_test(cli.bad_set "compare" 30 2 "--set: body\\.lenght: unknown key" -n --set body.lenght=1)
 ul_compare_test(cli.unwritable_report "compare" 30 2 "cannot write report '/no/such/dir/r\\.md'" -n
                 --report /no/such/dir/r.md)
-# native alone: nothing to check, exit 0, the summary is the last line
-ul_compare_test(cli.native_only "compare" 60 0 "" -o "^0 passed, 0 failed$" -o "^  speed +m/s"
+# native alone: nothing to check, which is no pass (issue 17): exit 2, nothing on stdout
+ul_compare_test(cli.native_only "compare" 60 2 "nothing was checked \\(0 checks.*--no-gates" -n
                 ${UL_SCENES}/base_viscous.ini --engines native --set run.end=1)
+# the built-in default scene has no tolerances: the same (it used to print "0 passed, 0 failed", exit 0)
+ul_compare_test(cli.default_no_tolerance "compare;bullet" 120 2 "nothing was checked" -n --set run.end=0.5)
+# ... unless a report without gates is asked for: exit 0, the summary is the last line
+ul_compare_test(cli.native_only_no_gates "compare" 60 0 "" -o "^0 passed, 0 failed$" -o "^  speed +m/s"
+                -o "^undulab compare: undulab [0-9.]+, revision " -o "^command: undulab compare .*--no-gates"
+                ${UL_SCENES}/base_viscous.ini --engines native --set run.end=1 --no-gates)
+# a scene the engine refuses (contact friction needs dry ground): exit 2, nothing on stdout
+ul_compare_test(cli.contact_viscous "compare;bullet" 60 2 "contact" -n
+                ${UL_SCENES}/base_viscous.ini --engines native,bullet:contact --set run.end=0.5)
+# fewer checks than --min-checks: the gate is incomplete, exit 1 (the report is printed)
+ul_compare_test(cli.min_checks "compare;bullet" 120 1 "only 14 checks, fewer than --min-checks 15"
+                -o "^14 passed, 0 failed$"
+                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=0.5 --min-checks 15)
+ul_compare_test(cli.bad_min_checks "compare" 30 2 "--min-checks '0': must be an integer >= 1" -n --min-checks 0)
 
 # --- the gates: every scene that declares tolerances ------------------------------------------------
 file(GLOB UL_GATE_SCENES CONFIGURE_DEPENDS ${UL_SCENES}/*.ini)
@@ -80,12 +98,12 @@ foreach(f ${UL_GATE_SCENES})
   get_filename_component(name ${f} NAME_WE)
   if(name MATCHES "^celegans")
     ul_compare_test(gate.${name} "compare;bullet" 300 0 "" -o "^[1-9][0-9]* passed, 0 failed$"
-                    ${f} --engines native,bullet --set run.end=2)
+                    ${f} --engines native,bullet --set run.end=2 --min-checks ${UL_GATE_CHECKS})
     ul_compare_test(gate_full.${name} "compare;bullet;slow" 900 0 "" -o "^[1-9][0-9]* passed, 0 failed$"
-                    ${f} --engines native,bullet)
+                    ${f} --engines native,bullet --min-checks ${UL_GATE_CHECKS})
   else()
     ul_compare_test(gate.${name} "compare;bullet" 300 0 "" -o "^[1-9][0-9]* passed, 0 failed$"
-                    ${f} --engines native,bullet)
+                    ${f} --engines native,bullet --min-checks ${UL_GATE_CHECKS})
   endif()
 endforeach()
 
@@ -93,10 +111,11 @@ endforeach()
 ul_compare_test(gate_fails "compare;bullet" 300 1 ""
                 -o "^  speed +m/s .* FAIL" -o "^[0-9]+ passed, [1-9][0-9]* failed$"
                 -o "TEST PERTURBATION mu_n x 1\\.5"
-                ${UL_SCENES}/base_dry.ini --engines native,bullet --set run.end=2 --test-scale-mu-n 1.5)
+                ${UL_SCENES}/base_dry.ini --engines native,bullet --set run.end=2 --test-scale-mu-n 1.5
+                --min-checks ${UL_GATE_CHECKS})
 # ... and the same short run without the perturbation holds
 ul_compare_test(gate_short_base_dry "compare;bullet" 300 0 "" -o "^[1-9][0-9]* passed, 0 failed$"
-                ${UL_SCENES}/base_dry.ini --engines native,bullet --set run.end=2)
+                ${UL_SCENES}/base_dry.ini --engines native,bullet --set run.end=2 --min-checks ${UL_GATE_CHECKS})
 # a tolerance from the command line overrides the scene's and is printed as such
 ul_compare_test(tolerance_option "compare;bullet" 300 1 "" -o "^  speed .*FAIL +1e-07% \\(option\\)"
                 -o "^  power .*pass +1% \\(line [0-9]+\\)"
@@ -104,18 +123,22 @@ ul_compare_test(tolerance_option "compare;bullet" 300 1 "" -o "^  speed .*FAIL +
 
 # --- formats ------------------------------------------------------------------------------------------
 add_test(NAME compare.json
-         COMMAND sh ${CMAKE_SOURCE_DIR}/tests/cli/json_keys.sh $<TARGET_FILE:json_check> "undulab reports passed failed"
+         COMMAND sh ${CMAKE_SOURCE_DIR}/tests/cli/json_keys.sh $<TARGET_FILE:json_check> "undulab revision reports passed failed"
                  -- ${UNDULAB} compare ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --format json)
 ul_compare_test(json_content "compare;bullet" 120 0 "^[0-9]+ passed, 0 failed$"
                 -o "\"scene_as_run\": \"..undulab scene, all keys" -o "\"version\": \"Bullet [0-9.]+\"" -o "\"precision\": \"double\""
                 -o "\"tolerance_source\": \"scene\"" -o "\"name\": \"phase_lag_2\""
-                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --format json)
+                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --format json
+                --min-checks ${UL_GATE_CHECKS})
 ul_compare_test(csv "compare;bullet" 120 0 "^[0-9]+ passed, 0 failed$"
-                -o "^scene,section,metric,unit,kind,engine,reference,dt,value" -o ",compare,speed,m/s,metric,bullet,native,"
-                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --format csv)
+                -o "^scene,section,metric,unit,kind,engine,reference,dt,value" -o "^# undulab compare: undulab [0-9.]+, revision " -o ",compare,speed,m/s,metric,bullet,native,"
+                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --format csv
+                --min-checks ${UL_GATE_CHECKS})
 ul_compare_test(markdown "compare;bullet" 120 0 "" -o "^\\| metric \\| unit \\| native \\| bullet \\|"
+                -o "^Made by undulab [0-9.]+, revision [^:]*: `undulab compare .*--format markdown"
                 -o "^[0-9]+ passed, 0 failed$"
-                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --format markdown)
+                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --format markdown
+                --min-checks ${UL_GATE_CHECKS})
 add_test(NAME compare.deterministic
          COMMAND sh ${CMAKE_SOURCE_DIR}/tests/cli/same_output.sh ${UNDULAB} compare ${UL_SCENES}/base_viscous.ini
                  --engines native,bullet --set run.end=1 --format json)
@@ -125,14 +148,15 @@ set_tests_properties(compare.json compare.deterministic PROPERTIES LABELS "compa
 # --- dt study ----------------------------------------------------------------------------------------------
 ul_compare_test(dt_study_short "compare;bullet" 300 0 ""
                 -o "^dt study: bullet against native" -o "^  speed .* numerical$"
-                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --dt-study)
+                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --dt-study
+                --min-checks ${UL_GATE_CHECKS})
 foreach(s base_dry base_viscous)
   ul_compare_test(dt_study.${s} "compare;bullet;slow" 1800 0 "" -o "^  speed .* numerical$"
-                  ${UL_SCENES}/${s}.ini --engines native,bullet --dt-study)
+                  ${UL_SCENES}/${s}.ini --engines native,bullet --dt-study --min-checks ${UL_GATE_CHECKS})
 endforeach()
 # the contact twin (true Coulomb stiction) on the dry scenes holds the same tolerances
 # (compare/REPORT_contact.md)
 foreach(s base_dry corn_snake)
   ul_compare_test(contact.${s} "compare;bullet;slow" 1800 0 "" -o "^[1-9][0-9]* passed, 0 failed$"
-                  ${UL_SCENES}/${s}.ini --engines native,bullet:contact)
+                  ${UL_SCENES}/${s}.ini --engines native,bullet:contact --min-checks ${UL_GATE_CHECKS})
 endforeach()

@@ -285,7 +285,12 @@ static void test_writers(void) {
       UL_CHECK(strstr(a, "\"precision\": \"double\"") != NULL);
       UL_CHECK(strstr(a, "\"passed\": 1, \"failed\": 0}") != NULL);
     }
-    if (a && f == ULC_FORMAT_CSV) UL_CHECK(strncmp(a, "scene,section,metric,", 21) == 0);
+    /* the CSV starts with its provenance comment, then the header row */
+    if (a && f == ULC_FORMAT_CSV) {
+      UL_CHECK(strncmp(a, "# undulab compare: undulab ", 27) == 0);
+      UL_CHECK(strstr(a, "\nscene,section,metric,") != NULL);
+    }
+    if (a && f == ULC_FORMAT_JSON) UL_CHECK(strstr(a, "\"revision\": \"") != NULL);
     if (a && f == ULC_FORMAT_MARKDOWN) UL_CHECK(strstr(a, "## writer test") != NULL);
     if (a && f == ULC_FORMAT_TABLE) UL_CHECK(strstr(a, "  cot ") != NULL);
     free(a);

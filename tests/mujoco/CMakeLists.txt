@@ -62,7 +62,7 @@ if(UL_MUJOCO_FOUND)
            COMMAND ${UL_MUJOCO_EXPECT} -o "rel\\(bullet\\).*rel\\(mujoco\\)" -o "^  mujoco +MuJoCo 2\\.2\\.2"
                    -o "passed, 0 failed$"
                    0 "" -- $<TARGET_FILE:undulab> compare ${UL_MUJOCO_SCENES}/base_viscous.ini
-                   --engines native,bullet,mujoco --set run.end=1)
+                   --engines native,bullet,mujoco --set run.end=1 --min-checks 28)
   add_test(NAME mujoco.cli.lean_start
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/lean_start.sh $<TARGET_FILE:undulab> ${UL_MUJOCO_SCENES})
   set_tests_properties(mujoco.cli.json_values mujoco.cli.table mujoco.cli.blowup mujoco.cli.bad_key

@@ -12,7 +12,7 @@ def have_bullet():
 
 
 def test_native_only(cli):
-    out = cli("compare", "base_viscous", "--engines", "native", "--set", "run.end=0.5",
+    out = cli("compare", "base_viscous", "--engines", "native", "--no-gates", "--set", "run.end=0.5",
               "--format", "json", "--quiet", check=True).stdout
     assert _undulab.compare(["base_viscous"], ["run.end=0.5"], "native", [], 0) == out
     assert undulab.compare("base_viscous", engines=["native"], overrides={"run.end": 0.5}) == json.loads(out)
@@ -40,7 +40,7 @@ def test_dt_study(cli):
 
 
 def test_native_law(cli):
-    out = cli("compare", "base_dry", "--engines", "native", "--set", "run.end=0.5",
+    out = cli("compare", "base_dry", "--engines", "native", "--no-gates", "--set", "run.end=0.5",
               "--native-law", "tanh", "--format", "json", "--quiet", check=True).stdout
     r = undulab.compare("base_dry", engines=["native"], overrides=["run.end=0.5"], native_law="tanh")
     assert r == json.loads(out)

@@ -310,6 +310,12 @@ ulStatus ulc_format_parse(const char* name, ulcFormat* out);
 void ulc_json_string(FILE* f, const char* s);
 
 ulStatus ulc_write_begin(FILE* f, ulcFormat fmt);
+/* ulc_write_begin with the provenance header naming the command that made the report
+ * (table: "undulab compare: undulab VERSION, revision REV" and "command: ..." lines;
+ * markdown: a "Made by" line; csv: the same as "# " comment lines before the header
+ * row; json: "undulab" and "revision" keys, not the command). ulc_write_begin writes
+ * the same without the command. Nullable: command. */
+ulStatus ulc_write_begin_command(FILE* f, ulcFormat fmt, const char* command);
 ulStatus ulc_write_report(FILE* f, ulcFormat fmt, const ulcReport* r, int index);
 ulStatus ulc_write_end(FILE* f, ulcFormat fmt, int n_passed, int n_failed);
 

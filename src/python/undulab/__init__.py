@@ -288,8 +288,11 @@ def compare(scene=None, *, engines=("native", "bullet"), overrides=None, toleran
     ``"failed"``. Bad input raises :class:`InputError` (exit code 2), an engine that fails
     or is not available :class:`RunError` (3). ``--format``, ``--report`` and
     ``--quiet`` belong to the program's output and have no counterpart (the result is the
-    json format); nor has the tests-only ``--test-scale-mu-n``. The GIL is released while
-    the engines run.
+    json format, whose "revision" is the build's source revision); nor has the tests-only
+    ``--test-scale-mu-n``. Nor have the gate options
+    ``--no-gates`` and ``--min-checks N``: this function returns the report and gates
+    nothing (check ``"passed"`` and ``"failed"``, and that they are not both 0). The GIL
+    is released while the engines run.
     """
     if scene is None or isinstance(scene, (str, bytes)) or hasattr(scene, "__fspath__"):
         scenes_ = [_scene(scene)]
@@ -385,5 +388,6 @@ CLI_OPTIONS = {
                 "--tolerance": "tolerances", "--format": None, "--report": None,
                 "--dt-study": "dt_study", "--dt-levels": "dt_levels", "--native-law": "native_law",
                 "--quiet": None,
-                "--test-scale-mu-n": None, "--help": None},
+                "--test-scale-mu-n": None, "--help": None,
+                "--no-gates": None, "--min-checks": None},  # the result is a report, no gate
 }
