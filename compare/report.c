@@ -169,10 +169,13 @@ static void table_row(FILE* f, const ulcReport* r, const ulcRow* row, int md) {
   const int ref = r->reference;
   char b[64], t[64], ex[64] = "-";
   if (row->has_expect) num(ex, sizeof ex, row->expect);
+  /* a path row's value is RMS / body length (1) but its difference column the RMS
+     distance in m: the unit column says both */
+  const char* unit = row->kind == ULC_ROW_PATH ? "1; abs m" : row->unit;
   if (md) {
-    fprintf(f, "| %s | %s |", row->name, row->unit);
+    fprintf(f, "| %s | %s |", row->name, unit);
   } else {
-    fprintf(f, "  %-16s %-9s", row->name, row->unit);
+    fprintf(f, "  %-16s %-9s", row->name, unit);
   }
   for (int i = 0; i < r->n_engines; ++i) {
     num(b, sizeof b, row->value[i]);

@@ -85,6 +85,19 @@ static int panel_data(const char* data_dir, const ulfPreset* p, const ulfPanel* 
 static int bench(const ulfPreset* p, const ulfArgs* a, const char* thread_list) {
   char buf[128];
   if (!copy_txt(buf, sizeof buf, thread_list)) return UL_EXIT_USAGE;
+  /* every count is checked before anything runs */
+  {
+    char check[128];
+    char* save = NULL;
+    copy_txt(check, sizeof check, thread_list);
+    for (char* t = strtok_r(check, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+      long n = 0;
+      if (ul_cli_parse_long(t, 1, 1024, &n) != 0) {
+        ul_cli_error(CMD, "--bench-threads: bad thread count '%s' (each an integer 1..1024)", t);
+        return UL_EXIT_USAGE;
+      }
+    }
+  }
   size_t points = 0;
   for (int k = 0; k < p->npanels; ++k) {
     char err[1024] = "";
@@ -100,17 +113,17 @@ static int bench(const ulfPreset* p, const ulfArgs* a, const char* thread_list) 
   printf("%8s %12s %12s %10s\n", "threads", "wall [s]", "runs/s", "speed-up");
   char* save = NULL;
   for (char* t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-    int threads = atoi(t);
-    if (threads < 1) {
-      ul_cli_error(CMD, "--bench-threads: bad thread count '%s'", t);
+    long threads = 0;
+    if (ul_cli_parse_long(t, 1, 1024, &threads) != 0) {
+      ul_cli_error(CMD, "--bench-threads: bad thread count '%s' (each an integer 1..1024)", t);
       return UL_EXIT_USAGE;
     }
     ulfBench b;
     char err[1024] = "";
-    ulStatus st = ulf_bench(p, a, threads, &b, err, sizeof err);
+    ulStatus st = ulf_bench(p, a, (int)threads, &b, err, sizeof err);
     if (st != UL_OK) return fail(st, err);
     if (t1 == 0) t1 = b.wall;
-    printf("%8d %12.2f %12.1f %10.2f   (%zu failed points)\n", threads, b.wall,
+    printf("%8ld %12.2f %12.1f %10.2f   (%zu failed points)\n", threads, b.wall,
            (double)points / b.wall, t1 / b.wall, b.failed);
     for (int k = 0; k < p->npanels; ++k) {
       printf("%8s panel %s (%s): %.2f s\n", "", p->panels[k].label, p->panels[k].title,
@@ -139,8 +152,7 @@ static int take_set(const char* cmd, const char* opt, const char* v, void* targe
 
 static int take_count(const char* cmd, const char* opt, const char* v, void* target) {
   long n = 0;
-  const long lo = strcmp(opt, "--threads") == 0 ? 0 : 1;
-  if (ul_cli_parse_long(v, lo, 100000, &n) != 0) {
+  if (ul_cli_parse_long(v, 1, 100000, &n) != 0) {
     ul_cli_error(cmd, "%s: expected a positive integer, got '%s'", opt, v);
     return -1;
   }

@@ -77,7 +77,7 @@ static void usage(FILE* f) {
           "  --starts N               starting points of the local searches (default 4 + 4 x\n"
           "                           the number of --vary keys); 1 = one local search\n"
           "  --seed S                 scrambles the starting points (default 1)\n"
-          "  --threads N              worker threads, one start each (default: online\n"
+          "  --threads N              worker threads 1..1024, one start each (default: online\n"
           "                           processors); the result does not depend on it\n"
           "  --max-evals N            evaluation budget, shared evenly by the starts (default\n"
           "                           20 x (keys + 1) per start)\n"
@@ -169,8 +169,9 @@ static int take_starts(const char* cmd, const char* opt, const char* v, void* ta
 }
 
 static int take_threads(const char* cmd, const char* opt, const char* v, void* target) {
-  if (ul_cli_parse_long(v, 0, 1024, &((Counts*)target)->threads) != 0) {
-    ul_cli_error(cmd, "%s: expected an integer 0..1024 (0 = all processors), got '%s'", opt, v);
+  if (ul_cli_parse_long(v, 1, 1024, &((Counts*)target)->threads) != 0) {
+    ul_cli_error(cmd, "%s: expected an integer 1..1024 (leave it out for all processors), got '%s'",
+                 opt, v);
     return -1;
   }
   return 0;

@@ -43,7 +43,7 @@ static void usage(FILE* f) {
           "  --log                    ranges without :lin/:log are log-spaced\n"
           "  --engines LIST           comma-separated engines, each run at every point\n"
           "                           (default %s; any of: %s)\n"
-          "  --threads N              worker threads (default: online processors; under\n"
+          "  --threads N              worker threads, 1..1024 (default: online processors; under\n"
           "                           MPI: 1 per process)\n"
           "  --out FILE.csv           write here (default: stdout)\n"
           "  --resume                 keep the rows already in --out, run only the rest;\n"
@@ -87,8 +87,9 @@ static int take_vary(const char* cmd, const char* opt, const char* v, void* targ
 static int take_threads(const char* cmd, const char* opt, const char* v, void* target) {
   (void)opt;
   long t = 0;
-  if (ul_cli_parse_long(v, 0, 1024, &t) != 0) {
-    ul_cli_error(cmd, "--threads: expected an integer 0..1024 (0 = all processors), got '%s'", v);
+  if (ul_cli_parse_long(v, 1, 1024, &t) != 0) {
+    ul_cli_error(cmd, "--threads: expected an integer 1..1024 (leave it out for all processors), "
+                 "got '%s'", v);
     return -1;
   }
   *(int*)target = (int)t;

@@ -338,8 +338,8 @@ int ul_cli_sweep_file(const char* cmd, const ulwPlan* plan, const char* out_path
       stats->wall = wall;
     }
     if (!o->quiet && g_rank == 0 && rc == UL_EXIT_OK) {
-      fprintf(stderr, "%s: %zu points (%zu run now, %zu resumed, %zu failed) in %.1f s%s%s\n",
-              prog.label, total, ntodo_all, resumed, failed, wall, out_path ? " -> " : "",
+      fprintf(stderr, "%s: %zu point%s (%zu run now, %zu resumed, %zu failed) in %.1f s%s%s\n",
+              prog.label, total, total == 1 ? "" : "s", ntodo_all, resumed, failed, wall, out_path ? " -> " : "",
               out_path ? out_path : "");
     }
   }

@@ -298,6 +298,59 @@ static void section_keys(int section, char* out, size_t out_sz) {
   }
 }
 
+/* Edit distance (Levenshtein, capped at 9) between two short names. */
+static int edit_distance(const char* a, const char* b) {
+  size_t na = strlen(a), nb = strlen(b);
+  if (na > 63 || nb > 63) return 9;
+  int row[64];
+  for (size_t j = 0; j <= nb; ++j) row[j] = (int)j;
+  for (size_t i = 1; i <= na; ++i) {
+    int diag = row[0];
+    row[0] = (int)i;
+    for (size_t j = 1; j <= nb; ++j) {
+      int up = row[j];
+      int best = diag + (a[i - 1] != b[j - 1]);
+      if (up + 1 < best) best = up + 1;
+      if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+      row[j] = best;
+      diag = up;
+    }
+  }
+  return row[nb] > 9 ? 9 : row[nb];
+}
+
+/* "; did you mean body.mass?" for a near-miss key name (the same name in another
+ * section, or a small typo), preferring section prefer (-1: none); "" if nothing is
+ * close. Scene keys and the engines' keys are candidates. */
+static const char* key_suggestion(const char* name, int prefer, char* out, size_t out_sz) {
+  int best = 99;
+  char pick[128] = "";
+  const int limit = strlen(name) >= 6 ? 2 : 1;
+  for (int k = 0; k < K_COUNT; ++k) {
+    int d = edit_distance(name, kKeys[k].name) * 2 + ((int)kKeys[k].section != prefer);
+    if (d < best && d <= 2 * limit + 1) {
+      best = d;
+      snprintf(pick, sizeof pick, "%s.%s", kSections[kKeys[k].section], kKeys[k].name);
+    }
+  }
+  for (int i = 0; i < ule_engine_count(); ++i) {
+    const uleEngine* e = ule_engine_at(i);
+    for (int k = 0; k < e->n_keys; ++k) {
+      int d = edit_distance(name, e->keys[k].name) * 2 + (S_ENGINE(i) != prefer);
+      if (d < best && d <= 2 * limit + 1) {
+        best = d;
+        snprintf(pick, sizeof pick, "%s.%s", e->name, e->keys[k].name);
+      }
+    }
+  }
+  if (pick[0]) {
+    snprintf(out, out_sz, "; did you mean %s?", pick);
+  } else if (out_sz) {
+    out[0] = '\0';
+  }
+  return out;
+}
+
 /* Parses one double that must fill the whole string. 0 ok, 1 not a number,
  * 2 not finite (nan, inf, overflow). */
 static int parse_double(const char* s, double* out) {
@@ -683,10 +736,10 @@ static ulStatus apply_engine_key(Parser* ps, int sec, const char* name, const ch
     if (strcmp(e->keys[i].name, name) == 0) k = &e->keys[i];
   }
   if (!k) {
-    char list[512];
+    char list[512], hint[160];
     section_keys(sec, list, sizeof list);
-    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)", section, name,
-                   section, list);
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)%s", section, name,
+                   section, list, key_suggestion(name, sec, hint, sizeof hint));
   }
   if (cont) {
     return fail_at(ps, UL_ERR_PARSE,
@@ -757,9 +810,10 @@ static ulStatus apply(Parser* ps, const char* section, const char* name, const c
 
   int key = key_id(sec, name);
   if (key < 0) {
+    char hint[160];
     section_keys(sec, list, sizeof list);
-    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)", section, name,
-                   section, list);
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)%s", section, name,
+                   section, list, key_suggestion(name, sec, hint, sizeof hint));
   }
   const KeyDef* kd = &kKeys[key];
   if (cont) {
@@ -1034,8 +1088,18 @@ static ulStatus set_key(ulsScene* sc, const char* assignment, int replace, char*
   const char* eq = strchr(assignment, '=');
   const char* dot = strchr(assignment, '.');
   if (!eq || !dot || dot > eq) {
-    return fail_at(&ps, UL_ERR_PARSE, "'%s': expected section.key=value (e.g. body.length=0.5)",
-                   assignment);
+    /* a bare key ("mass=1"): name the section.key it most likely means */
+    char bare[64], hint[160] = "";
+    trim_copy(bare, sizeof bare, assignment, eq ? eq : assignment + strlen(assignment));
+    key_suggestion(bare, -1, hint, sizeof hint);
+    if (hint[0] && eq) {
+      size_t n = strlen(hint);
+      hint[n - 1] = '\0'; /* "; did you mean body.mass" + "=1?" */
+      return fail_at(&ps, UL_ERR_PARSE, "'%s': expected section.key=value (e.g. body.length=0.5)%s=%s?",
+                     assignment, hint, eq + 1);
+    }
+    return fail_at(&ps, UL_ERR_PARSE, "'%s': expected section.key=value (e.g. body.length=0.5)%s",
+                   assignment, hint);
   }
   char section[64], name[64], value[1024];
   trim_copy(section, sizeof section, assignment, dot);

@@ -156,3 +156,12 @@ set_tests_properties(cli.run_from cli.run_from_default cli.run_from_ratio PROPER
 ul_cli_test(run_from_and_scene 2 "give a SCENE or --from RESULT.json, not both" run corn_snake --from x.json)
 ul_cli_test(run_from_missing 2 "--from .*nonexistent.json: cannot read" run --from ${CMAKE_CURRENT_BINARY_DIR}/nonexistent.json)
 ul_cli_test(run_from_not_json 2 "not a run JSON" run --from ${UL_SCENES}/corn_snake.ini)
+
+# small checks of issue 17: --threads >= 1, near-miss keys name the key meant, "1 point"
+ul_cli_test(sweep_threads_zero 2 "--threads: expected an integer 1\\.\\.1024" -n sweep --threads 0 --vary body.length=0.3)
+ul_cli_test(optimize_threads_zero 2 "--threads: expected an integer 1\\.\\.1024" -n optimize --threads 0
+            --minimize cot --vary body.length=0.2:0.6)
+ul_cli_test(set_bare_key 2 "'mass=1': expected section\\.key=value .*; did you mean body\\.mass=1\\?" -n run --set mass=1)
+ul_cli_test(set_wrong_section 2 "gait\\.mass: unknown key in \\[gait\\] .*; did you mean body\\.mass\\?" -n run --set gait.mass=1)
+ul_cli_test(set_typo 2 "body\\.lenght: unknown key .*; did you mean body\\.length\\?" -n run --set body.lenght=1)
+ul_cli_test(sweep_one_point 0 "undulab sweep: 1 point \\(" sweep --set run.end=0.1 --vary body.length=0.3)

@@ -33,6 +33,8 @@ expect 2 "at least 2 points" "points 1" fig6 --points 1 --out "$T/x.png" --data 
 expect 2 "expected a positive integer" "points 0" fig6 --points 0 --out "$T/x.png"
 expect 2 "available: fig4 fig5 fig6 fig7 fig8 fig9" "unknown figure" fig10 --out "$T/x.png"
 expect 2 "unknown format" "svgz" fig4 --out "$T/x.svgz"
+expect 2 "expected a positive integer" "threads 0" fig6 --threads 0 --out "$T/x.png"
+expect 2 "bad thread count .2x." "bench-threads 2x" fig4 --bench --bench-threads 1,2x
 expect 2 "unknown format" "no extension" fig4 --out "$T/x"
 expect 2 "unknown format" "jpg" fig4 --out "$T/x.jpg"
 expect 2 "goes with --all" "dir alone" fig4 --dir "$T"
