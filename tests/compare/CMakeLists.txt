@@ -7,9 +7,11 @@
 #   compare.gate.SCENE      every scene in scenes/ with a [tolerance] section, native against
 #                           the Bullet twin (applied), must hold its tolerances (exit 0). The
 #                           base cases and the corn snake run their full default window; the
-#                           C. elegans rows run [0, 2] s (they settle within a cycle: the
-#                           discrepancies over [0, 2] s and [0, 20] s agree to 2 digits, see
-#                           compare/REPORT.md), each 20 s window takes ~15 s in the twin.
+#                           C. elegans rows run [0, 2] s (the twin's discrepancies over
+#                           [0, 2] s and [0, 20] s agree to 2 digits, see compare/REPORT.md,
+#                           although the speeds themselves settle over a few cycles: row a
+#                           0.000187 m/s over [0, 2] s, 0.000198 periodic, bench
+#                           --window-study), each 20 s window takes ~15 s in the twin.
 #   compare.gate_fails      the gate can fail: the twin alone gets mu_n x 1.5
 #                           (--test-scale-mu-n) on base_dry over [0, 2] s; exit 1 with speed
 #                           flagged FAIL
