@@ -6,7 +6,7 @@
 #   /usr/bin/python3 tests/docs/readme_numbers.py --undulab build/undulab --groups fast,slow --write
 #   docs.readme       the fast claims (the corn snake, the base cases, the rtol study, the
 #                     gallery's numbers: about 5 s), label docs, in the default suite
-#   docs.readme_slow  the C. elegans rows, the window and eps studies (about 2 min),
+#   docs.readme_slow  the C. elegans rows, the window and eps studies, the Bullet twin agreement table (about 10 min),
 #                     labels docs and slow
 # Debian's /usr/bin/python3 on purpose (the python3 first on PATH may be another one).
 set(UL_DOCS_PY /usr/bin/python3)
@@ -20,5 +20,5 @@ if(UL_DOCS_PY)
   add_test(NAME docs.readme_slow
            COMMAND ${UL_DOCS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/readme_numbers.py --undulab $<TARGET_FILE:undulab>
                    --groups slow)
-  set_tests_properties(docs.readme_slow PROPERTIES LABELS "docs;slow" TIMEOUT 900)
+  set_tests_properties(docs.readme_slow PROPERTIES LABELS "docs;slow" TIMEOUT 2400)
 endif()

@@ -24,8 +24,8 @@ number, which sets the tolerance (relative unless said otherwise):
     percent   differences printed in %: 0.02 percentage points absolute
 A number also holds when it is the program's value rounded to the digits printed (half a
 unit of its last digit). Timings (wall times, speed-ups) are not claims. Groups: fast (about 5 s: the default
-suite, ctest -L docs) and slow (C. elegans rows, the window and ε studies, about 2 min:
-ctest label slow). Needs only Debian's /usr/bin/python3.
+suite, ctest -L docs) and slow (C. elegans rows, the window and ε studies, the Bullet
+twin's agreement table: about 10 min on 2 cores, ctest label slow). Needs only Debian's /usr/bin/python3.
 """
 import argparse
 import json
@@ -94,6 +94,11 @@ class Sources:
     def run(self, *args):
         """`undulab run ARGS --json` as a dict."""
         return json.loads(self._call(["run"] + list(args) + ["--json", "--quiet"]))
+
+    def twin(self, scene, friction):
+        """(native run, Bullet twin run) of a scene as dicts."""
+        extra = ["--set", "bullet.friction=%s" % friction] if friction != "applied" else []
+        return (self.run(scene), self.run(scene, "--engine", "bullet", *extra))
 
     def bench_table(self, study):
         """`undulab bench --STUDY-study`: {scene: {first cell: [cells...]}}."""
@@ -216,6 +221,19 @@ text("slow", R, r"over \[0, 20\] s and (\S+) in the steady state", ("bench", "wi
      lambda t: float(next(v for k, v in t["celegans_a"].items() if k.startswith("periodic"))[0]),
      "metric", fmt_sig(3))
 
+# README "The Bullet twin": agreement at the default dt, (bullet - native) / native
+# (`undulab run SCENE --engine bullet [--set bullet.friction=contact]` against `undulab run
+# SCENE`), and the twin's residual
+for scene, friction in (("base_dry", "applied"), ("base_dry", "contact"), ("base_viscous", "applied"),
+                        ("corn_snake", "applied"), ("corn_snake", "contact")):
+    src = ("twin", "scenes/%s.ini" % scene, friction)
+    for col, key in ((2, "speed"), (3, "cot"), (4, "power")):
+        g = (lambda k: lambda p: 100.0 * (p[1][k] - p[0][k]) / abs(p[0][k]))(key)
+        cell("slow", R, "%s | %s" % (scene, friction), col, src, g, "percent", fmt_pct(3),
+             after="Agreement at the default dt")
+    cell("slow", R, "%s | %s" % (scene, friction), 5, src, lambda p: p[1]["residual"], "residual",
+         fmt_e(2), after="Agreement at the default dt")
+
 # renders/README.md: the gallery's corn snake and the reversed body
 text("fast", S, r"scenes/corn_snake\.ini` \((\S+) m/s,", ("run",) + CS, lambda j: j["speed"], "metric", fmt_sig(6))
 text("fast", S, r"scenes/corn_snake\.ini` \(\S+ m/s, (\S+) W,", ("run",) + CS, lambda j: j["power"], "metric", fmt_sig(6))
@@ -272,7 +290,12 @@ def locate(lines, text_all, claim):
 
 def value_of(src, claim):
     s = claim.source
-    data = src.run(*s[1:]) if s[0] == "run" else src.bench_table(s[1])
+    if s[0] == "run":
+        data = src.run(*s[1:])
+    elif s[0] == "twin":
+        data = src.twin(*s[1:])
+    else:
+        data = src.bench_table(s[1])
     return claim.get(data)
 
 
