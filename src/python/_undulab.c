@@ -362,8 +362,12 @@ static void sweep_job(SweepJob* j) {
     outcome_fail(&j->o, 3, "out of memory");
     goto done;
   }
-  if (j->threads < 0 || j->threads > 1024) {
-    outcome_fail(&j->o, 2, "--threads: expected an integer 0..1024 (0 = all processors), got '%d'",
+  /* -1 (threads=None): every online processor; else 1..1024, the program's rule */
+  if (j->threads == -1) {
+    j->threads = 0;
+  } else if (j->threads < 1 || j->threads > 1024) {
+    outcome_fail(&j->o, 2,
+                 "--threads: expected an integer 1..1024 (leave it out for all processors), got '%d'",
                  j->threads);
     goto done;
   }

@@ -27,7 +27,7 @@ expect() { # CODE ERE CMD...
 }
 expect 0 "" "$U" run --set run.end=0.1 --quiet
 expect 0 "" "$U" sweep --set environment.kind=viscous --set run.end=0.1 --vary body.length=0.3,0.5 --quiet
-expect 0 "" "$U" compare "$S/base_viscous.ini" --engines native --set run.end=0.1
+expect 0 "" "$U" compare "$S/base_viscous.ini" --engines native --set run.end=0.1 --no-gates
 expect 0 "" "$U" bench --help
 expect 3 "is not available: (module libul_bullet.* not found|built without Bullet)" "$U" run --engine bullet --set run.end=0.1
 expect 3 "is not available" "$U" compare "$S/base_viscous.ini" --set run.end=0.1

@@ -36,7 +36,7 @@ def test_same_csv(cli, scene, sets, vary, engines):
     if "bullet" in engines and not any(e["name"] == "bullet" and e["available"] for e in undulab.engines()):
         pytest.skip("no Bullet twin")
     out = cli_csv(cli, scene, sets, vary, engines)
-    header, rows = _undulab.sweep(scene, sets, vary, engines, 0, False)
+    header, rows = _undulab.sweep(scene, sets, vary, engines, -1, False)
     assert header + "".join(rows) == out
     got = undulab.sweep(scene, vary=vary, overrides=sets, engines=engines.split(","))
     assert out.startswith("# undulab sweep: undulab ")  # the plan and version first

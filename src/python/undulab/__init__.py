@@ -212,7 +212,7 @@ def sweep(scene=None, *, vary, overrides=None, threads=None, engines=("native",)
     overrides
         fixed overrides of the scene, as for :func:`run` (``--set``).
     threads
-        worker threads, ``--threads N`` (None or 0: every online processor). The rows do
+        worker threads 1..1024, ``--threads N`` (None: every online processor). The rows do
         not depend on it.
     engines
         the engines run at every point, ``--engines LIST``: a sequence of names (or one
@@ -231,7 +231,7 @@ def sweep(scene=None, *, vary, overrides=None, threads=None, engines=("native",)
     files and terminal and have no counterpart. The GIL is released while the grid runs.
     """
     if threads is None:
-        threads = 0
+        threads = -1  # every online processor (the program without --threads)
     if isinstance(threads, bool) or not isinstance(threads, _numbers.Integral):
         raise TypeError("threads must be an int or None, not %s" % type(threads).__name__)
     try:
