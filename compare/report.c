@@ -169,10 +169,13 @@ static void table_row(FILE* f, const ulcReport* r, const ulcRow* row, int md) {
   const int ref = r->reference;
   char b[64], t[64], ex[64] = "-";
   if (row->has_expect) num(ex, sizeof ex, row->expect);
+  /* a path row's value is RMS / body length (1) but its difference column the RMS
+     distance in m: the unit column says both */
+  const char* unit = row->kind == ULC_ROW_PATH ? "1; abs m" : row->unit;
   if (md) {
-    fprintf(f, "| %s | %s |", row->name, row->unit);
+    fprintf(f, "| %s | %s |", row->name, unit);
   } else {
-    fprintf(f, "  %-16s %-9s", row->name, row->unit);
+    fprintf(f, "  %-16s %-9s", row->name, unit);
   }
   for (int i = 0; i < r->n_engines; ++i) {
     num(b, sizeof b, row->value[i]);
@@ -552,8 +555,23 @@ ulStatus ulc_format_parse(const char* name, ulcFormat* out) {
   return UL_ERR_RANGE;
 }
 
-ulStatus ulc_write_begin(FILE* f, ulcFormat fmt) {
+ulStatus ulc_write_begin(FILE* f, ulcFormat fmt) { return ulc_write_begin_command(f, fmt, NULL); }
+
+ulStatus ulc_write_begin_command(FILE* f, ulcFormat fmt, const char* command) {
   if (!f) return UL_ERR_ARG;
+  /* the header: what made the report (version, revision, the command) */
+  switch (fmt) {
+    case ULC_FORMAT_TABLE:
+      fprintf(f, "undulab compare: undulab %s, revision %s\n", UL_VERSION, ul_source_revision());
+      if (command) fprintf(f, "command: %s\n", command);
+      break;
+    case ULC_FORMAT_CSV:
+      fprintf(f, "# undulab compare: undulab %s, revision %s\n", UL_VERSION, ul_source_revision());
+      if (command) fprintf(f, "# command: %s\n", command);
+      break;
+    default:
+      break;
+  }
   switch (fmt) {
     case ULC_FORMAT_CSV:
       fputs("scene,section,metric,unit,kind,engine,reference,dt,value,reference_value,abs_diff,"
@@ -561,10 +579,20 @@ ulStatus ulc_write_begin(FILE* f, ulcFormat fmt) {
             f);
       break;
     case ULC_FORMAT_JSON:
-      fprintf(f, "{\"undulab\": \"%s\", \"reports\": [", UL_VERSION);
+      fprintf(f, "{\"undulab\": \"%s\", \"revision\": ", UL_VERSION);
+      ulc_json_string(f, ul_source_revision());
+      fputs(", \"reports\": [", f);
       break;
     case ULC_FORMAT_MARKDOWN:
-      fputs("# undulab compare\n\n"
+      fputs("# undulab compare\n\n", f);
+      fprintf(f, "Made by undulab %s, revision %s", UL_VERSION, ul_source_revision());
+      if (command) {
+        fputs(": `", f);
+        fputs(command, f);
+        fputc('`', f);
+      }
+      fputs(".\n\n", f);
+      fputs(
             "Columns: each engine's value; the difference to the reference engine and its relative\n"
             "size; the check against the tolerance (relative, from the scene's `[tolerance]` line or\n"
             "an option); the scene's `[expect]` value. `head_rms` (head = P_N, the leading end of the\n"

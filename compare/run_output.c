@@ -7,6 +7,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "ul/metrics.h"
@@ -92,6 +93,102 @@ void ulc_run_json_help(FILE* f) {
     }
     for (int x = 0; x < e->n_extras; ++x) help_row(f, e->extras[x].name, e->extras[x].unit, e->extras[x].doc);
   }
+  fprintf(f, "  and last, the provenance:\n");
+  help_row(f, "version", "", "undulab's version that made the result");
+  help_row(f, "revision", "", "source revision of the build (git commit at configure time;\n"
+           "                               -dirty: tracked files differed; unknown: not a git checkout)");
+  help_row(f, "inputs", "", "the scene as run: \"keys\" every key with its value (SI, as in\n"
+           "                               the scene file), \"set\" the keys that came from --set\n"
+           "                               (undulab run --from FILE.json reruns it)");
+}
+
+/* ---- inputs: the scene as run -------------------------------------------------------- */
+
+/* 1 if s[0..n) is a JSON number (RFC 8259 grammar), so it can be copied as it is. */
+static int json_number_text(const char* s, size_t n) {
+  size_t i = 0;
+  if (i < n && s[i] == '-') ++i;
+  if (i >= n) return 0;
+  if (s[i] == '0') {
+    ++i;
+  } else if (s[i] >= '1' && s[i] <= '9') {
+    while (i < n && s[i] >= '0' && s[i] <= '9') ++i;
+  } else {
+    return 0;
+  }
+  if (i < n && s[i] == '.') {
+    ++i;
+    if (i >= n || s[i] < '0' || s[i] > '9') return 0;
+    while (i < n && s[i] >= '0' && s[i] <= '9') ++i;
+  }
+  if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < n && (s[i] == '+' || s[i] == '-')) ++i;
+    if (i >= n || s[i] < '0' || s[i] > '9') return 0;
+    while (i < n && s[i] >= '0' && s[i] <= '9') ++i;
+  }
+  return i == n;
+}
+
+/* One value of the INI text as JSON: a number as written (the shortest text that reads
+ * back to the same double), a list of numbers ("a, b, c") as an array, anything else as
+ * a string. The scene's title is always a string. */
+static void inputs_value(FILE* f, const char* sec, const char* v) {
+  if (strcmp(sec, "scene") != 0) {
+    size_t len = strlen(v);
+    if (json_number_text(v, len)) {
+      fputs(v, f);
+      return;
+    }
+    int list = strstr(v, ", ") != NULL;
+    for (const char* b = v; list && *b;) {
+      const char* c = strstr(b, ", ");
+      size_t n = c ? (size_t)(c - b) : strlen(b);
+      if (!json_number_text(b, n)) list = 0;
+      b += n + (c ? 2 : 0);
+    }
+    if (list) {
+      fputc('[', f);
+      fputs(v, f); /* "a, b, c": JSON's own separator */
+      fputc(']', f);
+      return;
+    }
+  }
+  ulc_json_string(f, v);
+}
+
+/* "inputs": {"keys": {"section.key": value, ...}, "set": ["section.key", ...]}: every key
+ * of the scene as run (uls_scene_write's keys: body, environment, gait, initial, run,
+ * [expect], [tolerance], the engines' sections), then the keys whose value came from
+ * --set. undulab run --from reads it back (src/cli/run_from.c). */
+typedef struct InputsWriter {
+  FILE* f;
+  int n;       /* keys written */
+  int pass;    /* 0: "keys", 1: "set" */
+} InputsWriter;
+
+static void inputs_key(const char* key, const char* value, int from_set, void* user) {
+  InputsWriter* w = user;
+  if (w->pass == 0) {
+    fputs(w->n++ ? ",\n      " : "\n      ", w->f);
+    ulc_json_string(w->f, key);
+    fputs(": ", w->f);
+    inputs_value(w->f, strncmp(key, "scene.", 6) == 0 ? "scene" : "", value);
+  } else if (from_set) {
+    if (w->n++) fputs(", ", w->f);
+    ulc_json_string(w->f, key);
+  }
+}
+
+static void inputs_json(FILE* f, const ulsScene* sc) {
+  InputsWriter w = {f, 0, 0};
+  fputs("{\n    \"keys\": {", f);
+  uls_scene_each_key(sc, inputs_key, &w);
+  fputs(w.n ? "\n    },\n    \"set\": [" : "},\n    \"set\": [", f);
+  w.n = 0;
+  w.pass = 1;
+  uls_scene_each_key(sc, inputs_key, &w);
+  fputs("]\n  }", f);
 }
 
 void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResult* r,
@@ -162,6 +259,13 @@ void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResul
       json_text(f, info->text[x]);
     }
   }
+  /* provenance: what made this result (undulab run --from reruns it) */
+  json_key(f, &first, "version");
+  json_text(f, ul_version());
+  json_key(f, &first, "revision");
+  json_text(f, ul_source_revision());
+  json_key(f, &first, "inputs");
+  inputs_json(f, sc);
   fputs("\n}\n", f);
 }
 

@@ -76,7 +76,7 @@ static void usage(FILE* f) {
           "  --starts N               starting points of the local searches (default 4 + 4 x\n"
           "                           the number of --vary keys); 1 = one local search\n"
           "  --seed S                 scrambles the starting points (default 1)\n"
-          "  --threads N              worker threads, one start each (default: online\n"
+          "  --threads N              worker threads 1..1024, one start each (default: online\n"
           "                           processors); the result does not depend on it\n"
           "  --max-evals N            evaluation budget, shared evenly by the starts (default\n"
           "                           20 x (keys + 1) per start)\n"

@@ -87,8 +87,9 @@ ulStatus ulo_option_parse(const char* opt, const char* v, uloOptions* o, double*
     }
     o->starts = (int)n;
   } else if (strcmp(opt, "--threads") == 0) {
-    if (parse_long(v, 0, 1024, &n) != 0) {
-      set_err(err, err_sz, "%s: expected an integer 0..1024 (0 = all processors), got '%s'", opt, v);
+    if (parse_long(v, 1, 1024, &n) != 0) {
+      set_err(err, err_sz, "%s: expected an integer 1..1024 (leave it out for all processors), got '%s'",
+              opt, v);
       return UL_ERR_PARSE;
     }
     o->threads = (int)n;

@@ -298,6 +298,59 @@ static void section_keys(int section, char* out, size_t out_sz) {
   }
 }
 
+/* Edit distance (Levenshtein, capped at 9) between two short names. */
+static int edit_distance(const char* a, const char* b) {
+  size_t na = strlen(a), nb = strlen(b);
+  if (na > 63 || nb > 63) return 9;
+  int row[64];
+  for (size_t j = 0; j <= nb; ++j) row[j] = (int)j;
+  for (size_t i = 1; i <= na; ++i) {
+    int diag = row[0];
+    row[0] = (int)i;
+    for (size_t j = 1; j <= nb; ++j) {
+      int up = row[j];
+      int best = diag + (a[i - 1] != b[j - 1]);
+      if (up + 1 < best) best = up + 1;
+      if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+      row[j] = best;
+      diag = up;
+    }
+  }
+  return row[nb] > 9 ? 9 : row[nb];
+}
+
+/* "; did you mean body.mass?" for a near-miss key name (the same name in another
+ * section, or a small typo), preferring section prefer (-1: none); "" if nothing is
+ * close. Scene keys and the engines' keys are candidates. */
+static const char* key_suggestion(const char* name, int prefer, char* out, size_t out_sz) {
+  int best = 99;
+  char pick[128] = "";
+  const int limit = strlen(name) >= 6 ? 2 : 1;
+  for (int k = 0; k < K_COUNT; ++k) {
+    int d = edit_distance(name, kKeys[k].name) * 2 + ((int)kKeys[k].section != prefer);
+    if (d < best && d <= 2 * limit + 1) {
+      best = d;
+      snprintf(pick, sizeof pick, "%s.%s", kSections[kKeys[k].section], kKeys[k].name);
+    }
+  }
+  for (int i = 0; i < ule_engine_count(); ++i) {
+    const uleEngine* e = ule_engine_at(i);
+    for (int k = 0; k < e->n_keys; ++k) {
+      int d = edit_distance(name, e->keys[k].name) * 2 + (S_ENGINE(i) != prefer);
+      if (d < best && d <= 2 * limit + 1) {
+        best = d;
+        snprintf(pick, sizeof pick, "%s.%s", e->name, e->keys[k].name);
+      }
+    }
+  }
+  if (pick[0]) {
+    snprintf(out, out_sz, "; did you mean %s?", pick);
+  } else if (out_sz) {
+    out[0] = '\0';
+  }
+  return out;
+}
+
 /* Parses one double that must fill the whole string. 0 ok, 1 not a number,
  * 2 not finite (nan, inf, overflow). */
 static int parse_double(const char* s, double* out) {
@@ -683,10 +736,10 @@ static ulStatus apply_engine_key(Parser* ps, int sec, const char* name, const ch
     if (strcmp(e->keys[i].name, name) == 0) k = &e->keys[i];
   }
   if (!k) {
-    char list[512];
+    char list[512], hint[160];
     section_keys(sec, list, sizeof list);
-    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)", section, name,
-                   section, list);
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)%s", section, name,
+                   section, list, key_suggestion(name, sec, hint, sizeof hint));
   }
   if (cont) {
     return fail_at(ps, UL_ERR_PARSE,
@@ -757,9 +810,10 @@ static ulStatus apply(Parser* ps, const char* section, const char* name, const c
 
   int key = key_id(sec, name);
   if (key < 0) {
+    char hint[160];
     section_keys(sec, list, sizeof list);
-    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)", section, name,
-                   section, list);
+    return fail_at(ps, UL_ERR_PARSE, "%s.%s: unknown key in [%s] (keys: %s)%s", section, name,
+                   section, list, key_suggestion(name, sec, hint, sizeof hint));
   }
   const KeyDef* kd = &kKeys[key];
   if (cont) {
@@ -1034,8 +1088,18 @@ static ulStatus set_key(ulsScene* sc, const char* assignment, int replace, char*
   const char* eq = strchr(assignment, '=');
   const char* dot = strchr(assignment, '.');
   if (!eq || !dot || dot > eq) {
-    return fail_at(&ps, UL_ERR_PARSE, "'%s': expected section.key=value (e.g. body.length=0.5)",
-                   assignment);
+    /* a bare key ("mass=1"): name the section.key it most likely means */
+    char bare[64], hint[160] = "";
+    trim_copy(bare, sizeof bare, assignment, eq ? eq : assignment + strlen(assignment));
+    key_suggestion(bare, -1, hint, sizeof hint);
+    if (hint[0] && eq) {
+      size_t n = strlen(hint);
+      hint[n - 1] = '\0'; /* "; did you mean body.mass" + "=1?" */
+      return fail_at(&ps, UL_ERR_PARSE, "'%s': expected section.key=value (e.g. body.length=0.5)%s=%s?",
+                     assignment, hint, eq + 1);
+    }
+    return fail_at(&ps, UL_ERR_PARSE, "'%s': expected section.key=value (e.g. body.length=0.5)%s",
+                   assignment, hint);
   }
   char section[64], name[64], value[1024];
   trim_copy(section, sizeof section, assignment, dot);
@@ -1304,6 +1368,34 @@ int uls_scene_key_line(const ulsScene* sc, const char* key) {
   return 0;
 }
 
+int uls_scene_key_from_set(const ulsScene* sc, const char* key) {
+  const char* dot = key ? strchr(key, '.') : NULL;
+  if (!sc || !dot) return 0;
+  char sec[64];
+  size_t m = (size_t)(dot - key);
+  if (m >= sizeof sec) return 0;
+  memcpy(sec, key, m);
+  sec[m] = '\0';
+  const int s = section_id(sec);
+  if (s < 0) return 0;
+  if (s == S_EXPECT || s == S_TOLERANCE) {
+    /* entries of a file carry their line; an override's line is 0 */
+    const ulsEntry* e = s == S_EXPECT ? uls_scene_expect(sc, dot + 1) : uls_scene_tolerance(sc, dot + 1);
+    return e && e->line <= 0;
+  }
+  if (s >= S_COUNT) {
+    const uleOption* o = uls_scene_option(sc, key);
+    return o && o->line == ULS_LINE_SET;
+  }
+  const int k = key_id(s, dot + 1);
+  if (k < 0) return 0;
+  if (sc->src.line[k] == ULS_LINE_SET) return 1;
+  for (int j = 0; kKeys[k].group != G_NONE && j < K_COUNT; ++j) {
+    if (kKeys[j].group == kKeys[k].group && sc->src.line[j] == ULS_LINE_SET) return 1;
+  }
+  return 0;
+}
+
 int uls_metric_known(const char* name, int for_tolerance) {
   return ul_metric_accepted(ul_metric_find(name), for_tolerance);
 }
@@ -1433,4 +1525,78 @@ ulStatus uls_scene_write(const ulsScene* sc, FILE* f) {
 
   if (fflush(f) != 0 || ferror(f)) return UL_ERR_IO;
   return UL_OK;
+}
+
+/* ---- public: every key ------------------------------------------------------------------- */
+
+ulStatus uls_scene_each_key(const ulsScene* sc, ulsKeyFn fn, void* user) {
+  if (!sc || !fn) return UL_ERR_ARG;
+  /* the writer's text is the one list of "every key explicit": split it */
+  FILE* t = tmpfile();
+  if (!t) return UL_ERR_IO;
+  char* ini = NULL;
+  ulStatus st = uls_scene_write(sc, t);
+  long len = st == UL_OK && fflush(t) == 0 ? ftell(t) : -1;
+  if (st == UL_OK && (len < 0 || fseek(t, 0, SEEK_SET) != 0)) st = UL_ERR_IO;
+  if (st == UL_OK && !(ini = malloc((size_t)len + 1))) st = UL_ERR_NOMEM;
+  if (st == UL_OK && fread(ini, 1, (size_t)len, t) != (size_t)len) st = UL_ERR_IO;
+  fclose(t);
+  if (st != UL_OK) {
+    free(ini);
+    return st;
+  }
+  ini[len] = '\0';
+  /* "section.key" = value pairs; an indented continuation joins its list with ", " */
+  enum { CAP = ULS_MAX_KEYS + 2 * ULS_MAX_ENTRIES + ULE_MAX_ENGINES * ULS_SECTION_KEYS };
+  char sec[64] = "";
+  char(*key)[128] = malloc(CAP * sizeof *key);
+  char** val = malloc(CAP * sizeof *val);
+  int* owned = calloc(CAP, sizeof *owned);
+  int n = 0;
+  if (!key || !val || !owned) st = UL_ERR_NOMEM;
+  for (char *line = ini, *next = NULL; st == UL_OK && line && *line; line = next) {
+    next = strchr(line, '\n');
+    if (next) *next++ = '\0';
+    if (line[0] == ';' || line[0] == '\0') continue;
+    if (line[0] == '[') {
+      char* end = strchr(line, ']');
+      if (end) *end = '\0';
+      snprintf(sec, sizeof sec, "%s", line + 1);
+      continue;
+    }
+    if (line[0] == ' ') {
+      if (n == 0) continue;
+      char* cont = line;
+      while (*cont == ' ') ++cont;
+      size_t la = strlen(val[n - 1]), lb = strlen(cont);
+      char* joined = malloc(la + 2 + lb + 1);
+      if (!joined) {
+        st = UL_ERR_NOMEM;
+        break;
+      }
+      memcpy(joined, val[n - 1], la);
+      memcpy(joined + la, ", ", 2);
+      memcpy(joined + la + 2, cont, lb + 1);
+      if (owned[n - 1]) free(val[n - 1]);
+      val[n - 1] = joined;
+      owned[n - 1] = 1;
+      continue;
+    }
+    char* eq = strstr(line, " = ");
+    if (!eq || n >= CAP) continue;
+    *eq = '\0';
+    snprintf(key[n], sizeof key[n], "%s.%s", sec, line);
+    val[n] = eq + 3;
+    owned[n] = 0;
+    ++n;
+  }
+  for (int i = 0; st == UL_OK && i < n; ++i) fn(key[i], val[i], uls_scene_key_from_set(sc, key[i]), user);
+  for (int i = 0; owned && i < n; ++i) {
+    if (owned[i]) free(val[i]);
+  }
+  free(owned);
+  free(val);
+  free(key);
+  free(ini);
+  return st;
 }

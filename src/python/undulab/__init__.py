@@ -168,6 +168,8 @@ def run(scene=None, *, engine="native", overrides=None, trajectory=False):
     value; nothing runs) or :class:`RunError` (exit code 3: numeric failure of the run, or
     the engine is not available), with the program's message. ``--quiet`` has no
     counterpart (nothing is printed); the GIL is released while the scene loads and runs.
+    ``--from`` has none either: a saved result's ``json.load(f)["inputs"]`` holds its keys
+    (``"keys"``) and the ones that came from ``--set`` (``"set"``).
     """
     try:
         text, traj = _undulab.run(_scene(scene), engine, _assignments(overrides), bool(trajectory))
@@ -212,7 +214,7 @@ def sweep(scene=None, *, vary, overrides=None, threads=None, engines=("native",)
     overrides
         fixed overrides of the scene, as for :func:`run` (``--set``).
     threads
-        worker threads, ``--threads N`` (None or 0: every online processor). The rows do
+        worker threads 1..1024, ``--threads N`` (None: every online processor). The rows do
         not depend on it.
     engines
         the engines run at every point, ``--engines LIST``: a sequence of names (or one
@@ -231,7 +233,7 @@ def sweep(scene=None, *, vary, overrides=None, threads=None, engines=("native",)
     files and terminal and have no counterpart. The GIL is released while the grid runs.
     """
     if threads is None:
-        threads = 0
+        threads = -1  # every online processor (the program without --threads)
     if isinstance(threads, bool) or not isinstance(threads, _numbers.Integral):
         raise TypeError("threads must be an int or None, not %s" % type(threads).__name__)
     try:
@@ -239,7 +241,8 @@ def sweep(scene=None, *, vary, overrides=None, threads=None, engines=("native",)
                                       _engine_list(engines), int(threads), bool(log))
     except _undulab.Failure as f:
         _raise(f)
-    names = next(_csv.reader([header.rstrip("\n")]))
+    # the header's last line: the comment lines before it hold the plan and version
+    names = next(_csv.reader([header.rstrip("\n").split("\n")[-1]]))
     out = []
     for line in rows:
         fields = next(_csv.reader([line.rstrip("\n")]))
@@ -287,8 +290,11 @@ def compare(scene=None, *, engines=("native", "bullet"), overrides=None, toleran
     ``"failed"``. Bad input raises :class:`InputError` (exit code 2), an engine that fails
     or is not available :class:`RunError` (3). ``--format``, ``--report`` and
     ``--quiet`` belong to the program's output and have no counterpart (the result is the
-    json format); nor has the tests-only ``--test-scale-mu-n``. The GIL is released while
-    the engines run.
+    json format, whose "revision" is the build's source revision); nor has the tests-only
+    ``--test-scale-mu-n``. Nor have the gate options
+    ``--no-gates`` and ``--min-checks N``: this function returns the report and gates
+    nothing (check ``"passed"`` and ``"failed"``, and that they are not both 0). The GIL
+    is released while the engines run.
     """
     if scene is None or isinstance(scene, (str, bytes)) or hasattr(scene, "__fspath__"):
         scenes_ = [_scene(scene)]
@@ -520,7 +526,8 @@ CLI_COMMANDS_WITHOUT_PYTHON = {
 #: checks this against ``undulab COMMAND --help`` and the docstrings).
 CLI_OPTIONS = {
     "run": {"SCENE": "scene", "--set": "overrides", "--json": None, "--trajectory": "trajectory",
-            "--engine": "engine", "--quiet": None, "--help": None},
+            "--engine": "engine", "--quiet": None, "--help": None,
+            "--from": None},  # a saved run's "inputs": json.load(f)["inputs"] in Python
     "sweep": {"SCENE": "scene", "--vary": "vary", "--set": "overrides", "--log": "log",
               "--engines": "engines", "--threads": "threads", "--out": None, "--resume": None,
               "--count": None, "--bench-fig4": None, "--quiet": None, "--help": None},
@@ -528,7 +535,8 @@ CLI_OPTIONS = {
                 "--tolerance": "tolerances", "--format": None, "--report": None,
                 "--dt-study": "dt_study", "--dt-levels": "dt_levels", "--native-law": "native_law",
                 "--quiet": None,
-                "--test-scale-mu-n": None, "--help": None},
+                "--test-scale-mu-n": None, "--help": None,
+                "--no-gates": None, "--min-checks": None},  # the result is a report, no gate
     "optimize": {"SCENE": "scene", "--vary": "vary", "--minimize": "minimize",
                  "--maximize": "maximize", "--target": "target", "--target-tol": "target_tol",
                  "--constraint": "constraint", "--starts": "starts", "--seed": "seed",
