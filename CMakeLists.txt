@@ -80,6 +80,13 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 # dependencies outside the system's default ones
 set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 
+# The one writer of complete-or-absent output files (src/common/outfile.h): its source
+# is compiled into each target that writes files, hidden, so none exports it.
+function(ul_use_outfile target)
+  target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/common/outfile.c)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/common)
+endfunction()
+
 add_subdirectory(core)
 add_subdirectory(src/engine)
 

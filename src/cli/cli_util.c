@@ -4,6 +4,7 @@
 #include "ul/metrics.h"
 
 #include <errno.h>
+#include <signal.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -14,6 +15,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "outfile.h"
 
 void ul_cli_error(const char* cmd, const char* fmt, ...) {
   va_list ap;
@@ -323,6 +325,87 @@ void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const 
 ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, int stick_slip,
                                char* err, size_t err_sz) {
   return ulc_trajectory_csv(f, p, tr, stick_slip, err, err_sz);
+}
+
+/* ---- outputs and interrupts ------------------------------------------------------------------ */
+
+int ul_cli_output_probe(const char* cmd, const char* opt, const char* path) {
+  char tmp[UL_OUTFILE_PATH_MAX + 64], err[UL_OUTFILE_PATH_MAX + 200] = "";
+  if (!path || !path[0]) {
+    ul_cli_error(cmd, "%s needs a file name", opt);
+    return -1;
+  }
+  if (ul_outfile_tmpname(path, tmp, sizeof tmp, err, sizeof err) != 0) {
+    ul_cli_error(cmd, "%s %s", opt, err);
+    return -1;
+  }
+  unlink(tmp);
+  return 0;
+}
+
+int ul_cli_stdout_check(const char* cmd) {
+  int e = ul_outfile_stream_error(stdout);
+  if (!e) return UL_EXIT_OK;
+  ul_cli_error(cmd, "cannot write to stdout: %s", strerror(e));
+  return UL_EXIT_NUMERIC;
+}
+
+static volatile sig_atomic_t g_signal = 0;
+static int g_catch_depth = 0, g_reported = 0;
+static struct sigaction g_old_int, g_old_term;
+
+static void on_signal(int sig) { g_signal = sig; }
+
+void ul_cli_signals_catch(void) {
+  if (g_catch_depth++ > 0) return;
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &g_old_int);
+  sigaction(SIGTERM, &sa, &g_old_term);
+}
+
+void ul_cli_signals_restore(void) {
+  if (g_catch_depth == 0 || --g_catch_depth > 0) return;
+  sigaction(SIGINT, &g_old_int, NULL);
+  sigaction(SIGTERM, &g_old_term, NULL);
+}
+
+int ul_cli_interrupted(void) { return (int)g_signal; }
+
+int ul_cli_interrupt_exit(const char* cmd) {
+  int sig = (int)g_signal;
+  if (sig == 0) sig = SIGINT;
+  if (!g_reported) {
+    ul_cli_error(cmd, "interrupted by %s", sig == SIGTERM ? "SIGTERM" : sig == SIGINT ? "SIGINT" : "a signal");
+    g_reported = 1;
+  }
+  return 128 + sig;
+}
+
+/* ---- bounded resources --------------------------------------------------------------------- */
+
+double ul_cli_trajectory_samples(const ulParams* p) {
+  const double period = p->omega > 0 ? 2.0 * UL_PI / p->omega : 0.0;
+  const double dt = p->sample_dt > 0 ? p->sample_dt : period / 64.0;
+  const double t = p->protocol == UL_PROTOCOL_WINDOW ? p->t_end : (double)p->max_cycles * period;
+  if (!(dt > 0) || !isfinite(t)) return HUGE_VAL;
+  return floor(t / dt) + 2.0; /* t = 0 and the end */
+}
+
+int ul_cli_trajectory_check(const char* cmd, const ulParams* p) {
+  const double n = ul_cli_trajectory_samples(p);
+  if (n <= (double)UL_CLI_MAX_SAMPLES) return UL_EXIT_OK;
+  const double period = p->omega > 0 ? 2.0 * UL_PI / p->omega : 0.0;
+  ul_cli_error(cmd,
+               "the trajectory would hold %.4g samples (%.3g GB: one every %g s to %g s); the "
+               "limit is %ld samples (%.3g GB): raise run.sample_dt or shorten the run",
+               n, n * (double)sizeof(ulSample) / 1e9,
+               p->sample_dt > 0 ? p->sample_dt : period / 64.0,
+               p->protocol == UL_PROTOCOL_WINDOW ? p->t_end : p->max_cycles * period,
+               UL_CLI_MAX_SAMPLES, (double)UL_CLI_MAX_SAMPLES * (double)sizeof(ulSample) / 1e9);
+  return UL_EXIT_USAGE;
 }
 
 /* ---- progress ------------------------------------------------------------------------------ */

@@ -137,6 +137,51 @@ void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const 
 ulStatus ul_cli_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, int stick_slip,
                                char* err, size_t err_sz);
 
+/* ---- outputs and interrupts ------------------------------------------------------------------ */
+
+/* Output files are written through outfile.h (a temporary file in the same folder, renamed
+ * when complete). Exit codes: an output that cannot be created (no such folder, a parent
+ * that is a file, a folder that is not writable) is bad usage, UL_EXIT_USAGE, found before
+ * anything runs where possible; a write that fails (full disk, closed stdout) is an I/O
+ * failure, UL_EXIT_NUMERIC; an interrupt (SIGINT, SIGTERM) is 128 + the signal. */
+
+/* Checks before a long run that path can be created (a temporary file is made and
+ * removed): 0, or -1 after printing "undulab CMD: OPT PATH: cannot create: reason". */
+int ul_cli_output_probe(const char* cmd, const char* opt, const char* path);
+
+/* stdout flushed and checked: UL_EXIT_OK, or UL_EXIT_NUMERIC after printing
+ * "undulab CMD: cannot write to stdout: reason". */
+int ul_cli_stdout_check(const char* cmd);
+
+/* SIGINT and SIGTERM: ul_cli_signals_catch installs a handler that only records the
+ * signal (async-signal-safe: a volatile sig_atomic_t); long loops poll ul_cli_interrupted()
+ * between points and frames, stop, clean up, and return ul_cli_interrupt_exit(cmd).
+ * ul_cli_signals_restore puts the previous handlers back (nesting is counted). */
+void ul_cli_signals_catch(void);
+void ul_cli_signals_restore(void);
+int ul_cli_interrupted(void); /* the signal caught (SIGINT, SIGTERM) or 0 */
+/* Prints "undulab CMD: interrupted by SIGTERM" (once) and returns 128 + the signal. */
+int ul_cli_interrupt_exit(const char* cmd);
+
+/* ---- bounded resources --------------------------------------------------------------------- */
+
+/* Limits checked before anything runs (README "Limits"): a run that keeps its trajectory
+ * (run --trajectory, render, compare) holds at most UL_CLI_MAX_SAMPLES samples (each a
+ * ulSample, about 3.4 kB: about 0.85 GB); render draws at most UL_CLI_MAX_FRAMES frames; a
+ * sweep has at most UL_CLI_MAX_POINTS grid points (every row is kept in memory for the
+ * final file in grid order). */
+#define UL_CLI_MAX_SAMPLES 250000L
+#define UL_CLI_MAX_FRAMES 100000L
+#define UL_CLI_MAX_POINTS 1000000L
+
+/* The number of trajectory samples a run of p can take: every run.sample_dt (0: 1/64 of a
+ * cycle) from t = 0 to run.t_end (window protocol) or to run.max_cycles cycles (periodic). */
+double ul_cli_trajectory_samples(const ulParams* p);
+
+/* UL_EXIT_OK, or UL_EXIT_USAGE after printing the number of samples, their size and the
+ * limit (UL_CLI_MAX_SAMPLES) when a run of p would keep too many. */
+int ul_cli_trajectory_check(const char* cmd, const ulParams* p);
+
 /* ---- progress ------------------------------------------------------------------------------ */
 
 /* Progress on stderr: after about 1 s of wall time, a line "label: t = ... / ... s"

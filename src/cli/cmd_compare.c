@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "outfile.h"
 #include "cli_util.h"
 #include "ul/compare.h"
 #include "ul/core.h"
@@ -273,6 +274,9 @@ int ul_cmd_compare(int argc, char** argv) {
   const int n_reports = 2 * n_scenes;
   ulcReport** reports = calloc((size_t)n_reports, sizeof *reports);
   FILE* rf = NULL;
+  ulOutFile rout; /* the report: a temporary file renamed when complete (outfile.h) */
+  memset(&rout, 0, sizeof rout);
+  char oerr[UL_OUTFILE_PATH_MAX + 200] = "";
   int code = UL_EXIT_OK;
   if (!scenes || !reports) {
     ul_cli_error(CMD, "out of memory");
@@ -283,9 +287,11 @@ int ul_cmd_compare(int argc, char** argv) {
     sa.path = n_paths > 0 ? paths[s] : NULL;
     code = ul_cli_scene_prepare(CMD, &sa, &scenes[s]);
     if (code != UL_EXIT_OK) goto done;
+    code = ul_cli_trajectory_check(CMD, &scenes[s].params);
+    if (code != UL_EXIT_OK) goto done;
   }
   if (report_path) {
-    rf = fopen(report_path, "w");
+    rf = ul_outfile_open(&rout, report_path, "w", oerr, sizeof oerr) == 0 ? rout.f : NULL;
     if (!rf) {
       ul_cli_error(CMD, "cannot write report '%s': %s", report_path, strerror(errno));
       code = UL_EXIT_USAGE;
@@ -352,16 +358,23 @@ int ul_cmd_compare(int argc, char** argv) {
     for (int s = 0, k = 0; s < n_reports; ++s) {
       if (reports[s]) io_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], k++) != UL_OK;
     }
-    if (fclose(rf) != 0) io_error = 1;
     rf = NULL;
+    if (io_error) {
+      ul_outfile_abort(&rout); /* all or nothing */
+    } else if (ul_outfile_commit(&rout, oerr, sizeof oerr) != 0) {
+      ul_cli_error(CMD, "cannot write the report: %s", oerr);
+      io_error = 2;
+    }
   }
   const int machine = !report_path && (fmt == ULC_FORMAT_JSON || fmt == ULC_FORMAT_CSV);
   fprintf(machine ? stderr : stdout, "%d passed, %d failed\n", passed, failed);
-  if (fflush(stdout) != 0) io_error = 1;
+  if (ul_cli_stdout_check(CMD) != UL_EXIT_OK) io_error = 2;
   if (io_error) {
-    ul_cli_error(CMD, "cannot write the report%s%s", report_path ? " to " : "",
-                 report_path ? report_path : "");
-    code = UL_EXIT_USAGE;
+    if (io_error == 1) {
+      ul_cli_error(CMD, "cannot write the report%s%s", report_path ? " to " : "",
+                   report_path ? report_path : "");
+    }
+    code = UL_EXIT_NUMERIC;
   } else if (bad_input) {
     code = UL_EXIT_USAGE;
   } else if (engine_failed) {
@@ -371,7 +384,7 @@ int ul_cmd_compare(int argc, char** argv) {
   }
 
 done:
-  if (rf) fclose(rf);
+  ul_outfile_abort(&rout); /* no report after a failure */
   if (reports) {
     for (int s = 0; s < n_reports; ++s) ulc_report_free(reports[s]);
   }

@@ -282,6 +282,12 @@ static int renders_dir(char* buf, size_t sz) {
   return 1;
 }
 
+/* ulfPlotOpts.cancel: an interrupt abandons the finished figure before it is put in place */
+static int plot_cancel(void* user) {
+  (void)user;
+  return ul_cli_interrupted();
+}
+
 static int draw_one(const char* preset_file, const char* out, const Common* cm) {
   ulfPreset* p = malloc(sizeof *p);
   if (!p) return UL_EXIT_NUMERIC;
@@ -303,6 +309,10 @@ static int draw_one(const char* preset_file, const char* out, const Common* cm) 
   }
   if (!ensure_dir(dir_buf)) {
     ul_cli_error(CMD, "%s: cannot create the directory: %s", dir_buf, strerror(errno));
+    free(p);
+    return UL_EXIT_USAGE;
+  }
+  if (ul_cli_output_probe(CMD, "--out", out) != 0) { /* before the runs */
     free(p);
     return UL_EXIT_USAGE;
   }
@@ -354,9 +364,10 @@ static int draw_one(const char* preset_file, const char* out, const Common* cm) 
     po.command = cm->command;
     po.log = log;
     po.log_sz = sizeof log;
-    st = ulf_plot(p, series, &po, err, sizeof err);
+    po.cancel = plot_cancel;
+    st = ul_cli_interrupted() ? UL_ERR_ARG : ulf_plot(p, series, &po, err, sizeof err);
     if (log[0]) ul_cli_error(CMD, "%s: PLplot said: %s", out, log);
-    rc = st == UL_OK ? UL_EXIT_OK : fail(st, err);
+    rc = ul_cli_interrupted() ? ul_cli_interrupt_exit(CMD) : st == UL_OK ? UL_EXIT_OK : fail(st, err);
     if (rc == UL_EXIT_OK && !cm->quiet) fprintf(stderr, "undulab figure: wrote %s\n", out);
   }
   for (int k = 0; k < ULF_MAX_PANELS; ++k) {
@@ -507,4 +518,9 @@ static int figure_main(int argc, char** argv) {
 /* The command module's entry point (cli.h). */
 int undulab_command(int argc, char** argv);
 
-int undulab_command(int argc, char** argv) { return figure_main(argc, argv); }
+int undulab_command(int argc, char** argv) {
+  ul_cli_signals_catch(); /* SIGINT, SIGTERM: stop between points and before renames */
+  int rc = figure_main(argc, argv);
+  ul_cli_signals_restore();
+  return rc;
+}

@@ -29,6 +29,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "outfile.h"
 #include "cli_util.h"
 #include "ul/core.h"
 #include "ul/engine.h"
@@ -498,12 +499,8 @@ static void meter_end(Meter* m) {
   }
 }
 
-/* Ctrl-C / SIGTERM during the drawing: stop, clean up, exit 3. */
-static volatile sig_atomic_t g_interrupted = 0;
-static void on_signal(int sig) {
-  (void)sig;
-  g_interrupted = 1;
-}
+/* Ctrl-C / SIGTERM during the drawing: stop, clean up, exit 128 + signal (cli_util.h). */
+#define g_interrupted ul_cli_interrupted()
 
 /* ---- drawing ------------------------------------------------------------------------------------ */
 
@@ -556,33 +553,22 @@ static void view_at(const Render* r, double t, ulrView* v) {
   }
 }
 
-/* frames.csv: frame index and simulation time, written atomically. */
+/* frames.csv: frame index and simulation time, written atomically (outfile.h). */
 static int write_frames_csv(const Render* r, const char* dir) {
-  char path[4096], tmp[4200];
+  char path[4096], err[4400] = "";
   snprintf(path, sizeof path, "%s/frames.csv", dir);
-  snprintf(tmp, sizeof tmp, "%s.tmpXXXXXX", path);
-  int fd = mkstemp(tmp);
-  if (fd < 0) {
-    ul_cli_error(CMD, "%s: cannot create: %s", path, strerror(errno));
+  ulOutFile o;
+  if (ul_outfile_open(&o, path, "w", err, sizeof err) != 0) {
+    ul_cli_error(CMD, "%s", err);
     return -1;
   }
-  (void)fchmod(fd, 0644);
-  FILE* f = fdopen(fd, "w");
-  if (!f) {
-    close(fd);
-    unlink(tmp);
-    return -1;
-  }
-  fprintf(f, "frame,t\n");
+  fprintf(o.f, "frame,t\n");
   const ulTrajectory* tr = r->bodies[0].traj;
   for (size_t i = r->i0; i <= r->i1; ++i) {
-    fprintf(f, "%zu,%.17g\n", i - r->i0, tr->samples[i].t);
+    fprintf(o.f, "%zu,%.17g\n", i - r->i0, tr->samples[i].t);
   }
-  int bad = ferror(f);
-  if (fclose(f) != 0) bad = 1;
-  if (bad || rename(tmp, path) != 0) {
-    ul_cli_error(CMD, "%s: write failed: %s", path, strerror(errno));
-    unlink(tmp);
+  if (ul_outfile_commit(&o, err, sizeof err) != 0) {
+    ul_cli_error(CMD, "%s", err);
     return -1;
   }
   return 0;
@@ -661,8 +647,8 @@ static int render_sequence(const Render* r, const char* frames_dir, const char* 
   }
   if (g_interrupted) {
     meter_end(&meter);
-    ul_cli_error(CMD, "interrupted; removing partial outputs");
-    code = UL_EXIT_NUMERIC;
+    code = ul_cli_interrupt_exit(CMD);
+    ul_cli_error(CMD, "removing partial outputs");
     goto done;
   }
   if (pool && (st = ulr_png_pool_wait(pool, err, sizeof err)) != UL_OK) {
@@ -925,6 +911,25 @@ static int render_main(int argc, char** argv) {
     code = UL_EXIT_USAGE;
     goto done;
   }
+  /* bounded: the trajectories held and the frames drawn, known before running */
+  for (int i = 0; i < nruns && code == UL_EXIT_OK; ++i) {
+    code = ul_cli_trajectory_check(CMD, &runs[i].params);
+  }
+  if (code == UL_EXIT_OK && need_frames) {
+    const ulParams* rp = &runs[0].params;
+    const double t_last = rp->protocol == UL_PROTOCOL_WINDOW
+                              ? rp->t_end
+                              : rp->max_cycles * 2.0 * UL_PI / rp->omega;
+    const double span = (o.have_to ? fmin(o.to, t_last) : t_last) - (o.have_from ? o.from : 0.0);
+    const double frames = floor(span * o.fps) + 1.0;
+    if (frames > (double)UL_CLI_MAX_FRAMES) {
+      ul_cli_error(CMD, "%.4g frames (%g s at %d fps); the limit is %ld frames: shorten the "
+                        "window (--from, --to, run.t_end) or lower --fps",
+                   frames, span, o.fps, UL_CLI_MAX_FRAMES);
+      code = UL_EXIT_USAGE;
+    }
+  }
+  if (code != UL_EXIT_OK) goto done;
   code = run_engines(runs, nruns, o.quiet);
   if (code != UL_EXIT_OK) goto done;
 
@@ -973,12 +978,7 @@ static int render_main(int argc, char** argv) {
   }
 
   /* draw: the signal handlers only cover the part that writes files */
-  struct sigaction sa_new, sa_int, sa_term;
-  memset(&sa_new, 0, sizeof sa_new);
-  sa_new.sa_handler = on_signal;
-  sigemptyset(&sa_new.sa_mask);
-  sigaction(SIGINT, &sa_new, &sa_int);
-  sigaction(SIGTERM, &sa_new, &sa_term);
+  ul_cli_signals_catch();
   Outputs out;
   memset(&out, 0, sizeof out);
   long nframes = 0;
@@ -989,16 +989,15 @@ static int render_main(int argc, char** argv) {
     code = render_strobe(&r, o.strobe, o.poses, s0, s1);
   }
   if (code == UL_EXIT_OK && g_interrupted) {
-    ul_cli_error(CMD, "interrupted; removing partial outputs");
-    code = UL_EXIT_NUMERIC;
+    code = ul_cli_interrupt_exit(CMD);
+    ul_cli_error(CMD, "removing partial outputs");
   }
   if (code != UL_EXIT_OK) {
     /* all or nothing: also the outputs finished before the failure (the strobe,
        written last and atomically, is never partial) */
     remove_outputs(&out);
   }
-  sigaction(SIGINT, &sa_int, NULL);
-  sigaction(SIGTERM, &sa_term, NULL);
+  ul_cli_signals_restore();
   if (code != UL_EXIT_OK) goto done;
 
   if (frames_dir) {
@@ -1014,7 +1013,7 @@ static int render_main(int argc, char** argv) {
            ulr_strobe_time(tr, s0, s1, 0, o.poses), ulr_strobe_time(tr, s0, s1, o.poses - 1, o.poses),
            r.width, r.height);
   }
-  if (fflush(stdout) != 0) code = UL_EXIT_NUMERIC;
+  code = ul_cli_stdout_check(CMD);
 
 done:
   for (int i = 0; i < nruns; ++i) ul_trajectory_destroy(&runs[i].traj);

@@ -12,6 +12,7 @@
 #include "cli.h"
 #include "cli_util.h"
 #include "ul/engine.h"
+#include "outfile.h"
 #include "ul/scene.h"
 
 #define CMD "run"
@@ -109,14 +110,21 @@ int ul_cmd_run(int argc, char** argv) {
   const uleEngine* engine = ul_cli_engine(CMD, engine_name, NULL, 0, &code);
   if (!engine) return code;
 
-  /* open the trajectory file before running, so a bad path fails fast */
+  /* open the trajectory file (a temporary file next to it, renamed when complete:
+     outfile.h) before running, so a bad path fails fast */
+  ulOutFile tout;
+  memset(&tout, 0, sizeof tout);
   FILE* tf = NULL;
   if (traj_path) {
-    tf = fopen(traj_path, "w");
-    if (!tf) {
+    if (ul_outfile_open(&tout, traj_path, "w", err, sizeof err) != 0) {
       ul_cli_error(CMD, "cannot write trajectory '%s': %s", traj_path, strerror(errno));
       return UL_EXIT_USAGE;
     }
+    tf = tout.f;
+  }
+  if (traj_path && ul_cli_trajectory_check(CMD, &sc.params) != UL_EXIT_OK) {
+    ul_outfile_abort(&tout);
+    return UL_EXIT_USAGE;
   }
 
   ulTrajectory traj;
@@ -136,12 +144,19 @@ int ul_cmd_run(int argc, char** argv) {
     goto done;
   }
   if (tf) {
+    errno = 0;
     st = ul_cli_trajectory_csv(tf, &sc.params, &traj, engine->stick_slip, err, sizeof err);
-    int close_rc = fclose(tf);
+    const int e = errno;
     tf = NULL;
-    if (st != UL_OK || close_rc != 0) {
-      ul_cli_error(CMD, "cannot write trajectory '%s'", traj_path);
-      code = UL_EXIT_USAGE;
+    if (st != UL_OK) {
+      ul_cli_error(CMD, "cannot write trajectory '%s': %s%s%s", traj_path, err[0] ? err : "write error",
+                   e ? ": " : "", e ? strerror(e) : "");
+      code = UL_EXIT_NUMERIC;
+      goto done;
+    }
+    if (ul_outfile_commit(&tout, err, sizeof err) != 0) {
+      ul_cli_error(CMD, "cannot write trajectory '%s': %s", traj_path, err);
+      code = UL_EXIT_NUMERIC;
       goto done;
     }
   }
@@ -150,13 +165,10 @@ int ul_cmd_run(int argc, char** argv) {
   } else {
     ul_cli_result_table(stdout, engine, &sc, &result, &info);
   }
-  if (fflush(stdout) != 0) code = UL_EXIT_NUMERIC;
+  code = ul_cli_stdout_check(CMD);
 
 done:
-  if (tf) {
-    fclose(tf);
-    remove(traj_path); /* no half-written trajectory after a failed run */
-  }
+  ul_outfile_abort(&tout); /* no trajectory at all after a failed run or write */
   ul_trajectory_destroy(&traj);
   return code;
 }

@@ -1,8 +1,11 @@
 /* undulab: entry point. Dispatches to the subcommands listed in kCommands: the ones
  * linked in, or a command module opened on demand (render, figure: OSMesa, FFmpeg,
  * PLplot stay out of every other command's process). */
+#include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "cli_util.h" /* UL_SCENES_DIR */
@@ -72,18 +75,40 @@ static void usage(FILE* f) {
           "internal failure.\n", UL_SCENES_DIR);
 }
 
+/* A closed standard descriptor (`>&-`) is reopened on /dev/null for reading, so that the
+ * first file the command opens cannot become "stdout", and writes to it fail (EBADF) and are
+ * reported instead of going nowhere. */
+static void guard_std_fds(void) {
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (fcntl(fd, F_GETFD) != -1 || errno != EBADF) continue;
+    int n = open("/dev/null", O_RDONLY);
+    if (n >= 0 && n != fd) {
+      dup2(n, fd);
+      close(n);
+    }
+  }
+}
+
+/* The command's exit code, or UL_EXIT_NUMERIC if its stdout could not be written (a full
+ * disk, a closed descriptor): every command's output is checked here, once. */
+static int finish(const char* cmd, int rc) {
+  return rc == UL_EXIT_OK ? ul_cli_stdout_check(cmd) : rc;
+}
+
 int main(int argc, char** argv) {
+  guard_std_fds();
   if (argc < 2) {
     usage(stderr);
     return UL_EXIT_USAGE;
   }
   if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "help") == 0) {
     usage(stdout);
-    return UL_EXIT_OK;
+    return finish("help", UL_EXIT_OK);
   }
   if (strcmp(argv[1], "--version") == 0) {
     printf("undulab %s\n", UL_VERSION_STRING);
-    return UL_EXIT_OK;
+    return finish("version", UL_EXIT_OK);
   }
-  return ul_cli_command(argc - 1, argv + 1);
+  int rc = ul_cli_command(argc - 1, argv + 1);
+  return finish(argv[1], rc);
 }

@@ -6,10 +6,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
 #include <unistd.h>
 
 #include "cli.h"
 #include "cli_util.h"
+#include "outfile.h"
 #include "sweep_cli.h"
 #include "ul/engine.h"
 #include "ul/sweep_mpi.h"
@@ -104,50 +107,87 @@ static void progress_end(Progress* p) {
 
 /* ---- running into a file ----------------------------------------------------------------- */
 
+/* Where the rows go. The output file is the sweep's journal: rows are appended and flushed
+ * as they finish (on rank 0, also the rows the other ranks send), so an interrupted or
+ * killed sweep leaves every finished row on disk for --resume; a row that cannot be written
+ * whole is cut off again (ftruncate), and at the end the file is rewritten in grid order
+ * through a temporary file (ulw_rows_write) when the rows came out of order. */
 typedef struct Sink {
-  FILE* f;          /* rows are appended here as they come (NULL under MPI) */
-  char** rows;      /* every row by grid index (kept for the final ordered rewrite) */
-  char* gather;     /* MPI: this rank's rows, concatenated */
-  size_t gather_n, gather_cap;
-  int io_error;
+  FILE* f;           /* the journal or stdout (NULL: rows only kept, or sent) */
+  const char* name;  /* f's name for messages */
+  off_t good;        /* journal: size after the last complete row (-1: not a regular file) */
+  char** rows;       /* rank 0: every row by grid index (NULL: not kept) */
+  const ulwPlan* plan;
+  int send;          /* rank > 0 under MPI: rows go to rank 0 */
+  int collect;       /* rank 0 under MPI: receive the others' rows */
+  int ranks_done;    /* rank 0: ranks that sent their last row */
+  int io_error, io_errno;
   Progress* prog;
 } Sink;
 
-static int sink_row(const ulwPoint* pt, const char* row, void* user) {
-  Sink* s = user;
-  if (s->f) {
+static void sink_fail(Sink* s, int e) {
+  if (!s->io_error) s->io_errno = e;
+  s->io_error = 1;
+}
+
+/* One finished row: to the journal (flushed) and/or kept by index. */
+static void sink_put(Sink* s, size_t idx, const char* row, int ok) {
+  if (s->f && !s->io_error) {
+    errno = 0;
     if (fputs(row, s->f) == EOF || fflush(s->f) != 0) {
-      s->io_error = 1;
-      return 1;
+      sink_fail(s, errno ? errno : EIO);
+      clearerr(s->f);
+      /* no half row under the final name: back to the last complete one */
+      if (s->good >= 0 && ftruncate(fileno(s->f), s->good) == 0) fseeko(s->f, s->good, SEEK_SET);
+    } else if (s->good >= 0) {
+      s->good += (off_t)strlen(row);
     }
   }
-  if (s->rows) {
-    s->rows[pt->index] = strdup(row);
-    if (!s->rows[pt->index]) {
-      s->io_error = 1;
-      return 1;
-    }
-  }
-  if (!s->f && !s->rows) {
-    size_t n = strlen(row);
-    if (s->gather_n + n + 1 > s->gather_cap) {
-      size_t cap = s->gather_cap ? s->gather_cap * 2 : 65536;
-      while (cap < s->gather_n + n + 1) cap *= 2;
-      char* g = realloc(s->gather, cap);
-      if (!g) {
-        s->io_error = 1;
-        return 1;
-      }
-      s->gather = g;
-      s->gather_cap = cap;
-    }
-    memcpy(s->gather + s->gather_n, row, n + 1);
-    s->gather_n += n;
+  if (s->rows && !s->rows[idx]) {
+    s->rows[idx] = strdup(row);
+    if (!s->rows[idx]) sink_fail(s, ENOMEM);
   }
   s->prog->done++;
-  if (pt->status != UL_OK) s->prog->failed++;
+  if (!ok) s->prog->failed++;
+}
+
+/* Rank 0 under MPI: takes the rows the other ranks have sent (all of them, waiting for
+ * each rank's last, if wait). */
+static void sink_collect(Sink* s, int wait) {
+  int col = 1 + s->plan->naxes;
+  for (;;) {
+    if (wait && s->ranks_done >= g_size - 1) return;
+    size_t len = 0;
+    char* text = g_mpi->recv(wait, &len);
+    if (!text) {
+      if (!wait) return;
+      sink_fail(s, ENOMEM);
+      continue;
+    }
+    size_t idx = 0;
+    if (len == 0) {
+      s->ranks_done++;
+    } else if (ulw_csv_row_match(s->plan, text, &idx)) {
+      char f[16];
+      sink_put(s, idx, text, ulw_csv_field(text, col, f, sizeof f) && strcmp(f, "ok") == 0);
+    }
+    free(text);
+  }
+}
+
+static int sink_row(const ulwPoint* pt, const char* row, void* user) {
+  Sink* s = user;
+  if (s->send) {
+    g_mpi->send(row, strlen(row));
+    s->prog->done++;
+    if (pt->status != UL_OK) s->prog->failed++;
+  } else {
+    sink_put(s, pt->index, row, pt->status == UL_OK);
+  }
+  if (s->collect) sink_collect(s, 0);
   progress_show(s->prog, 0);
-  return 0;
+  /* stop at a row boundary: the rows so far are on disk */
+  return s->io_error || ul_cli_interrupted() ? 1 : 0;
 }
 
 static size_t count_failed(const ulwPlan* plan, char* const* rows, size_t total) {
@@ -160,22 +200,72 @@ static size_t count_failed(const ulwPlan* plan, char* const* rows, size_t total)
   return n;
 }
 
+/* Rank 0 with --out: the journal, opened for appending after the rows kept by --resume
+ * were rewritten clean (an interrupted last line dropped), or created with the header. */
+static int open_journal(const char* cmd, const ulwPlan* plan, const char* out_path,
+                        char* const* rows, size_t resumed, const char* header, Sink* s) {
+  char err[UL_OUTFILE_PATH_MAX + 200] = "";
+  FILE* f = NULL;
+  if (resumed > 0) {
+    if (ulw_rows_write(plan, out_path, rows, err, sizeof err) != UL_OK) {
+      ul_cli_error(cmd, "%s", err);
+      return errno == ENOSPC || errno == EIO || errno == EBADF ? UL_EXIT_NUMERIC : UL_EXIT_USAGE;
+    }
+    f = fopen(out_path, "a");
+  } else {
+    f = fopen(out_path, "w");
+  }
+  if (!f) {
+    ul_cli_error(cmd, "%s: cannot create: %s", out_path, strerror(errno));
+    return UL_EXIT_USAGE;
+  }
+  struct stat st;
+  s->good = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) ? ftello(f) : -1;
+  if (resumed == 0) {
+    errno = 0;
+    if (fputs(header, f) == EOF || fflush(f) != 0) {
+      ul_cli_error(cmd, "%s: write error: %s", out_path, strerror(errno ? errno : EIO));
+      fclose(f);
+      if (s->good >= 0) remove(out_path); /* not even the header: no file */
+      return UL_EXIT_NUMERIC;
+    }
+    if (s->good >= 0) s->good = (off_t)strlen(header);
+  }
+  s->f = f;
+  s->name = out_path;
+  return UL_EXIT_OK;
+}
+
 int ul_cli_sweep_file(const char* cmd, const ulwPlan* plan, const char* out_path,
                       const ulCliSweepOpts* o, ulCliSweepStats* stats) {
   size_t total = ulw_plan_total(plan);
-  char err[1024] = "";
+  char err[UL_OUTFILE_PATH_MAX + 200] = "";
   int rc = UL_EXIT_OK;
-  char** rows = calloc(total, sizeof *rows);
-  size_t* todo = malloc(total * sizeof *todo);
-  char* header = malloc(ULW_ROW_MAX);
-  unsigned char* have = calloc(total, 1);
-  FILE* f = NULL;
+  char** rows = NULL;
+  size_t* todo = NULL;
+  char* header = NULL;
+  unsigned char* have = NULL;
   Sink sink;
   memset(&sink, 0, sizeof sink);
+  sink.plan = plan;
+  sink.good = -1;
   Progress prog;
   memset(&prog, 0, sizeof prog);
   double t0 = ul_cli_wall();
   size_t resumed = 0;
+  if (total == SIZE_MAX || total > (size_t)UL_CLI_MAX_POINTS) {
+    if (g_rank == 0) {
+      ul_cli_error(cmd, "the grid has %s%zu points; the limit is %ld (split the sweep into "
+                   "several --out files)", total == SIZE_MAX ? "more than " : "", total,
+                   UL_CLI_MAX_POINTS);
+    }
+    return UL_EXIT_USAGE;
+  }
+  rows = calloc(total, sizeof *rows);
+  todo = malloc(total * sizeof *todo);
+  header = malloc(ULW_ROW_MAX);
+  have = calloc(total, 1);
+  ul_cli_signals_catch();
   if (!rows || !todo || !header || !have) {
     ul_cli_error(cmd, "out of memory (%zu points)", total);
     rc = UL_EXIT_NUMERIC;
@@ -218,111 +308,85 @@ int ul_cli_sweep_file(const char* cmd, const ulwPlan* plan, const char* out_path
   }
   size_t ntodo = ntodo_all / (size_t)g_size + (ntodo_all % (size_t)g_size > (size_t)g_rank);
 
-  /* Serial / threaded: rows go to the file as they come, in grid order of the points
-   * still missing; a resumed file is first rewritten clean (an interrupted last line
-   * dropped) and at the end rewritten in grid order. */
-  if (g_size == 1) {
+  /* Rank 0 writes: rows go to the journal (--out) as they finish, or to stdout as they
+   * finish (serial; under MPI at the end, in grid order). The other ranks send theirs. */
+  if (g_rank == 0) {
     if (out_path) {
-      if (resumed > 0) {
-        if (ulw_rows_write(plan, out_path, rows, err, sizeof err) != UL_OK) {
-          ul_cli_error(cmd, "%s", err);
-          rc = UL_EXIT_NUMERIC;
-          goto done;
-        }
-        f = fopen(out_path, "a");
-      } else {
-        f = fopen(out_path, "w");
-        if (f && fputs(header, f) == EOF) {
-          fclose(f);
-          f = NULL;
-        }
-      }
-      if (!f) {
-        ul_cli_error(cmd, "%s: %s", out_path, strerror(errno));
-        rc = UL_EXIT_USAGE;
-        goto done;
-      }
+      rc = open_journal(cmd, plan, out_path, rows, resumed, header, &sink);
       sink.rows = rows;
+    } else if (g_size == 1) {
+      sink.f = stdout;
+      sink.name = "stdout";
+      fputs(header, stdout);
     } else {
-      f = stdout;
-      fputs(header, f);
+      sink.rows = rows;
     }
-    sink.f = f;
-  } else if (g_rank == 0) {
-    sink.rows = rows; /* rank 0 keeps its own rows by index */
+    sink.collect = g_size > 1;
+  } else {
+    sink.send = 1;
   }
+  if (g_mpi && g_size > 1) rc = g_mpi->max(rc); /* a rank 0 that cannot write stops all */
+  if (rc != UL_EXIT_OK) goto done;
 
   prog.label = o->label ? o->label : "undulab sweep";
   prog.enabled = !o->quiet && g_rank == 0;
   prog.tty = isatty(fileno(stderr));
-  prog.todo = ntodo;
+  prog.todo = g_rank == 0 ? ntodo_all : ntodo; /* rank 0 counts the others' rows too */
   prog.start = prog.last = ul_cli_wall();
   sink.prog = &prog;
 
   {
-    ulStatus st = ulw_run_list(plan, todo, ntodo, o->threads, sink_row, &sink, err, sizeof err);
+    ulStatus st = UL_OK;
+    if (!ul_cli_interrupted()) {
+      st = ulw_run_list(plan, todo, ntodo, o->threads, sink_row, &sink, err, sizeof err);
+    }
+    if (sink.send) g_mpi->send("", 0);      /* this rank is done */
+    if (sink.collect) sink_collect(&sink, 1); /* every rank's rows, until all are done */
     progress_end(&prog);
+    const int sig = ul_cli_interrupted();
     if (sink.io_error) {
-      ul_cli_error(cmd, "%s: write error or out of memory", out_path ? out_path : "stdout");
+      ul_cli_error(cmd, "%s: %s: %s", sink.name ? sink.name : "sweep",
+                   sink.io_errno == ENOMEM ? "out of memory" : "write error",
+                   strerror(sink.io_errno));
       rc = UL_EXIT_NUMERIC;
+    } else if (sig) {
+      rc = g_rank == 0 ? ul_cli_interrupt_exit(cmd) : 128 + sig;
     } else if (st != UL_OK) {
       ul_cli_error(cmd, "%s", err);
       rc = UL_EXIT_NUMERIC;
     }
   }
+  if (g_mpi && g_size > 1) rc = g_mpi->max(rc);
 
-  /* MPI: every rank sends its rows to rank 0, which puts them in grid order. */
-  if (g_mpi && g_size > 1) {
-    rc = g_mpi->max(rc);
-    if (rc == UL_EXIT_OK) {
-      char* all = g_mpi->gather(sink.gather ? sink.gather : "", sink.gather_n);
-      if (g_rank == 0 && !all) rc = UL_EXIT_NUMERIC;
-      for (char* line = all; line && *line;) {
-        char* nl = strchr(line, '\n');
-        size_t len = nl ? (size_t)(nl - line) + 1 : strlen(line);
-        char save = line[len];
-        line[len] = '\0';
-        size_t idx = 0;
-        if (ulw_csv_row_match(plan, line, &idx) && !rows[idx]) rows[idx] = strdup(line);
-        line[len] = save;
-        line += len;
+  /* The journal closed; the file in grid order, and stdout under MPI. */
+  if (g_rank == 0) {
+    if (sink.f && sink.f != stdout) {
+      errno = 0;
+      if (fclose(sink.f) != 0 && rc == UL_EXIT_OK) {
+        ul_cli_error(cmd, "%s: write error: %s", out_path, strerror(errno ? errno : EIO));
+        rc = UL_EXIT_NUMERIC;
       }
-      free(all);
-      if (g_rank == 0 && rc == UL_EXIT_OK) {
-        if (out_path) {
-          if (ulw_rows_write(plan, out_path, rows, err, sizeof err) != UL_OK) {
-            ul_cli_error(cmd, "%s", err);
-            rc = UL_EXIT_NUMERIC;
-          }
-        } else {
-          fputs(header, stdout);
-          for (size_t i = 0; i < total; ++i) {
-            if (rows[i]) fputs(rows[i], stdout);
-          }
-        }
-      }
-      int r0 = rc;
-      g_mpi->bcast(&r0, sizeof r0);
-      rc = r0;
+      sink.f = NULL;
     }
-  }
-
-  /* Serial: a resumed file gets its rows back in grid order. */
-  if (g_size == 1 && out_path && f) {
-    if (fclose(f) != 0 && rc == UL_EXIT_OK) {
-      ul_cli_error(cmd, "%s: write error", out_path);
-      rc = UL_EXIT_NUMERIC;
-    }
-    f = NULL;
-    if (rc == UL_EXIT_OK && resumed > 0 && ntodo > 0) {
+    const int reorder = g_size > 1 ? ntodo_all > 0 : resumed > 0 && ntodo > 0;
+    if (rc == UL_EXIT_OK && out_path && reorder) {
       if (ulw_rows_write(plan, out_path, rows, err, sizeof err) != UL_OK) {
         ul_cli_error(cmd, "%s", err);
         rc = UL_EXIT_NUMERIC;
       }
     }
-  } else if (f == stdout) {
-    fflush(stdout);
-    f = NULL;
+    if (rc == UL_EXIT_OK && !out_path && g_size > 1) {
+      fputs(header, stdout);
+      for (size_t i = 0; i < total; ++i) {
+        if (rows[i]) fputs(rows[i], stdout);
+      }
+    }
+    if (!out_path && rc == UL_EXIT_OK) rc = ul_cli_stdout_check(cmd);
+  }
+  if (g_mpi && g_size > 1) {
+    int r0 = rc;
+    g_mpi->bcast(&r0, sizeof r0);
+    rc = r0;
   }
 
   {
@@ -344,13 +408,12 @@ int ul_cli_sweep_file(const char* cmd, const ulwPlan* plan, const char* out_path
   }
 
 done:
-  if (f && f != stdout) fclose(f);
+  if (sink.f && sink.f != stdout) fclose(sink.f);
+  ul_cli_signals_restore();
   if (rows) ulw_rows_free(rows, total);
   free(rows);
   free(todo);
   free(header);
   free(have);
-  free(sink.gather);
   return rc;
 }
-

@@ -8,6 +8,7 @@ target_include_directories(ul_figure PUBLIC include PRIVATE .)
 target_compile_definitions(ul_figure PRIVATE _POSIX_C_SOURCE=200809L
   UL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(ul_figure PUBLIC ul_sweep ul_scene ul_engine ul_core PRIVATE m)
+ul_use_outfile(ul_figure)
 target_link_options(ul_figure PRIVATE "LINKER:--exclude-libs,ALL")
 pkg_check_modules(PLPLOT IMPORTED_TARGET plplot)
 if(PLPLOT_FOUND)

@@ -26,6 +26,7 @@
 #include <strings.h>
 #include <unistd.h>
 
+#include "outfile.h"
 #include "figure_internal.h"
 #include "ul/figure.h"
 
@@ -782,7 +783,7 @@ static ulStatus plot_figure(const ulfPreset* p, const ulfSeries* panels, const u
   w.tx = malloc(cap_nx * sizeof *w.tx);
   w.ty = malloc(cap_nx * sizeof *w.ty);
   ulStatus st = UL_OK;
-  char tmp[1100] = "";
+  char tmp[UL_OUTFILE_PATH_MAX + 64] = "";
   if (!fixed || !overrides || !w.ysc || !w.dist || !w.pick || !w.segs || !w.xs || !w.ys ||
       !w.tx || !w.ty) {
     st = ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
@@ -791,20 +792,13 @@ static ulStatus plot_figure(const ulfPreset* p, const ulfSeries* panels, const u
   ulf_caption(p, plans, o->args, o->overlay ? o->overlay_engine : NULL, fixed, 4096, overrides,
               2048);
   {
-    /* PLplot exits if it cannot open its file: make it here first */
-    const char* slash = strrchr(o->out, '/');
-    if ((size_t)snprintf(tmp, sizeof tmp, "%.*s.%s.XXXXXX", slash ? (int)(slash - o->out + 1) : 0,
-                         o->out, slash ? slash + 1 : o->out) >= sizeof tmp) {
-      st = ul_fail(UL_ERR_ARG, err, err_sz, "%s: path too long", o->out);
-      goto done;
-    }
-    const int fd = mkstemp(tmp);
-    if (fd < 0) {
-      st = ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot write there: %s", o->out, strerror(errno));
+    /* PLplot exits if it cannot open its file: make it here first, next to the target
+       (outfile.h), renamed into place when complete */
+    if (ul_outfile_tmpname(o->out, tmp, sizeof tmp, err, err_sz) != 0) {
+      st = UL_ERR_IO;
       tmp[0] = '\0';
       goto done;
     }
-    close(fd);
   }
   {
     Job job = {p, panels, o, tmp, format, &w, fixed, overrides};
@@ -855,11 +849,16 @@ static ulStatus plot_figure(const ulfPreset* p, const ulfSeries* panels, const u
       st = ulf_pdf_add_info(tmp, title, desc, software, o->command, err, err_sz);
     }
     if (st != UL_OK) goto done;
-    if (rename(tmp, o->out) != 0) {
-      st = ul_fail(UL_ERR_IO, err, err_sz, "%s: %s", o->out, strerror(errno));
+    if (o->cancel && o->cancel(o->cancel_user)) {
+      st = ul_fail(UL_ERR_ARG, err, err_sz, "%s: cancelled", o->out);
       goto done;
     }
+    const int rn = ul_outfile_rename(tmp, o->out, err, err_sz);
     tmp[0] = '\0';
+    if (rn != 0) {
+      st = UL_ERR_IO;
+      goto done;
+    }
   }
 done:
   if (tmp[0]) remove(tmp);

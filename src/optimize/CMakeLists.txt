@@ -11,3 +11,4 @@ target_include_directories(ul_optimize PUBLIC include PRIVATE .)
 target_compile_definitions(ul_optimize PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(ul_optimize PUBLIC ul_scene ul_engine ul_core
   PRIVATE PkgConfig::NLOPT Threads::Threads m)
+ul_use_outfile(ul_optimize)

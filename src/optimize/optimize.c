@@ -15,6 +15,8 @@
 
 #include <nlopt.h>
 
+#include "outfile.h"
+
 /* ---- small helpers -------------------------------------------------------------------- */
 
 static void set_err(char* err, size_t err_sz, const char* fmt, ...)
@@ -1198,49 +1200,31 @@ double ulo_result_metric(const uloResult* r, int s, const ulMetricDef* m) {
 
 ulStatus ulo_history_write(const uloProblem* pb, const uloResult* r, const char* path, char* err,
                            size_t err_sz) {
-  size_t plen = strlen(path);
-  char* tmp = malloc(plen + 5);
   char* header = malloc(ROW_MAX);
+  ulOutFile* o = malloc(sizeof *o);
   ulStatus st = UL_OK;
-  FILE* f = NULL;
-  if (!tmp || !header) {
+  if (!header || !o) {
     st = UL_ERR_NOMEM;
     set_err(err, err_sz, "%s: out of memory", path);
     goto done;
   }
-  memcpy(tmp, path, plen);
-  memcpy(tmp + plen, ".tmp", 5);
   if (ulo_history_header(pb, header, ROW_MAX) != UL_OK) {
     st = UL_ERR_RANGE;
     set_err(err, err_sz, "%s: too many columns for one CSV line", path);
     goto done;
   }
-  f = fopen(tmp, "w");
-  if (!f) {
-    set_err(err, err_sz, "%s: %s", tmp, strerror(errno));
+  /* through a temporary file and a rename: complete or not at all (outfile.h) */
+  if (ul_outfile_open(o, path, "w", err, err_sz) != 0) {
     st = UL_ERR_IO;
     goto done;
   }
-  fputs(header, f);
+  fputs(header, o->f);
   for (long k = 0; k < r->nevals; ++k) {
-    if (r->eval[k].row) fputs(r->eval[k].row, f);
+    if (r->eval[k].row) fputs(r->eval[k].row, o->f);
   }
-  if (ferror(f) | (fclose(f) != 0)) {
-    f = NULL;
-    remove(tmp);
-    set_err(err, err_sz, "%s: write error", tmp);
-    st = UL_ERR_IO;
-    goto done;
-  }
-  f = NULL;
-  if (rename(tmp, path) != 0) {
-    set_err(err, err_sz, "rename %s -> %s: %s", tmp, path, strerror(errno));
-    remove(tmp);
-    st = UL_ERR_IO;
-  }
+  if (ul_outfile_commit(o, err, err_sz) != 0) st = UL_ERR_IO;
 done:
-  if (f) fclose(f);
-  free(tmp);
+  free(o);
   free(header);
   return st;
 }

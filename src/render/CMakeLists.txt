@@ -23,6 +23,7 @@ target_include_directories(ul_render PUBLIC include PRIVATE .)
 target_compile_definitions(ul_render PRIVATE _XOPEN_SOURCE=700)
 find_package(Threads REQUIRED)
 target_link_libraries(ul_render PUBLIC ul_core PRIVATE Threads::Threads m)
+ul_use_outfile(ul_render)
 
 set(UL_RENDER_GL OFF)
 set(UL_RENDER_TEXT OFF)

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "outfile.h"
 #include "render_internal.h"
 
 #ifdef UL_RENDER_HAVE_PNG
@@ -80,52 +81,30 @@ ulStatus ulr_png_save(const char* path, const ulrImage* im, int level, char* err
   if (level > 9) {
     level = 9;
   }
-  ulStatus st = UL_OK;
-  size_t n = strlen(path) + 16;
-  char* tmp = malloc(n);
-  if (!tmp) {
+  /* a temporary file next to path, renamed when complete (outfile.h) */
+  ulOutFile* o = malloc(sizeof *o);
+  if (!o) {
     ulr_set_err(err, err_sz, "out of memory");
     return UL_ERR_NOMEM;
   }
-  snprintf(tmp, n, "%s.tmpXXXXXX", path);
-  int fd = mkstemp(tmp);
-  if (fd < 0) {
-    ulr_set_err(err, err_sz, "%s: cannot create: %s", path, strerror(errno));
-    free(tmp);
+  if (ul_outfile_open(o, path, "wb", err, err_sz) != 0) {
+    free(o);
     return UL_ERR_IO;
-  }
-  (void)fchmod(fd, 0644); /* mkstemp makes 0600; images are meant to be shared */
-  FILE* f = fdopen(fd, "wb");
-  if (!f) {
-    ulr_set_err(err, err_sz, "%s: cannot open: %s", path, strerror(errno));
-    close(fd);
-    st = UL_ERR_IO;
-    goto done;
   }
   PngCtx ctx;
   memset(&ctx, 0, sizeof ctx);
-  int rc = write_stream(f, im, level, &ctx);
-  int write_errno = ferror(f) ? errno : 0;
-  if (fclose(f) != 0 && !write_errno) {
-    write_errno = errno ? errno : EIO;
-  }
-  if (rc != 0 || write_errno) {
-    ulr_set_err(err, err_sz, "%s: write failed: %s", path,
-                rc != 0 ? ctx.msg : strerror(write_errno));
+  ulStatus st = UL_OK;
+  errno = 0;
+  if (write_stream(o->f, im, level, &ctx) != 0) {
+    const int e = errno;
+    ulr_set_err(err, err_sz, "%s: write failed: %s%s%s%s", path, ctx.msg, e ? " (" : "",
+                e ? strerror(e) : "", e ? ")" : "");
+    ul_outfile_abort(o);
     st = UL_ERR_IO;
-    goto done;
-  }
-  if (rename(tmp, path) != 0) {
-    ulr_set_err(err, err_sz, "%s: cannot rename the finished image into place: %s", path,
-                strerror(errno));
+  } else if (ul_outfile_commit(o, err, err_sz) != 0) {
     st = UL_ERR_IO;
-    goto done;
   }
-done:
-  if (st != UL_OK) {
-    unlink(tmp);
-  }
-  free(tmp);
+  free(o);
   return st;
 }
 

@@ -14,6 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "outfile.h"
 #include "render_internal.h"
 
 #ifdef UL_RENDER_HAVE_FFMPEG
@@ -102,23 +103,17 @@ ulrVideo* ulr_video_make(const char* path, int width, int height, int fps, int c
   v->width = width;
   v->height = height;
   v->path = dup_str(path);
-  size_t n = strlen(path) + 16;
+  size_t n = strlen(path) + UL_OUTFILE_PATH_MAX;
   v->tmp = malloc(n);
   if (!v->path || !v->tmp) {
     ulr_set_err(err, err_sz, "out of memory");
     goto fail;
   }
-  snprintf(v->tmp, n, "%s.partXXXXXX", path);
-  {
-    int fd = mkstemp(v->tmp);
-    if (fd < 0) {
-      ulr_set_err(err, err_sz, "%s: cannot create: %s", path, strerror(errno));
-      free(v->tmp);
-      v->tmp = NULL;
-      goto fail;
-    }
-    (void)fchmod(fd, 0644);
-    close(fd);
+  /* a temporary file next to path, renamed when the MP4 is finalised (outfile.h) */
+  if (ul_outfile_tmpname(path, v->tmp, n, err, err_sz) != 0) {
+    free(v->tmp);
+    v->tmp = NULL;
+    goto fail;
   }
 
   av_log_set_level(AV_LOG_QUIET); /* the library never prints */
@@ -410,9 +405,8 @@ ulStatus ulr_video_finish(ulrVideo* v, char* err, size_t err_sz) {
     av_err(err, err_sz, "close failed", v->path, rc);
     return UL_ERR_IO;
   }
-  if (rename(v->tmp, v->path) != 0) {
-    ulr_set_err(err, err_sz, "%s: cannot rename the finished video into place: %s", v->path,
-                strerror(errno));
+  if (ul_outfile_rename(v->tmp, v->path, err, err_sz) != 0) {
+    v->finished = 1; /* the temporary file is gone */
     return UL_ERR_IO;
   }
   v->finished = 1;

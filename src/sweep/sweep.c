@@ -12,6 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "outfile.h"
 #include "ul/metrics.h"
 
 /* ---- small helpers ------------------------------------------------------------------ */
@@ -834,43 +835,28 @@ done:
 ulStatus ulw_rows_write(const ulwPlan* plan, const char* path, char* const* rows, char* err,
                         size_t err_sz) {
   size_t total = ulw_plan_total(plan);
-  size_t plen = strlen(path);
-  char* tmp = malloc(plen + 5);
   char* header = malloc(ULW_ROW_MAX);
   ulStatus st = UL_OK;
-  FILE* f = NULL;
-  if (!tmp || !header) {
-    st = UL_ERR_NOMEM;
+  ulOutFile* o = malloc(sizeof *o);
+  if (!header || !o) {
+    free(header);
+    free(o);
     set_err(err, err_sz, "%s: out of memory", path);
-    goto done;
+    return UL_ERR_NOMEM;
   }
-  memcpy(tmp, path, plen);
-  memcpy(tmp + plen, ".tmp", 5);
   if ((st = ulw_csv_header(plan, header, ULW_ROW_MAX)) != UL_OK) goto done;
-  f = fopen(tmp, "w");
-  if (!f) {
-    set_err(err, err_sz, "%s: %s", tmp, strerror(errno));
+  /* through a temporary file and a rename: complete or not at all (outfile.h) */
+  if (ul_outfile_open(o, path, "w", err, err_sz) != 0) {
     st = UL_ERR_IO;
     goto done;
   }
-  fputs(header, f);
+  fputs(header, o->f);
   for (size_t i = 0; i < total; ++i) {
-    if (rows[i]) fputs(rows[i], f);
+    if (rows[i]) fputs(rows[i], o->f);
   }
-  if (ferror(f) | (fclose(f) != 0)) {
-    f = NULL;
-    set_err(err, err_sz, "%s: write error", tmp);
-    st = UL_ERR_IO;
-    goto done;
-  }
-  f = NULL;
-  if (rename(tmp, path) != 0) {
-    set_err(err, err_sz, "rename %s -> %s: %s", tmp, path, strerror(errno));
-    st = UL_ERR_IO;
-  }
+  if (ul_outfile_commit(o, err, err_sz) != 0) st = UL_ERR_IO;
 done:
-  if (f) fclose(f);
-  free(tmp);
+  free(o);
   free(header);
   return st;
 }

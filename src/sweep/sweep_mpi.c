@@ -79,4 +79,32 @@ static char* gather(const char* text, size_t n) {
   return all;
 }
 
-const ulwMpiOps ulw_mpi_ops = {begin, end, bcast, max, gather};
+#define TAG_ROW 8
+
+static void send(const char* text, size_t n) {
+  MPI_Send(n ? text : "", (int)n, MPI_CHAR, 0, TAG_ROW, MPI_COMM_WORLD);
+}
+
+static char* recv(int wait, size_t* len) {
+  MPI_Status st;
+  int flag = 1;
+  *len = 0;
+  if (wait) {
+    MPI_Probe(MPI_ANY_SOURCE, TAG_ROW, MPI_COMM_WORLD, &st);
+  } else {
+    MPI_Iprobe(MPI_ANY_SOURCE, TAG_ROW, MPI_COMM_WORLD, &flag, &st);
+    if (!flag) return NULL;
+  }
+  int count = 0;
+  MPI_Get_count(&st, MPI_CHAR, &count);
+  char* buf = malloc((size_t)count + 1);
+  char sink[1];
+  MPI_Recv(buf ? buf : sink, buf ? count : 0, MPI_CHAR, st.MPI_SOURCE, TAG_ROW, MPI_COMM_WORLD,
+           MPI_STATUS_IGNORE);
+  if (!buf) return NULL; /* out of memory: the row is lost (the caller reports it) */
+  buf[count] = '\0';
+  *len = (size_t)count;
+  return buf;
+}
+
+const ulwMpiOps ulw_mpi_ops = {begin, end, bcast, max, gather, send, recv};

@@ -183,6 +183,10 @@ typedef struct ulfPlotOpts {
   const char* command;        /* the command line, for the metadata (nullable) */
   char* log;                  /* PLplot's own messages (warnings), "" if none (nullable) */
   size_t log_sz;
+  /* nullable: asked before the finished file is renamed into place; nonzero (an interrupt)
+     abandons it (temporary file removed, UL_ERR_ARG "cancelled") */
+  int (*cancel)(void* user);
+  void* cancel_user;
 } ulfPlotOpts;
 
 ulfPlotOpts ulf_plot_opts_default(void);

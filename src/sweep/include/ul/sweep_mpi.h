@@ -26,6 +26,12 @@ typedef struct ulwMpiOps {
      order, NUL-terminated, in a malloc'd buffer (free it), others get NULL. NULL on rank
      0 too if memory runs out (the others' texts are still received and dropped). */
   char* (*gather)(const char* text, size_t n);
+  /* Rows as they finish, not collective: a rank but 0 sends n bytes of text to rank 0
+     (n == 0: this rank sends no more). */
+  void (*send)(const char* text, size_t n);
+  /* Rank 0: the next text any rank sent, malloc'd and NUL-terminated, its length in *len
+     (0: that rank is done); waits for one if wait, else NULL when none has arrived. */
+  char* (*recv)(int wait, size_t* len);
 } ulwMpiOps;
 
 /* The name of the table the module exports. */
