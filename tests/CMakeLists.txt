@@ -11,7 +11,8 @@ target_compile_definitions(ul_test_support INTERFACE
   UL_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes"
   UL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-foreach(dir core continuum scene engine cli bullet mujoco render compare sweep optimize figure python install)
+foreach(dir core continuum scene engine cli bullet mujoco render compare sweep optimize figure python install
+    hardening)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -348,15 +348,31 @@ int ul_cmd_compare(int argc, char** argv) {
 
   /* write: the chosen format to the report file or stdout; the table to stdout with a file */
   FILE* main_out = rf ? rf : stdout;
-  int io_error = ulc_write_begin(main_out, fmt) != UL_OK;
+  /* the errno of the first failed write into the report, for its message */
+  int io_error = 0, e = 0;
+#define REPORT_WRITE(call)                            \
+  do {                                                \
+    errno = 0;                                        \
+    if ((call) != UL_OK && !io_error) {               \
+      io_error = 1;                                   \
+      e = rf && ferror(rf) ? errno : 0;               \
+    }                                                 \
+  } while (0)
+  REPORT_WRITE(ulc_write_begin(main_out, fmt));
   for (int s = 0, k = 0; s < n_reports; ++s) {
     if (!reports[s]) continue;
-    io_error |= ulc_write_report(main_out, fmt, reports[s], k++) != UL_OK;
+    REPORT_WRITE(ulc_write_report(main_out, fmt, reports[s], k++));
   }
-  io_error |= ulc_write_end(main_out, fmt, passed, failed) != UL_OK;
+  REPORT_WRITE(ulc_write_end(main_out, fmt, passed, failed));
+#undef REPORT_WRITE
   if (rf) {
     for (int s = 0, k = 0; s < n_reports; ++s) {
       if (reports[s]) io_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], k++) != UL_OK;
+    }
+    if (io_error && e == 0 && ferror(rf)) e = ul_outfile_stream_error(rf);
+    if (io_error && e != 0) {
+      ul_cli_error(CMD, "cannot write the report: %s: write error: %s", report_path, strerror(e));
+      io_error = 2;
     }
     rf = NULL;
     if (io_error) {

@@ -217,7 +217,8 @@ static void usage(FILE* f) {
           "  --quiet             no progress on stderr\n"
           "\n"
           "exit codes: 0 ok, 2 bad usage or preset (unknown figure or extension, --points 1),\n"
-          "3 failure (I/O, PLplot missing)\n",
+          "3 failure (I/O, PLplot missing), 130/143 interrupted (128 + SIGINT/SIGTERM: the\n"
+          "finished sweep rows stay cached, no figure file is left half-written)\n",
           ule_engine_count() > 1 ? ule_engine_at(1)->name : ule_engine_at(0)->name);
 }
 

@@ -624,6 +624,12 @@ int ul_cmd_optimize(int argc, char** argv) {
     return rc;
   }
 
+  /* the history file must be possible before the search (written after it) */
+  if (history && ul_cli_output_probe(CMD, "--history", history) != 0) {
+    ulo_problem_destroy(&pb);
+    return UL_EXIT_USAGE;
+  }
+
   /* the search */
   o.starts = (int)cnt.starts;
   o.threads = (int)cnt.threads;
@@ -667,7 +673,7 @@ int ul_cmd_optimize(int argc, char** argv) {
   } else {
     write_table(stdout, &pb, &res, o.seed, cnt.target_tol);
   }
-  if (fflush(stdout) != 0) rc = UL_EXIT_NUMERIC;
+  if (ul_cli_stdout_check(CMD) != UL_EXIT_OK) rc = UL_EXIT_NUMERIC;
   if (rc == UL_EXIT_OK && (!res.feasible || (pb.goal == ULO_TARGET && target_missed(&pb, &res, cnt.target_tol)))) {
     ul_cli_error(CMD, "%s", !res.feasible ? "a constraint is not met at the best point"
                                           : "a target is missed by more than --target-tol");

@@ -128,7 +128,9 @@ static void usage(FILE* f) {
           "  2  bad usage or input: unknown option, bad size, fps or window, an output whose\n"
           "     directory does not exist or is not writable, a bad scene; nothing is written\n"
           "  3  numeric failure of a run, a back end missing from this build (OSMesa, an\n"
-          "     engine), a failed write or an interrupt; partial outputs are removed\n",
+          "     engine) or a failed write (full disk, closed stdout); partial outputs are\n"
+          "     removed\n"
+          "  130, 143  interrupted (128 + SIGINT, SIGTERM); partial outputs are removed\n",
           names, ule_engine_at(0)->name, ule_engine_at(0)->name,
           ule_engine_count() > 1 ? ule_engine_at(1)->name : ule_engine_at(0)->name, ULR_MIN_SIZE,
           ULR_MAX_SIZE, ncpus());
@@ -911,11 +913,8 @@ static int render_main(int argc, char** argv) {
     code = UL_EXIT_USAGE;
     goto done;
   }
-  /* bounded: the trajectories held and the frames drawn, known before running */
-  for (int i = 0; i < nruns && code == UL_EXIT_OK; ++i) {
-    code = ul_cli_trajectory_check(CMD, &runs[i].params);
-  }
-  if (code == UL_EXIT_OK && need_frames) {
+  /* bounded: the frames drawn and the trajectories held, known before running */
+  if (need_frames) {
     const ulParams* rp = &runs[0].params;
     const double t_last = rp->protocol == UL_PROTOCOL_WINDOW
                               ? rp->t_end
@@ -928,6 +927,9 @@ static int render_main(int argc, char** argv) {
                    frames, span, o.fps, UL_CLI_MAX_FRAMES);
       code = UL_EXIT_USAGE;
     }
+  }
+  for (int i = 0; i < nruns && code == UL_EXIT_OK; ++i) {
+    code = ul_cli_trajectory_check(CMD, &runs[i].params);
   }
   if (code != UL_EXIT_OK) goto done;
   code = run_engines(runs, nruns, o.quiet);

@@ -64,11 +64,14 @@ static void usage(FILE* f) {
           "\n"
           "exit codes:\n"
           "  0  ok\n"
-          "  2  bad usage or bad input (unknown option, unreadable scene, bad key or value);\n"
+          "  2  bad usage or bad input (unknown option, unreadable scene, bad key or value,\n"
+          "     a --trajectory that cannot be created or would hold more than %ld samples);\n"
           "     nothing runs\n"
           "  3  numeric failure of the run (non-finite state, runaway energy, step-size\n"
           "     underflow, step budget run.max_steps exceeded), or the engine is not\n"
-          "     available (not built, or its module missing); nothing on stdout\n");
+          "     available (not built, or its module missing); nothing on stdout; or an\n"
+          "     output that could not be written (full disk, closed stdout): no trajectory\n"
+          "     file is left\n", UL_CLI_MAX_SAMPLES);
 }
 
 int ul_cmd_run(int argc, char** argv) {

@@ -63,9 +63,15 @@ static void usage(FILE* f) {
           "fails is recorded and the sweep goes on. Threads and MPI ranks do not change\n"
           "a single byte of the output.\n"
           "\n"
+          "A SIGINT or SIGTERM stops the sweep at a row boundary: every finished row is in\n"
+          "--out (under mpirun too: rows reach rank 0's file as they finish), and --resume\n"
+          "completes the file to the bytes of an uninterrupted run. At most %ld grid points.\n"
+          "\n"
           "exit codes: 0 the grid ran (see the summary for failed points), 2 bad usage or\n"
-          "input, 3 internal failure (I/O, memory), an engine or MPI not available\n",
-          ule_engine_at(0)->name, names);
+          "input (also a grid over the limit, an --out that cannot be created), 3 internal\n"
+          "failure (a write error, memory), an engine or MPI not available, 130/143\n"
+          "interrupted (128 + SIGINT/SIGTERM)\n",
+          ule_engine_at(0)->name, names, UL_CLI_MAX_POINTS);
 }
 
 typedef struct Varies {

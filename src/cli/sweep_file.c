@@ -4,6 +4,7 @@
  */
 #include <errno.h>
 #include <stdio.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -200,6 +201,22 @@ static size_t count_failed(const ulwPlan* plan, char* const* rows, size_t total)
   return n;
 }
 
+/* 1 if the file at path holds exactly header + the non-NULL rows in grid order (what
+ * ulw_rows_write would write), so a resumed file needs no rewrite. */
+static int file_matches(const char* path, const char* header, char* const* rows, size_t total) {
+  FILE* f = fopen(path, "r");
+  if (!f) return 0;
+  int same = 1;
+  for (size_t i = 0; same && i <= total; ++i) {
+    const char* want = i == 0 ? header : rows[i - 1];
+    if (!want) continue;
+    for (const char* c = want; same && *c; ++c) same = fgetc(f) == (unsigned char)*c;
+  }
+  if (same) same = fgetc(f) == EOF;
+  fclose(f);
+  return same;
+}
+
 /* Rank 0 with --out: the journal, opened for appending after the rows kept by --resume
  * were rewritten clean (an interrupted last line dropped), or created with the header. */
 static int open_journal(const char* cmd, const ulwPlan* plan, const char* out_path,
@@ -207,7 +224,8 @@ static int open_journal(const char* cmd, const ulwPlan* plan, const char* out_pa
   char err[UL_OUTFILE_PATH_MAX + 200] = "";
   FILE* f = NULL;
   if (resumed > 0) {
-    if (ulw_rows_write(plan, out_path, rows, err, sizeof err) != UL_OK) {
+    if (!file_matches(out_path, header, rows, ulw_plan_total(plan)) &&
+        ulw_rows_write(plan, out_path, rows, err, sizeof err) != UL_OK) {
       ul_cli_error(cmd, "%s", err);
       return errno == ENOSPC || errno == EIO || errno == EBADF ? UL_EXIT_NUMERIC : UL_EXIT_USAGE;
     }
@@ -311,7 +329,15 @@ int ul_cli_sweep_file(const char* cmd, const ulwPlan* plan, const char* out_path
   /* Rank 0 writes: rows go to the journal (--out) as they finish, or to stdout as they
    * finish (serial; under MPI at the end, in grid order). The other ranks send theirs. */
   if (g_rank == 0) {
-    if (out_path) {
+    if (out_path && ntodo_all == 0) {
+      /* nothing to run: the file only needs its rows in grid order */
+      if (!file_matches(out_path, header, rows, total) &&
+          ulw_rows_write(plan, out_path, rows, err, sizeof err) != UL_OK) {
+        ul_cli_error(cmd, "%s", err);
+        rc = UL_EXIT_NUMERIC;
+      }
+      sink.rows = rows;
+    } else if (out_path) {
       rc = open_journal(cmd, plan, out_path, rows, resumed, header, &sink);
       sink.rows = rows;
     } else if (g_size == 1) {

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "outfile.h"
 #include "figure_internal.h"
 
 unsigned long ulf_crc32(unsigned long crc, const unsigned char* buf, size_t len) {
@@ -60,23 +61,20 @@ static unsigned char* slurp(const char* path, size_t* n) {
   return buf;
 }
 
-/* Writes parts to path.meta and renames it over path. */
+/* Writes parts to path through a temporary file and a rename (outfile.h). */
 static ulStatus write_parts(const char* path, const unsigned char* const* parts,
                             const size_t* sizes, int nparts, char* err, size_t err_sz) {
-  char tmp[1100];
-  if ((size_t)snprintf(tmp, sizeof tmp, "%s.meta", path) >= sizeof tmp) {
-    return ul_fail(UL_ERR_ARG, err, err_sz, "%s: path too long", path);
+  ulOutFile* o = malloc(sizeof *o);
+  if (!o) return ul_fail(UL_ERR_NOMEM, err, err_sz, "%s: out of memory", path);
+  ulStatus st = UL_OK;
+  if (ul_outfile_open(o, path, "wb", err, err_sz) != 0) {
+    st = UL_ERR_IO;
+  } else {
+    for (int i = 0; i < nparts; ++i) fwrite(parts[i], 1, sizes[i], o->f);
+    if (ul_outfile_commit(o, err, err_sz) != 0) st = UL_ERR_IO;
   }
-  FILE* f = fopen(tmp, "wb");
-  if (!f) return ul_fail(UL_ERR_IO, err, err_sz, "%s: %s", tmp, strerror(errno));
-  int ok = 1;
-  for (int i = 0; i < nparts; ++i) ok &= fwrite(parts[i], 1, sizes[i], f) == sizes[i];
-  ok &= fclose(f) == 0;
-  if (!ok || rename(tmp, path) != 0) {
-    remove(tmp);
-    return ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot write the metadata", path);
-  }
-  return UL_OK;
+  free(o);
+  return st;
 }
 
 static void put32(unsigned char* p, unsigned long v) {

@@ -848,7 +848,15 @@ static ulStatus plot_figure(const ulfPreset* p, const ulfSeries* panels, const u
     } else {
       st = ulf_pdf_add_info(tmp, title, desc, software, o->command, err, err_sz);
     }
-    if (st != UL_OK) goto done;
+    if (st != UL_OK) {
+      /* PLplot's file unreadable or the metadata not written: a write failure (a full
+         disk truncates what PLplot writes without telling), named by the target */
+      char inner[1200];
+      const size_t n = strlen(tmp);
+      snprintf(inner, sizeof inner, "%s", err && strncmp(err, tmp, n) == 0 ? err + n : err ? err : "");
+      st = ul_fail(UL_ERR_IO, err, err_sz, "%s%s%s", o->out, inner[0] == ':' ? "" : ": ", inner);
+      goto done;
+    }
     if (o->cancel && o->cancel(o->cancel_user)) {
       st = ul_fail(UL_ERR_ARG, err, err_sz, "%s: cancelled", o->out);
       goto done;

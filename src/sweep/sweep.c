@@ -8,6 +8,7 @@
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -335,7 +336,11 @@ ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err
 
 size_t ulw_plan_total(const ulwPlan* plan) {
   size_t n = 1;
-  for (int i = 0; i < plan->naxes; ++i) n *= (size_t)plan->axes[i].count;
+  for (int i = 0; i < plan->naxes; ++i) {
+    const size_t c = (size_t)plan->axes[i].count;
+    if (c > 0 && n > SIZE_MAX / c) return SIZE_MAX; /* saturated: more than SIZE_MAX points */
+    n *= c;
+  }
   return n;
 }
 

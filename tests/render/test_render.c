@@ -1098,7 +1098,7 @@ static void test_video(void) {
     UL_CHECK(ulr_video_write(v, &im, err, sizeof err) == UL_OK);
   }
   UL_CHECK(ulr_video_frames(v) == 12);
-  UL_CHECK(list_dir(g_tmp, names, sizeof names) == 1 && strstr(names, "v.mp4.part") == names);
+  UL_CHECK(list_dir(g_tmp, names, sizeof names) == 1 && strstr(names, "v.mp4.tmp.") == names);
   UL_CHECK(ulr_video_finish(v, err, sizeof err) == UL_OK);
   ulr_video_free(v);
   UL_CHECK(list_dir(g_tmp, names, sizeof names) == 1 && strcmp(names, "v.mp4") == 0);

@@ -165,7 +165,7 @@ done
 kill -INT "$pid" 2>/dev/null
 wait "$pid"
 rc=$?
-[ "$rc" = 3 ] || fail "interrupt: exit $rc, expected 3 ($(cat "$T.err"))"
+[ "$rc" = 130 ] || fail "interrupt: exit $rc, expected 130 = 128 + SIGINT ($(cat "$T.err"))"
 grep -q "interrupted" "$T.err" || fail "interrupt: no message"
 [ ! -e "$T/int" ] || fail "interrupt: $T/int left behind ($(ls "$T/int" | wc -l) files)"
 odd=$(find "$T" -mindepth 1 -name '*tmp*')

@@ -90,7 +90,8 @@ ulStatus ulw_plan_add_axis(ulwPlan* plan, const char* spec, int log_default, cha
  * available (its module missing; the message says why). */
 ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err_sz);
 
-/* Number of grid points (product of the axis counts; 1 with no axes). */
+/* Number of grid points (product of the axis counts; 1 with no axes); SIZE_MAX if the
+ * product does not fit in a size_t. */
 size_t ulw_plan_total(const ulwPlan* plan);
 
 /* Per-axis value indices of grid point idx (naxes entries). */
