@@ -703,9 +703,11 @@ static int render_strobe(const Render* r, const char* path, int poses, double t0
                                 sizeof err);
   if (st == UL_OK) st = ulr_image_init(&im, r->width, r->height);
   if (st == UL_OK) st = ulr_context_read(ctx, &im, err, sizeof err);
-  if (st == UL_OK) st = ulr_png_save(path, &im, 9, err, sizeof err);
+  const int stop = st == UL_OK && g_interrupted; /* no strobe after an interrupt */
+  if (st == UL_OK && !stop) st = ulr_png_save(path, &im, 9, err, sizeof err);
   ulr_image_destroy(&im);
   ulr_context_free(ctx);
+  if (stop) return UL_EXIT_OK; /* the caller sees the interrupt and cleans up */
   if (st != UL_OK) {
     ul_cli_error(CMD, "--strobe %s", err[0] ? err : ul_status_str(st));
     return UL_EXIT_NUMERIC;

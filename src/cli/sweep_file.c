@@ -237,8 +237,12 @@ static int open_journal(const char* cmd, const ulwPlan* plan, const char* out_pa
     ul_cli_error(cmd, "%s: cannot create: %s", out_path, strerror(errno));
     return UL_EXIT_USAGE;
   }
+  /* the size after the last complete row, to cut a half-written one off again (an "a"
+     stream's position is only at the end after a seek) */
   struct stat st;
-  s->good = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) ? ftello(f) : -1;
+  s->good = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && fseeko(f, 0, SEEK_END) == 0
+                ? ftello(f)
+                : -1;
   if (resumed == 0) {
     errno = 0;
     if (fputs(header, f) == EOF || fflush(f) != 0) {

@@ -15,19 +15,32 @@ if(TARGET ul_mpi)
   set(_mpi 1)
 endif()
 
+# Under UL_SANITIZE: the suppressions of the module a test loads (Mesa, PLplot, Open MPI
+# leak on their own; tests/*/lsan.supp), nothing else.
+function(ul_hardening_lsan test supp_dir)
+  set_tests_properties(${test} PROPERTIES ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/${supp_dir}/lsan.supp:fast_unwind_on_malloc=0:print_suppressions=0")
+endfunction()
+
 foreach(cmd run sweep compare optimize render figure)
   add_test(NAME hardening.outputs_${cmd}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/outputs.sh ${_u} ${_s} ${_w} ${cmd})
   set_tests_properties(hardening.outputs_${cmd} PROPERTIES LABELS "hardening;cli" TIMEOUT 120)
 endforeach()
+ul_hardening_lsan(hardening.outputs_render render)
+ul_hardening_lsan(hardening.outputs_figure figure)
 
 foreach(mode sweep_serial sweep_threads sweep_mpi render figure)
   add_test(NAME hardening.sigterm_${mode}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/signals.sh ${_u} ${_s} ${_w} ${mode} ${_mpi})
   set_tests_properties(hardening.sigterm_${mode} PROPERTIES LABELS "hardening;cli" TIMEOUT 120
-    SKIP_RETURN_CODE 77
-    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/sweep/lsan.supp:fast_unwind_on_malloc=0:print_suppressions=0")
+    SKIP_RETURN_CODE 77)
 endforeach()
+foreach(mode sweep_serial sweep_threads sweep_mpi)
+  ul_hardening_lsan(hardening.sigterm_${mode} sweep)
+endforeach()
+ul_hardening_lsan(hardening.sigterm_render render)
+ul_hardening_lsan(hardening.sigterm_figure figure)
 
 # bounded resources: refused before anything runs
 set(_expect sh ${CMAKE_SOURCE_DIR}/tests/cli/expect.sh)

@@ -111,6 +111,13 @@ closed sweep_stdout_closed 3 "undulab sweep: stdout: write error: Bad file descr
 expect sweep_out_limit 3 "undulab sweep: $T/s.csv: write error: File too large" \
   limited 2 "$U" sweep $W --out "$T/s.csv"
 [ -z "$(tail -c 1 "$T/s.csv" | tr -d '\n')" ] || fail "sweep_out_limit: $T/s.csv ends in half a row"
+n1=$(wc -l <"$T/s.csv")
+# a resumed journal that fills up again keeps the rows it had and those it added, whole
+expect sweep_resume_limit 3 "undulab sweep: $T/s.csv: write error: File too large" \
+  limited 3 "$U" sweep $W --out "$T/s.csv" --resume
+n2=$(wc -l <"$T/s.csv")
+[ "$n2" -gt "$n1" ] || fail "sweep_resume_limit: $n2 lines after resuming, $n1 before"
+[ -z "$(tail -c 1 "$T/s.csv" | tr -d '\n')" ] || fail "sweep_resume_limit: $T/s.csv ends in half a row"
 "$U" sweep $W --out "$T/s.csv" --resume && cmp -s "$T/s.csv" "$T/ref.csv" ||
   fail "sweep_out_limit: --resume did not complete to the reference bytes"
 old "$T/r.csv"
