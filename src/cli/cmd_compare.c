@@ -104,15 +104,18 @@ static void usage(FILE* f) {
           "  \"passed\": N, \"failed\": N}\n"
           "csv: one row per metric and engine (section compare) and per dt (section dt_study).\n"
           "The summary line \"N passed, N failed\" comes last on stdout (on stderr when stdout\n"
-          "carries json or csv).\n"
-          "\n"
-          "exit codes:\n"
-          "  0  every tolerance holds\n"
-          "  1  at least one tolerance is exceeded (flagged FAIL)\n"
-          "  2  bad usage or bad input; nothing runs\n"
-          "  3  an engine failed or is not available\n",
+          "carries json or csv).\n",
           ule_engine_at(0)->name, ule_engine_count() > 1 ? ule_engine_at(1)->name : "", names,
           example[0] ? example : "none", fixed, ULC_MAX_DT);
+  fputs("\n"
+        "exit codes:\n"
+        "  0  every tolerance holds\n"
+        "  1  at least one tolerance is exceeded (flagged FAIL)\n"
+        "  2  bad usage or bad input (also a --report that cannot be created, a\n"
+        "     trajectory over the sample limit); nothing runs\n"
+        "  3  an engine failed or is not available, or a write failed (full disk, closed\n"
+        "     stdout: no report file is left)\n",
+        f);
 }
 
 /* Splits LIST at commas into slots. Returns the number of engines, or -1 (message printed). */
@@ -365,9 +368,10 @@ int ul_cmd_compare(int argc, char** argv) {
   }
   REPORT_WRITE(ulc_write_end(main_out, fmt, passed, failed));
 #undef REPORT_WRITE
+  int table_error = 0; /* the table on stdout next to a report file */
   if (rf) {
     for (int s = 0, k = 0; s < n_reports; ++s) {
-      if (reports[s]) io_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], k++) != UL_OK;
+      if (reports[s]) table_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], k++) != UL_OK;
     }
     if (io_error && e == 0 && ferror(rf)) e = ul_outfile_stream_error(rf);
     if (io_error && e != 0) {
@@ -384,7 +388,12 @@ int ul_cmd_compare(int argc, char** argv) {
   }
   const int machine = !report_path && (fmt == ULC_FORMAT_JSON || fmt == ULC_FORMAT_CSV);
   fprintf(machine ? stderr : stdout, "%d passed, %d failed\n", passed, failed);
-  if (ul_cli_stdout_check(CMD) != UL_EXIT_OK) io_error = 2;
+  if (ul_cli_stdout_check(CMD) != UL_EXIT_OK) {
+    io_error = 2;
+  } else if (table_error) {
+    ul_cli_error(CMD, "cannot write the table to stdout");
+    io_error = 2;
+  }
   if (io_error) {
     if (io_error == 1) {
       ul_cli_error(CMD, "cannot write the report%s%s", report_path ? " to " : "",

@@ -115,8 +115,10 @@ static void usage(FILE* f) {
           "exit codes:\n"
           "  0  done\n"
           "  1  a constraint is not met, or a target missed by more than --target-tol\n"
-          "  2  bad usage or input (unknown metric or key, LO >= HI, log scale with LO <= 0)\n"
-          "  3  every run failed, the engine is not available, or an internal failure\n");
+          "  2  bad usage or input (unknown metric or key, LO >= HI, log scale with LO <= 0,\n"
+          "     a --history that cannot be created: checked before the search)\n"
+          "  3  every run failed, the engine is not available, an internal failure, or a\n"
+          "     write failed (full disk, closed stdout; no history file is left)\n");
 }
 
 /* ---- options ---------------------------------------------------------------------------- */
