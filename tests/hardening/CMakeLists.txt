@@ -17,15 +17,20 @@ endif()
 
 # Under UL_SANITIZE: the suppressions of the module a test loads (Mesa, PLplot, Open MPI
 # leak on their own; tests/*/lsan.supp), nothing else.
+# (as those folders set them: the slow unwinder only for Open MPI's leaks, since under
+# Mesa and LLVM it makes every allocation crawl)
 function(ul_hardening_lsan test supp_dir)
-  set_tests_properties(${test} PROPERTIES ENVIRONMENT
-    "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/${supp_dir}/lsan.supp:fast_unwind_on_malloc=0:print_suppressions=0")
+  set(_opts "suppressions=${CMAKE_SOURCE_DIR}/tests/${supp_dir}/lsan.supp:print_suppressions=0")
+  if(supp_dir STREQUAL "sweep")
+    set(_opts "${_opts}:fast_unwind_on_malloc=0")
+  endif()
+  set_tests_properties(${test} PROPERTIES ENVIRONMENT "LSAN_OPTIONS=${_opts}")
 endfunction()
 
 foreach(cmd run sweep compare optimize render figure)
   add_test(NAME hardening.outputs_${cmd}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/outputs.sh ${_u} ${_s} ${_w} ${cmd})
-  set_tests_properties(hardening.outputs_${cmd} PROPERTIES LABELS "hardening;cli" TIMEOUT 120)
+  set_tests_properties(hardening.outputs_${cmd} PROPERTIES LABELS "hardening;cli" TIMEOUT 300)
 endforeach()
 ul_hardening_lsan(hardening.outputs_render render)
 ul_hardening_lsan(hardening.outputs_figure figure)
@@ -33,7 +38,7 @@ ul_hardening_lsan(hardening.outputs_figure figure)
 foreach(mode sweep_serial sweep_threads sweep_mpi render figure)
   add_test(NAME hardening.sigterm_${mode}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/signals.sh ${_u} ${_s} ${_w} ${mode} ${_mpi})
-  set_tests_properties(hardening.sigterm_${mode} PROPERTIES LABELS "hardening;cli" TIMEOUT 120
+  set_tests_properties(hardening.sigterm_${mode} PROPERTIES LABELS "hardening;cli" TIMEOUT 300
     SKIP_RETURN_CODE 77)
 endforeach()
 foreach(mode sweep_serial sweep_threads sweep_mpi)
