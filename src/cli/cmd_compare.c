@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "outfile.h"
 #include "cli_util.h"
 #include "ul/compare.h"
 #include "ul/core.h"
@@ -120,9 +121,11 @@ static void usage(FILE* f) {
           "  0  every tolerance holds (at least --min-checks of them), or --no-gates\n"
           "  1  at least one tolerance is exceeded (flagged FAIL), or fewer checks than\n"
           "     --min-checks\n"
-          "  2  bad usage or bad input, or nothing checked (without --no-gates); nothing on\n"
-          "     stdout\n"
-          "  3  an engine failed or is not available\n");
+          "  2  bad usage or bad input (also a --report that cannot be created, a\n"
+          "     trajectory over the sample limit), or nothing checked (without --no-gates);\n"
+          "     nothing on stdout\n"
+          "  3  an engine failed or is not available, or a write failed (full disk, closed\n"
+          "     stdout: no report file is left)\n");
 }
 
 /* Splits LIST at commas into slots. Returns the number of engines, or -1 (message printed). */
@@ -297,6 +300,9 @@ int ul_cmd_compare(int argc, char** argv) {
   const int n_reports = 2 * n_scenes;
   ulcReport** reports = calloc((size_t)n_reports, sizeof *reports);
   FILE* rf = NULL;
+  ulOutFile rout; /* the report: a temporary file renamed when complete (outfile.h) */
+  memset(&rout, 0, sizeof rout);
+  char oerr[UL_OUTFILE_PATH_MAX + 200] = "";
   int code = UL_EXIT_OK;
   if (!scenes || !reports) {
     ul_cli_error(CMD, "out of memory");
@@ -307,9 +313,11 @@ int ul_cmd_compare(int argc, char** argv) {
     sa.path = n_paths > 0 ? paths[s] : NULL;
     code = ul_cli_scene_prepare(CMD, &sa, &scenes[s]);
     if (code != UL_EXIT_OK) goto done;
+    code = ul_cli_trajectory_check(CMD, &scenes[s].params);
+    if (code != UL_EXIT_OK) goto done;
   }
   if (report_path) {
-    rf = fopen(report_path, "w");
+    rf = ul_outfile_open(&rout, report_path, "w", oerr, sizeof oerr) == 0 ? rout.f : NULL;
     if (!rf) {
       ul_cli_error(CMD, "cannot write report '%s': %s", report_path, strerror(errno));
       code = UL_EXIT_USAGE;
@@ -373,38 +381,65 @@ int ul_cmd_compare(int argc, char** argv) {
                    "--tolerance, or a single engine); that is not a pass. Give tolerances, or "
                    "--no-gates for a report without gates", n_scenes > 1 ? "s" : "");
     }
-    if (rf) {
-      fclose(rf);
-      rf = NULL;
-      remove(report_path);
-    }
+    rf = NULL; /* the report's temporary file is removed at done: (outfile.h) */
     code = UL_EXIT_USAGE;
     goto done;
   }
 
   /* write: the chosen format to the report file or stdout; the table to stdout with a file */
   FILE* main_out = rf ? rf : stdout;
+  /* the errno of the first failed write into the report, for its message */
+  int io_error = 0, e = 0;
+#define REPORT_WRITE(call)                            \
+  do {                                                \
+    errno = 0;                                        \
+    if ((call) != UL_OK && !io_error) {               \
+      io_error = 1;                                   \
+      e = rf && ferror(rf) ? errno : 0;               \
+    }                                                 \
+  } while (0)
   char command[4096];
   ul_cli_command_text(argc, argv, command, sizeof command);
-  int io_error = ulc_write_begin_command(main_out, fmt, command) != UL_OK;
+  REPORT_WRITE(ulc_write_begin_command(main_out, fmt, command));
   for (int s = 0, k = 0; s < n_reports; ++s) {
     if (!reports[s]) continue;
-    io_error |= ulc_write_report(main_out, fmt, reports[s], k++) != UL_OK;
+    REPORT_WRITE(ulc_write_report(main_out, fmt, reports[s], k++));
   }
-  io_error |= ulc_write_end(main_out, fmt, passed, failed) != UL_OK;
+  REPORT_WRITE(ulc_write_end(main_out, fmt, passed, failed));
+#undef REPORT_WRITE
+  int table_error = 0; /* the table on stdout next to a report file */
   if (rf) {
     for (int s = 0, k = 0; s < n_reports; ++s) {
-      if (reports[s]) io_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], k++) != UL_OK;
+      if (reports[s]) table_error |= ulc_write_report(stdout, ULC_FORMAT_TABLE, reports[s], k++) != UL_OK;
     }
-    if (fclose(rf) != 0) io_error = 1;
+    if (io_error && e == 0 && ferror(rf)) e = ul_outfile_stream_error(rf);
+    if (io_error && e != 0) {
+      ul_cli_error(CMD, "cannot write the report: %s: write error: %s", report_path, strerror(e));
+      io_error = 2;
+    }
     rf = NULL;
+    if (io_error) {
+      ul_outfile_abort(&rout); /* all or nothing */
+    } else if (ul_outfile_commit(&rout, oerr, sizeof oerr) != 0) {
+      ul_cli_error(CMD, "cannot write the report: %s", oerr);
+      io_error = 2;
+    }
   }
   const int machine = !report_path && (fmt == ULC_FORMAT_JSON || fmt == ULC_FORMAT_CSV);
   fprintf(machine ? stderr : stdout, "%d passed, %d failed\n", passed, failed);
-  if (fflush(stdout) != 0) io_error = 1;
+  if (ul_cli_stdout_check(CMD) != UL_EXIT_OK) {
+    io_error = 2;
+  } else if (table_error) {
+    ul_cli_error(CMD, "cannot write the table to stdout");
+    io_error = 2;
+  }
   if (io_error) {
-    ul_cli_error(CMD, "cannot write the report%s%s", report_path ? " to " : "",
-                 report_path ? report_path : "");
+    if (io_error == 1) {
+      ul_cli_error(CMD, "cannot write the report%s%s", report_path ? " to " : "",
+                   report_path ? report_path : "");
+    }
+    code = UL_EXIT_NUMERIC;
+  } else if (bad_input) {
     code = UL_EXIT_USAGE;
   } else if (engine_failed) {
     code = UL_EXIT_NUMERIC;
@@ -419,7 +454,7 @@ int ul_cmd_compare(int argc, char** argv) {
   }
 
 done:
-  if (rf) fclose(rf);
+  ul_outfile_abort(&rout); /* no report after a failure */
   if (reports) {
     for (int s = 0; s < n_reports; ++s) ulc_report_free(reports[s]);
   }

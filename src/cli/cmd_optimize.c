@@ -114,8 +114,10 @@ static void usage(FILE* f) {
           "exit codes:\n"
           "  0  done\n"
           "  1  a constraint is not met, or a target missed by more than --target-tol\n"
-          "  2  bad usage or input (unknown metric or key, LO >= HI, log scale with LO <= 0)\n"
-          "  3  every run failed, the engine is not available, or an internal failure\n");
+          "  2  bad usage or input (unknown metric or key, LO >= HI, log scale with LO <= 0,\n"
+          "     a --history that cannot be created: checked before the search)\n"
+          "  3  every run failed, the engine is not available, an internal failure, or a\n"
+          "     write failed (full disk, closed stdout; no history file is left)\n");
 }
 
 /* ---- options ---------------------------------------------------------------------------- */
@@ -392,6 +394,12 @@ int ul_cmd_optimize(int argc, char** argv) {
     return rc;
   }
 
+  /* the history file must be possible before the search (written after it) */
+  if (history && ul_cli_output_probe(CMD, "--history", history) != 0) {
+    ulo_problem_destroy(&pb);
+    return UL_EXIT_USAGE;
+  }
+
   /* the search */
   Progress prog;
   memset(&prog, 0, sizeof prog);
@@ -430,7 +438,7 @@ int ul_cmd_optimize(int argc, char** argv) {
   } else {
     write_table(stdout, &pb, &res, o.seed, search.target_tol);
   }
-  if (fflush(stdout) != 0) rc = UL_EXIT_NUMERIC;
+  if (ul_cli_stdout_check(CMD) != UL_EXIT_OK) rc = UL_EXIT_NUMERIC;
   if (rc == UL_EXIT_OK) {
     const int verdict = ulo_result_verdict(&pb, &res, search.target_tol);
     if (verdict != 0) {

@@ -19,10 +19,12 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include <errno.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "ul/compare.h"
 #include "ul/engine.h"
@@ -807,6 +809,23 @@ static void optimize_job(OptimizeJob* j) {
     goto done;
   }
   pb.engine = e;
+  /* the history file must be possible before the search, as the program checks it
+     (ul_cli_output_probe: a temporary file next to it, removed) */
+  if (j->history) {
+    char probe[4300];
+    snprintf(probe, sizeof probe, "%s.tmp.%ld.probe", j->history, (long)getpid());
+    FILE* pf = j->history[0] ? fopen(probe, "w") : NULL;
+    if (!pf) {
+      if (!j->history[0]) {
+        outcome_fail(&j->o, 2, "--history needs a file name");
+      } else {
+        outcome_fail(&j->o, 2, "--history %s: cannot create: %s", j->history, strerror(errno));
+      }
+      goto done;
+    }
+    fclose(pf);
+    unlink(probe);
+  }
   /* the search */
   st = ulo_solve(&pb, &o, &res, err, sizeof err);
   solved = 1;
