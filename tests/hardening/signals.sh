@@ -46,9 +46,9 @@ rows_at_least() { [ -f "$1" ] && [ "$(data_lines "$1")" -gt "$2" ]; }
 
 case "$MODE" in
 sweep_*)
-  # 160 points of about 0.02 s each: the signal comes after a few rows (under mpirun the
-  # ranks run on while the launcher forwards it; 40 points could all finish first)
-  W="$S/base_viscous.ini --set run.end=1 --vary body.length=0.1:0.5:160 --quiet"
+  # 120 points of about 0.1 s each: the signal comes after a few rows (under mpirun the
+  # launcher forwards it with a delay; with shorter runs every row could finish first)
+  W="$S/base_viscous.ini --set run.end=5 --vary body.length=0.1:0.5:120 --quiet"
   "$U" sweep $W --threads 1 --out "$T/ref.csv" || fail "the reference sweep failed"
   case "$MODE" in
   sweep_serial) RUN="$U sweep $W --threads 1" ;;
