@@ -16,10 +16,15 @@ set_tests_properties(mujoco mujoco_scenes mujoco_frictionloss PROPERTIES LABELS 
 # Longer runs, by name: base_dry and the C. elegans scenes over their full windows, the periodic
 # protocol, MuJoCo's own dry friction against the exact law (dt sequence), the seeded
 # sample of the paper's parameter box, the dt study behind the default steps, the bench.
-foreach(t full_windows periodic mjfriction_study)
+foreach(t periodic mjfriction_study)
   add_test(NAME mujoco_${t} COMMAND test_mujoco ${t})
   set_tests_properties(mujoco_${t} PROPERTIES LABELS "mujoco;slow" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 endforeach()
+# the full windows take 15-40 min of CPU (RK4 at the friction-limited step on base_dry):
+# label long, outside CI's time (bash .ci/test -L long)
+add_test(NAME mujoco_full_windows COMMAND test_mujoco full_windows)
+set_tests_properties(mujoco_full_windows PROPERTIES LABELS "mujoco;slow;long" SKIP_RETURN_CODE 77
+                     TIMEOUT 3600)
 foreach(t box_sample dt_study)
   add_test(NAME mujoco_${t} COMMAND test_mujoco ${t})
   set_tests_properties(mujoco_${t} PROPERTIES LABELS "mujoco;slow;long" SKIP_RETURN_CODE 77 TIMEOUT 3600)
