@@ -38,6 +38,10 @@ static const uleKey kExtras[] = {
     {"friction", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "applied or contact ([bullet] friction)"},
 };
 
+/* no padding in the options block (it is compared bytewise): ulbOptions in ul/bullet.h */
+_Static_assert(sizeof(ulbOptions) == 3 * sizeof(double) + 6 * sizeof(int),
+               "ulbOptions has padding");
+
 static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out, char* err,
                         size_t err_sz) {
   ulbOptions b = ulb_options_default();

@@ -86,13 +86,15 @@ typedef enum ulbNormalLoad {
 } ulbNormalLoad;
 
 typedef struct ulbOptions {
+  /* doubles first, then the ints: no padding, so that options blocks compare with memcmp
+     (the scene round trip, the fuzzers) */
   double dt;               /* step of the finest level, s; 0 = automatic (see above). The run
                               lands on sample and window times by shortening steps */
+  double test_scale_mu_n;  /* test-only perturbation: the twin uses mu_n * this (1 = none) */
+  double tol;              /* automatic step: target of the error estimate (relative) */
   ulbFriction friction;
   int solver_iterations;   /* Gauss-Seidel sweeps when the exact solve is not used (>= 1) */
-  double test_scale_mu_n;  /* test-only perturbation: the twin uses mu_n * this (1 = none) */
   int extrapolate;         /* 1: levels h, 2h, 4h, Richardson and the error estimate; 0: one run */
-  double tol;              /* automatic step: target of the error estimate (relative) */
   int max_refine;          /* automatic step: halvings allowed */
   ulbNormalLoad normal_load;
   int test_explicit_springs; /* test-only: 1 keeps the joint springs explicit at any step (0) */
@@ -103,8 +105,16 @@ typedef struct ulbOptions {
  * Inline, so that the plain-C engine descriptor (bullet_engine.c) parses [bullet] keys
  * without the Bullet module. */
 static inline ulbOptions ulb_options_default(void) {
-  ulbOptions o = {0.0, ULB_FRICTION_APPLIED, 100, 1.0, 1, ULB_TOL_DEFAULT, ULB_MAX_REFINE,
-                  ULB_LOAD_WEIGHT, 0};
+  ulbOptions o;
+  o.dt = 0.0;
+  o.test_scale_mu_n = 1.0;
+  o.tol = ULB_TOL_DEFAULT;
+  o.friction = ULB_FRICTION_APPLIED;
+  o.solver_iterations = 100;
+  o.extrapolate = 1;
+  o.max_refine = ULB_MAX_REFINE;
+  o.normal_load = ULB_LOAD_WEIGHT;
+  o.test_explicit_springs = 0;
   return o;
 }
 
