@@ -120,6 +120,12 @@ function(ul_use_outfile target)
   target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/common/outfile.c)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/common)
 endfunction()
+# src/common/text.c (text buffer, shortest double text, whole-string doubles), compiled
+# into the libraries that write CSV rows (hidden, as outfile.c)
+function(ul_use_text target)
+  target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/common/text.c)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/common)
+endfunction()
 
 add_subdirectory(core)
 add_subdirectory(src/engine)

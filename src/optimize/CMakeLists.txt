@@ -15,3 +15,4 @@ target_compile_definitions(ul_optimize PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(ul_optimize PUBLIC ul_scene ul_engine ul_core
   PRIVATE ul_compare PkgConfig::NLOPT Threads::Threads m)
 ul_use_outfile(ul_optimize)
+ul_use_text(ul_optimize)

@@ -16,6 +16,7 @@
 #include <nlopt.h>
 
 #include "outfile.h"
+#include "text.h"
 
 /* ---- small helpers -------------------------------------------------------------------- */
 
@@ -32,14 +33,6 @@ static void set_err(char* err, size_t err_sz, const char* fmt, ...) {
   va_end(ap);
 }
 
-/* Shortest %.15g..%.17g text that reads back to exactly v. */
-static void format_double(double v, char* out, size_t sz) {
-  for (int prec = 15; prec <= 17; ++prec) {
-    snprintf(out, sz, "%.*g", prec, v);
-    if (strtod(out, NULL) == v) return;
-  }
-}
-
 static void trim_copy(char* dst, size_t dst_sz, const char* b, const char* e) {
   while (b < e && (*b == ' ' || *b == '\t')) ++b;
   while (e > b && (e[-1] == ' ' || e[-1] == '\t')) --e;
@@ -47,51 +40,6 @@ static void trim_copy(char* dst, size_t dst_sz, const char* b, const char* e) {
   if (n >= dst_sz) n = dst_sz - 1;
   memcpy(dst, b, n);
   dst[n] = '\0';
-}
-
-/* A whole-string finite double. */
-static int parse_double(const char* s, double* out) {
-  char* end = NULL;
-  errno = 0;
-  double v = strtod(s, &end);
-  if (end == s || errno != 0 || !isfinite(v)) return 0;
-  while (*end == ' ' || *end == '\t') ++end;
-  if (*end != '\0') return 0;
-  *out = v;
-  return 1;
-}
-
-/* A growing text buffer that records overflow instead of writing past its end. */
-typedef struct Buf {
-  char* p;
-  size_t sz, n;
-  int overflow;
-} Buf;
-
-static void bprintf(Buf* b, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static void bprintf(Buf* b, const char* fmt, ...) {
-  if (b->overflow) return;
-  va_list ap;
-  va_start(ap, fmt);
-  int w = vsnprintf(b->p + b->n, b->sz - b->n, fmt, ap);
-  va_end(ap);
-  if (w < 0 || (size_t)w >= b->sz - b->n) {
-    b->overflow = 1;
-    return;
-  }
-  b->n += (size_t)w;
-}
-
-static void print_num(Buf* b, double v) {
-  if (isfinite(v)) {
-    bprintf(b, "%.17g", v);
-  } else {
-    bprintf(b, "%s", isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
-  }
 }
 
 /* ---- problems ------------------------------------------------------------------------- */
@@ -170,7 +118,7 @@ ulStatus ulo_problem_add_var(uloProblem* pb, const char* spec, char* err, size_t
   trim_copy(lo, sizeof lo, parts[0], parts[0] + strlen(parts[0]));
   trim_copy(hi, sizeof hi, parts[1], parts[1] + strlen(parts[1]));
   if (np == 3) trim_copy(sc, sizeof sc, parts[2], parts[2] + strlen(parts[2]));
-  if (!parse_double(lo, &v.lo) || !parse_double(hi, &v.hi)) {
+  if (!ul_text_parse_double(lo, &v.lo) || !ul_text_parse_double(hi, &v.hi)) {
     set_err(err, err_sz, "--vary %s: LO and HI must be finite numbers", spec);
     return UL_ERR_PARSE;
   }
@@ -200,11 +148,11 @@ const ulMetricDef* ulo_metric(const char* name) {
 }
 
 void ulo_metric_list(char* out, size_t out_sz) {
-  Buf b = {out, out_sz, 0, 0};
+  ulTextBuf b = {out, out_sz, 0, 0};
   if (out_sz) out[0] = '\0';
   for (int i = 0; i < ul_metric_count(); ++i) {
     const ulMetricDef* m = ul_metric_at(i);
-    if (ulo_metric(m->name) == m) bprintf(&b, "%s%s", b.n ? ", " : "", m->name);
+    if (ulo_metric(m->name) == m) ul_text_printf(&b, "%s%s", b.n ? ", " : "", m->name);
   }
 }
 
@@ -289,7 +237,7 @@ ulStatus ulo_problem_add_target(uloProblem* pb, const char* spec, char* err, siz
         return UL_ERR_PARSE;
       }
       snprintf(t.expect, sizeof t.expect, "%.47s", value + 7); /* a metric name: short */
-    } else if (!parse_double(value, &t.value)) {
+    } else if (!ul_text_parse_double(value, &t.value)) {
       set_err(err, err_sz, "--target %s: the target must be a finite number (or expect.NAME)", spec);
       return UL_ERR_PARSE;
     } else if (t.value == 0) {
@@ -325,7 +273,7 @@ ulStatus ulo_problem_add_constraint(uloProblem* pb, const char* spec, char* err,
   c.metric = ulo_metric(name);
   if (!c.metric) return unknown_metric("--constraint", spec, name, err, err_sz);
   c.upper = rest[0] == '<';
-  if (!parse_double(rest + 2, &c.bound)) {
+  if (!ul_text_parse_double(rest + 2, &c.bound)) {
     set_err(err, err_sz, "--constraint %s: the bound must be a finite number", spec);
     return UL_ERR_PARSE;
   }
@@ -413,7 +361,7 @@ ulStatus ulo_problem_check(const uloProblem* pb, char* err, size_t err_sz) {
       char msg[512] = "", first[512] = "";
       for (int k = 0; k < 3; ++k) {
         char val[ULO_VALUE_MAX], assign[640];
-        format_double(ulo_var_value(v, probe[k]), val, sizeof val);
+        ul_text_shortest(ulo_var_value(v, probe[k]), val, sizeof val);
         snprintf(assign, sizeof assign, "%s=%s", v->key, val);
         *sc = *pb->scene[s];
         ulStatus r = uls_scene_set(sc, assign, msg, sizeof msg);
@@ -542,26 +490,26 @@ static void scene_prefix(const uloProblem* pb, int s, char* out, size_t sz) {
 }
 
 ulStatus ulo_history_header(const uloProblem* pb, char* buf, size_t sz) {
-  Buf b = {buf, sz, 0, 0};
-  bprintf(&b, "start,eval");
-  for (int i = 0; i < pb->nvar; ++i) bprintf(&b, ",%s", pb->var[i].key);
-  bprintf(&b, ",objective,status");
+  ulTextBuf b = {buf, sz, 0, 0};
+  ul_text_printf(&b, "start,eval");
+  for (int i = 0; i < pb->nvar; ++i) ul_text_printf(&b, ",%s", pb->var[i].key);
+  ul_text_printf(&b, ",objective,status");
   const ulMetricDef* extra[1 + ULO_MAX_TARGETS + ULO_MAX_CONSTRAINTS];
   int nx = extra_metrics(pb, extra);
   for (int s = 0; s < pb->nscenes; ++s) {
     char pre[160];
     scene_prefix(pb, s, pre, sizeof pre);
     for (int k = 1; ul_metric_nth(UL_ORDER_SWEEP, k); ++k) {
-      bprintf(&b, ",%s%s", pre, ul_metric_nth(UL_ORDER_SWEEP, k)->name);
+      ul_text_printf(&b, ",%s%s", pre, ul_metric_nth(UL_ORDER_SWEEP, k)->name);
     }
-    for (int k = 0; k < nx; ++k) bprintf(&b, ",%s%s", pre, extra[k]->name);
+    for (int k = 0; k < nx; ++k) ul_text_printf(&b, ",%s%s", pre, extra[k]->name);
   }
-  bprintf(&b, ",message\n");
+  ul_text_printf(&b, ",message\n");
   return b.overflow ? UL_ERR_RANGE : UL_OK;
 }
 
 /* The metric columns of one scene (each with its leading comma); empty when ran = 0. */
-static void scene_columns(Buf* b, const uloProblem* pb, const ulParams* p, const ulResult* r,
+static void scene_columns(ulTextBuf* b, const uloProblem* pb, const ulParams* p, const ulResult* r,
                           int ran) {
   const ulMetricDef* extra[1 + ULO_MAX_TARGETS + ULO_MAX_CONSTRAINTS];
   int nx = extra_metrics(pb, extra);
@@ -569,14 +517,14 @@ static void scene_columns(Buf* b, const uloProblem* pb, const ulParams* p, const
   while (ul_metric_nth(UL_ORDER_SWEEP, nsweep + 1)) ++nsweep;
   for (int k = 0; k < nsweep + nx; ++k) {
     const ulMetricDef* m = k < nsweep ? ul_metric_nth(UL_ORDER_SWEEP, k + 1) : extra[k - nsweep];
-    bprintf(b, ",");
+    ul_text_printf(b, ",");
     if (!ran) continue;
     if (m->type == UL_METRIC_NAME) {
-      bprintf(b, "%s", ul_metric_text(m, p, r));
+      ul_text_printf(b, "%s", ul_metric_text(m, p, r));
     } else if (m->type == UL_METRIC_REAL) {
-      print_num(b, ul_metric_real(m, p, r));
+      ul_text_num(b, ul_metric_real(m, p, r));
     } else {
-      bprintf(b, "%ld", ul_metric_long(m, p, r));
+      ul_text_printf(b, "%ld", ul_metric_long(m, p, r));
     }
   }
 }
@@ -678,11 +626,11 @@ static void evaluate(StartCtx* c, const double* u) {
   char val[ULO_MAX_VARS][ULO_VALUE_MAX];
   for (int i = 0; i < nv; ++i) {
     double ui = u[i] < 0 ? 0 : (u[i] > 1 ? 1 : u[i]);
-    format_double(ulo_var_value(&pb->var[i], ui), val[i], sizeof val[i]);
+    ul_text_shortest(ulo_var_value(&pb->var[i], ui), val[i], sizeof val[i]);
     e.x[i] = strtod(val[i], NULL);
   }
   char msg[ULO_MSG_MAX] = "";
-  Buf cols = {c->cols, ROW_MAX, 0, 0};
+  ulTextBuf cols = {c->cols, ROW_MAX, 0, 0};
   int ran = 0; /* scenes that ran */
   double objective = 0, violation = 0;
   int ncv = 0;
@@ -772,20 +720,20 @@ static void evaluate(StartCtx* c, const double* u) {
   c->have_last = 1;
 
   /* the history row */
-  Buf row = {c->row, ROW_MAX, 0, 0};
-  bprintf(&row, "%d,%d", e.start, e.index);
-  for (int i = 0; i < nv; ++i) bprintf(&row, ",%s", val[i]);
-  bprintf(&row, ",");
-  if (e.status != ULO_EVAL_FAILED) print_num(&row, e.objective);
-  bprintf(&row, ",%s%s,\"", ulo_eval_status_name(e.status), cols.overflow ? "" : c->cols);
+  ulTextBuf row = {c->row, ROW_MAX, 0, 0};
+  ul_text_printf(&row, "%d,%d", e.start, e.index);
+  for (int i = 0; i < nv; ++i) ul_text_printf(&row, ",%s", val[i]);
+  ul_text_printf(&row, ",");
+  if (e.status != ULO_EVAL_FAILED) ul_text_num(&row, e.objective);
+  ul_text_printf(&row, ",%s%s,\"", ulo_eval_status_name(e.status), cols.overflow ? "" : c->cols);
   for (const char* ch = msg; *ch; ++ch) {
     if (*ch == '"') {
-      bprintf(&row, "\"\"");
+      ul_text_printf(&row, "\"\"");
     } else {
-      bprintf(&row, "%c", *ch);
+      ul_text_printf(&row, "%c", *ch);
     }
   }
-  bprintf(&row, "\"\n");
+  ul_text_printf(&row, "\"\n");
   if (row.overflow || cols.overflow) {
     internal_fail(c, UL_ERR_RANGE, "a history row is too long");
     return;
@@ -1177,7 +1125,7 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
       res->converged = c->st.converged;
       /* the finished scenes again from the point's texts (each reads back to x exactly) */
       char val[ULO_MAX_VARS][ULO_VALUE_MAX];
-      for (int i = 0; i < d; ++i) format_double(b->x[i], val[i], sizeof val[i]);
+      for (int i = 0; i < d; ++i) ul_text_shortest(b->x[i], val[i], sizeof val[i]);
       for (int s = 0; s < ns && st == UL_OK; ++s) {
         char m[512] = "";
         st = make_scene(pb, s, val, &res->scene[s], m, sizeof m);

@@ -11,6 +11,7 @@ target_include_directories(ul_sweep PUBLIC include PRIVATE .)
 target_compile_definitions(ul_sweep PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(ul_sweep PUBLIC ul_scene ul_engine ul_core PRIVATE Threads::Threads m)
 ul_use_outfile(ul_sweep)
+ul_use_text(ul_sweep)
 
 set(UL_HAVE_MPI OFF)
 find_package(MPI COMPONENTS C QUIET)

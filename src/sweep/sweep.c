@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "outfile.h"
+#include "text.h"
 #include "ul/metrics.h"
 
 /* ---- small helpers ------------------------------------------------------------------ */
@@ -31,31 +32,11 @@ static void set_err(char* err, size_t err_sz, const char* fmt, ...) {
   va_end(ap);
 }
 
-/* Shortest %.15g..%.17g text that reads back to exactly v. */
-static void format_double(double v, char* out, size_t sz) {
-  for (int prec = 15; prec <= 17; ++prec) {
-    snprintf(out, sz, "%.*g", prec, v);
-    if (strtod(out, NULL) == v) return;
-  }
-}
-
 static char* trim(char* s) {
   while (*s == ' ' || *s == '\t') ++s;
   size_t n = strlen(s);
   while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) s[--n] = '\0';
   return s;
-}
-
-/* Parses a whole-string finite double. */
-static int parse_double(const char* s, double* out) {
-  char* end = NULL;
-  errno = 0;
-  double v = strtod(s, &end);
-  if (end == s || errno != 0 || !isfinite(v)) return 0;
-  while (*end == ' ' || *end == '\t') ++end;
-  if (*end != '\0') return 0;
-  *out = v;
-  return 1;
 }
 
 static int parse_count(const char* s, int* out) {
@@ -162,7 +143,7 @@ static ulStatus parse_range(ulwAxis* a, char* text, int log_default, const char*
   }
   double lo = 0, hi = 0;
   int count = 0;
-  if (!parse_double(parts[0], &lo) || !parse_double(parts[1], &hi)) {
+  if (!ul_text_parse_double(parts[0], &lo) || !ul_text_parse_double(parts[1], &hi)) {
     set_err(err, err_sz, "--vary %s: start and stop must be finite numbers", spec);
     return UL_ERR_PARSE;
   }
@@ -207,7 +188,7 @@ static ulStatus parse_range(ulwAxis* a, char* text, int log_default, const char*
       if (!lg && !isfinite(v)) v = lo * (1.0 - f) + hi * f;
     }
     a->numbers[i] = v;
-    format_double(v, a->values[i], ULW_VALUE_MAX);
+    ul_text_shortest(v, a->values[i], ULW_VALUE_MAX);
   }
   return UL_OK;
 }
@@ -234,7 +215,7 @@ static ulStatus parse_list(ulwAxis* a, char* text, const char* spec, char* err, 
     }
     strcpy(a->values[i], v);
     double d;
-    a->numbers[i] = parse_double(v, &d) ? d : NAN;
+    a->numbers[i] = ul_text_parse_double(v, &d) ? d : NAN;
     p = comma ? comma + 1 : p + strlen(p);
   }
   return UL_OK;
@@ -470,41 +451,17 @@ static int n_metric_cols(void) {
 }
 #define ENGINE_COLS (1 + n_metric_cols())
 
-typedef struct Buf {
-  char* p;
-  size_t sz, n;
-  int overflow;
-} Buf;
-
-static void bprintf(Buf* b, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static void bprintf(Buf* b, const char* fmt, ...) {
-  if (b->overflow) return;
-  va_list ap;
-  va_start(ap, fmt);
-  int w = vsnprintf(b->p + b->n, b->sz - b->n, fmt, ap);
-  va_end(ap);
-  if (w < 0 || (size_t)w >= b->sz - b->n) {
-    b->overflow = 1;
-    return;
-  }
-  b->n += (size_t)w;
-}
-
 /* The base scene's --set keys for the preamble: "key=value" joined by "; ". */
 static void preamble_set(const char* key, const char* value, int from_set, void* user) {
-  Buf* b = user;
+  ulTextBuf* b = user;
   if (!from_set) return;
-  bprintf(b, "%s%s=%s", b->n > 0 && b->p[b->n - 1] != ' ' ? "; " : "", key, value);
+  ul_text_printf(b, "%s%s=%s", b->n > 0 && b->p[b->n - 1] != ' ' ? "; " : "", key, value);
 }
 
 ulStatus ulw_csv_preamble(const ulwPlan* plan, char* buf, size_t sz) {
-  Buf b = {buf, sz, 0, 0};
-  bprintf(&b, "# undulab sweep: undulab %s, revision %s\n", ul_version(), ul_source_revision());
-  bprintf(&b, "# scene: %s\n", plan->base.path[0] ? plan->base.path : "(built-in default)");
+  ulTextBuf b = {buf, sz, 0, 0};
+  ul_text_printf(&b, "# undulab sweep: undulab %s, revision %s\n", ul_version(), ul_source_revision());
+  ul_text_printf(&b, "# scene: %s\n", plan->base.path[0] ? plan->base.path : "(built-in default)");
   /* the --set keys of the base with their values as run (a finished copy, if it finishes:
      a list given once is then every joint's) */
   ulsScene* fin = malloc(sizeof *fin);
@@ -513,86 +470,83 @@ ulStatus ulw_csv_preamble(const ulwPlan* plan, char* buf, size_t sz) {
     *fin = plan->base;
     if (uls_scene_finish(fin, NULL, 0) == UL_OK) shown = fin;
   }
-  bprintf(&b, "# set: ");
+  ul_text_printf(&b, "# set: ");
   size_t before = b.n;
-  if (uls_scene_each_key(shown, preamble_set, &b) != UL_OK) bprintf(&b, "?");
-  if (b.n == before) bprintf(&b, "(none)");
-  bprintf(&b, "\n");
+  if (uls_scene_each_key(shown, preamble_set, &b) != UL_OK) ul_text_printf(&b, "?");
+  if (b.n == before) ul_text_printf(&b, "(none)");
+  ul_text_printf(&b, "\n");
   free(fin);
   for (int i = 0; i < plan->naxes; ++i) {
     const ulwAxis* a = &plan->axes[i];
-    bprintf(&b, "# vary: %s = ", a->name);
-    for (int k = 0; k < a->count; ++k) bprintf(&b, "%s%s", k ? ", " : "", a->values[k]);
-    bprintf(&b, " (%d value%s%s)\n", a->count, a->count == 1 ? "" : "s", a->log ? ", log-spaced" : "");
+    ul_text_printf(&b, "# vary: %s = ", a->name);
+    for (int k = 0; k < a->count; ++k) ul_text_printf(&b, "%s%s", k ? ", " : "", a->values[k]);
+    ul_text_printf(&b, " (%d value%s%s)\n", a->count, a->count == 1 ? "" : "s", a->log ? ", log-spaced" : "");
   }
-  bprintf(&b, "# engines:");
+  ul_text_printf(&b, "# engines:");
   for (int e = 0; e < ule_engine_count(); ++e) {
-    if (plan->engines & (1u << e)) bprintf(&b, " %s", ulw_engine_name(e));
+    if (plan->engines & (1u << e)) ul_text_printf(&b, " %s", ulw_engine_name(e));
   }
-  bprintf(&b, "\n");
+  ul_text_printf(&b, "\n");
   return b.overflow ? UL_ERR_RANGE : UL_OK;
 }
 
 ulStatus ulw_csv_header(const ulwPlan* plan, char* buf, size_t sz) {
-  Buf b = {buf, sz, 0, 0};
-  bprintf(&b, "index");
-  for (int i = 0; i < plan->naxes; ++i) bprintf(&b, ",%s", plan->axes[i].name);
-  bprintf(&b, ",status");
+  ulTextBuf b = {buf, sz, 0, 0};
+  ul_text_printf(&b, "index");
+  for (int i = 0; i < plan->naxes; ++i) ul_text_printf(&b, ",%s", plan->axes[i].name);
+  ul_text_printf(&b, ",status");
   for (int e = 0; e < ule_engine_count(); ++e) {
     if (!(plan->engines & (1u << e))) continue;
     const char* en = ulw_engine_name(e);
-    bprintf(&b, ",%s.status", en);
+    ul_text_printf(&b, ",%s.status", en);
     for (int k = 1; ul_metric_nth(UL_ORDER_SWEEP, k); ++k) {
-      bprintf(&b, ",%s.%s", en, ul_metric_nth(UL_ORDER_SWEEP, k)->name);
+      ul_text_printf(&b, ",%s.%s", en, ul_metric_nth(UL_ORDER_SWEEP, k)->name);
     }
   }
-  bprintf(&b, ",message\n");
+  ul_text_printf(&b, ",message\n");
   return b.overflow ? UL_ERR_RANGE : UL_OK;
 }
 
-static void print_num(Buf* b, double v) {
-  if (isfinite(v)) {
-    bprintf(b, ",%.17g", v);
-  } else {
-    bprintf(b, ",%s", isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
-  }
+static void print_num(ulTextBuf* b, double v) { /* a CSV field: ",value" */
+  ul_text_printf(b, ",");
+  ul_text_num(b, v);
 }
 
 ulStatus ulw_csv_row(const ulwPlan* plan, const ulwPoint* pt, char* buf, size_t sz) {
-  Buf b = {buf, sz, 0, 0};
+  ulTextBuf b = {buf, sz, 0, 0};
   int vi[ULW_MAX_AXES] = {0};
   ulw_plan_point_index(plan, pt->index, vi);
-  bprintf(&b, "%zu", pt->index);
-  for (int i = 0; i < plan->naxes; ++i) bprintf(&b, ",%s", plan->axes[i].values[vi[i]]);
-  bprintf(&b, ",%s", pt->status == UL_OK ? "ok" : "failed");
+  ul_text_printf(&b, "%zu", pt->index);
+  for (int i = 0; i < plan->naxes; ++i) ul_text_printf(&b, ",%s", plan->axes[i].values[vi[i]]);
+  ul_text_printf(&b, ",%s", pt->status == UL_OK ? "ok" : "failed");
   for (int e = 0; e < ule_engine_count(); ++e) {
     if (!(plan->engines & (1u << e))) continue;
     const ulwEngineResult* r = &pt->eng[e];
     int ok = r->ran && r->status == UL_OK;
-    bprintf(&b, ",%s", ok ? "ok" : (r->ran ? "failed" : "skipped"));
+    ul_text_printf(&b, ",%s", ok ? "ok" : (r->ran ? "failed" : "skipped"));
     for (int k = 1; ul_metric_nth(UL_ORDER_SWEEP, k); ++k) {
       const ulMetricDef* m = ul_metric_nth(UL_ORDER_SWEEP, k);
       if (!ok) {
-        bprintf(&b, ",");
+        ul_text_printf(&b, ",");
       } else if (m->type == UL_METRIC_NAME) {
-        bprintf(&b, ",%s", ul_metric_text(m, &plan->base.params, &r->result));
+        ul_text_printf(&b, ",%s", ul_metric_text(m, &plan->base.params, &r->result));
       } else if (m->type == UL_METRIC_REAL) {
         print_num(&b, ul_metric_real(m, &plan->base.params, &r->result));
       } else {
-        bprintf(&b, ",%ld", ul_metric_long(m, &plan->base.params, &r->result));
+        ul_text_printf(&b, ",%ld", ul_metric_long(m, &plan->base.params, &r->result));
       }
     }
   }
   /* message, quoted with "" doubled */
-  bprintf(&b, ",\"");
+  ul_text_printf(&b, ",\"");
   for (const char* c = pt->message; *c; ++c) {
     if (*c == '"') {
-      bprintf(&b, "\"\"");
+      ul_text_printf(&b, "\"\"");
     } else {
-      bprintf(&b, "%c", *c);
+      ul_text_printf(&b, "%c", *c);
     }
   }
-  bprintf(&b, "\"\n");
+  ul_text_printf(&b, "\"\n");
   return b.overflow ? UL_ERR_RANGE : UL_OK;
 }
 
