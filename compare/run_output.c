@@ -271,31 +271,39 @@ void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResul
 
 /* ---- trajectory table ------------------------------------------------------------------ */
 
-int ulc_trajectory_ncols(const ulParams* p) {
-  const int n = p->nlink;
-  return 5 + n + 2 * (n + 1) + 4;
+/* The stick columns exist for engines with the exact law's flags on dry or hybrid ground. */
+static int stick_cols(const ulParams* p, int stick_slip) {
+  return stick_slip && p->env != UL_ENV_VISCOUS;
 }
 
-ulStatus ulc_trajectory_column(const ulParams* p, int c, char* out, size_t out_sz) {
+int ulc_trajectory_ncols(const ulParams* p, int stick_slip) {
+  const int n = p->nlink;
+  return 5 + n + 2 * (n + 1) + 4 + (stick_cols(p, stick_slip) ? 2 * n : 0);
+}
+
+ulStatus ulc_trajectory_column(const ulParams* p, int stick_slip, int c, char* out, size_t out_sz) {
   static const char* const kHead[] = {"t", "u1", "u2", "com_x", "com_y"};
   static const char* const kTail[] = {"work", "diss_friction", "diss_damping", "energy"};
-  const int n = p->nlink;
-  if (!out || out_sz == 0 || c < 0 || c >= ulc_trajectory_ncols(p)) return UL_ERR_ARG;
+  const int n = p->nlink, tail = 5 + n + 2 * (n + 1);
+  if (!out || out_sz == 0 || c < 0 || c >= ulc_trajectory_ncols(p, stick_slip)) return UL_ERR_ARG;
   int w;
   if (c < 5) {
     w = snprintf(out, out_sz, "%s", kHead[c]);
   } else if (c < 5 + n) {
     w = snprintf(out, out_sz, "theta_%d", c - 5 + 1);
-  } else if (c < 5 + n + 2 * (n + 1)) {
+  } else if (c < tail) {
     const int k = c - 5 - n;
     w = snprintf(out, out_sz, "%c%d", k % 2 ? 'y' : 'x', k / 2);
+  } else if (c < tail + 4) {
+    w = snprintf(out, out_sz, "%s", kTail[c - tail]);
   } else {
-    w = snprintf(out, out_sz, "%s", kTail[c - 5 - n - 2 * (n + 1)]);
+    const int k = c - tail - 4;
+    w = snprintf(out, out_sz, "stick_%c_%d", k % 2 ? 'n' : 't', k / 2 + 1);
   }
   return (w < 0 || (size_t)w >= out_sz) ? UL_ERR_RANGE : UL_OK;
 }
 
-void ulc_trajectory_row(const ulParams* p, const ulSample* s, double* row) {
+void ulc_trajectory_row(const ulParams* p, int stick_slip, const ulSample* s, double* row) {
   const int n = p->nlink;
   double pts[UL_MAX_LINKS + 1][2];
   ul_body_points(p, s->u, s->theta, pts);
@@ -314,28 +322,27 @@ void ulc_trajectory_row(const ulParams* p, const ulSample* s, double* row) {
   row[c++] = s->diss_friction;
   row[c++] = s->diss_damping;
   row[c++] = s->energy;
+  if (stick_cols(p, stick_slip)) {
+    for (int i = 0; i < n; ++i) {
+      row[c++] = s->stuck[i][0];
+      row[c++] = s->stuck[i][1];
+    }
+  }
 }
 
 ulStatus ulc_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, int stick_slip,
                             char* err, size_t err_sz) {
-  const int ncols = ulc_trajectory_ncols(p), n = p->nlink;
-  stick_slip = stick_slip && p->env != UL_ENV_VISCOUS;
+  const int ncols = ulc_trajectory_ncols(p, stick_slip);
   char name[32];
   for (int c = 0; c < ncols; ++c) {
-    ulc_trajectory_column(p, c, name, sizeof name);
+    ulc_trajectory_column(p, stick_slip, c, name, sizeof name);
     fprintf(f, "%s%s", c ? "," : "", name);
   }
-  if (stick_slip) {
-    for (int i = 1; i <= n; ++i) fprintf(f, ",stick_t_%d,stick_n_%d", i, i);
-  }
   fputc('\n', f);
-  double row[5 + UL_MAX_LINKS + 2 * (UL_MAX_LINKS + 1) + 4];
+  double row[ULC_TRAJECTORY_MAX_COLS];
   for (size_t k = 0; k < tr->count; ++k) {
-    ulc_trajectory_row(p, &tr->samples[k], row);
-    for (int c = 0; c < ncols; ++c) fprintf(f, c ? ",%.17g" : "%.17g", row[c]);
-    if (stick_slip) {
-      for (int i = 0; i < n; ++i) fprintf(f, ",%d,%d", tr->samples[k].stuck[i][0], tr->samples[k].stuck[i][1]);
-    }
+    ulc_trajectory_row(p, stick_slip, &tr->samples[k], row);
+    for (int c = 0; c < ncols; ++c) fprintf(f, c ? ",%.17g" : "%.17g", row[c]); /* flags: 0, 1 */
     fputc('\n', f);
   }
   if (fflush(f) != 0 || ferror(f)) return ul_fail(UL_ERR_IO, err, err_sz, "write error");

@@ -232,28 +232,20 @@ static void run_job(RunJob* j) {
   }
   /* the trajectory table of --trajectory, as doubles */
   if (j->want_traj) {
-    /* with the stick flags of --trajectory (ulc_trajectory_csv) as 0.0 / 1.0 */
-    const int base = ulc_trajectory_ncols(&sc->params), n = sc->params.nlink;
-    const int stick = e->stick_slip && sc->params.env != UL_ENV_VISCOUS;
-    j->ncols = base + (stick ? 2 * n : 0);
+    /* the table of --trajectory (the stick flags, where the engine keeps them, as 0.0 / 1.0) */
+    const int stick = e->stick_slip;
+    j->ncols = ulc_trajectory_ncols(&sc->params, stick);
     j->names = calloc((size_t)j->ncols, sizeof *j->names);
     j->table = malloc((traj.count ? traj.count : 1) * (size_t)j->ncols * sizeof *j->table);
     if (!j->names || !j->table) {
       outcome_fail(&j->o, 3, "out of memory");
       goto done;
     }
-    for (int c = 0; c < base; ++c) ulc_trajectory_column(&sc->params, c, j->names[c], sizeof j->names[c]);
-    for (int i = 0; stick && i < n; ++i) {
-      snprintf(j->names[base + 2 * i], sizeof j->names[0], "stick_t_%d", i + 1);
-      snprintf(j->names[base + 2 * i + 1], sizeof j->names[0], "stick_n_%d", i + 1);
+    for (int c = 0; c < j->ncols; ++c) {
+      ulc_trajectory_column(&sc->params, stick, c, j->names[c], sizeof j->names[c]);
     }
     for (size_t k = 0; k < traj.count; ++k) {
-      double* row = j->table + k * (size_t)j->ncols;
-      ulc_trajectory_row(&sc->params, &traj.samples[k], row);
-      for (int i = 0; stick && i < n; ++i) {
-        row[base + 2 * i] = traj.samples[k].stuck[i][0];
-        row[base + 2 * i + 1] = traj.samples[k].stuck[i][1];
-      }
+      ulc_trajectory_row(&sc->params, stick, &traj.samples[k], j->table + k * (size_t)j->ncols);
     }
     j->count = traj.count;
   }

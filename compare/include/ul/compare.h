@@ -348,22 +348,23 @@ void ulc_run_json(FILE* f, const uleEngine* e, const ulsScene* sc, const ulResul
  * of the metrics table, then every engine's extra keys. */
 void ulc_run_json_help(FILE* f);
 
-/* The trajectory table of a run of p: ulc_trajectory_ncols(p) columns named (column c)
- * t, u1, u2, com_x, com_y, theta_1..theta_N, x0, y0 .. xN, yN (joint points P_0..P_N),
- * work, diss_friction, diss_damping, energy (SI units; the ledger columns are totals
- * since t = 0, not the window metrics of the same names). ulc_trajectory_column: UL_OK,
+/* The trajectory table of a run of p: ulc_trajectory_ncols(p, stick_slip) columns named
+ * (column c) t, u1, u2, com_x, com_y, theta_1..theta_N, x0, y0 .. xN, yN (joint points
+ * P_0..P_N), work, diss_friction, diss_damping, energy (SI units; the ledger columns are
+ * totals since t = 0, not the window metrics of the same names), then, with stick_slip set
+ * (an engine whose samples carry the exact Coulomb law's stick flags: uleEngine.stick_slip)
+ * on dry or hybrid ground, stick_t_1, stick_n_1 .. stick_t_N, stick_n_N (1 while link i's
+ * tangential / normal velocity component sticks, else 0). ulc_trajectory_column: UL_OK,
  * UL_ERR_ARG for c out of range, UL_ERR_RANGE if the name does not fit. */
-int ulc_trajectory_ncols(const ulParams* p);
-ulStatus ulc_trajectory_column(const ulParams* p, int c, char* out, size_t out_sz);
+#define ULC_TRAJECTORY_MAX_COLS (5 + UL_MAX_LINKS + 2 * (UL_MAX_LINKS + 1) + 4 + 2 * UL_MAX_LINKS)
+int ulc_trajectory_ncols(const ulParams* p, int stick_slip);
+ulStatus ulc_trajectory_column(const ulParams* p, int stick_slip, int c, char* out, size_t out_sz);
 
-/* The row of sample s: ulc_trajectory_ncols(p) doubles into row. */
-void ulc_trajectory_row(const ulParams* p, const ulSample* s, double* row);
+/* The row of sample s: ulc_trajectory_ncols(p, stick_slip) doubles into row. */
+void ulc_trajectory_row(const ulParams* p, int stick_slip, const ulSample* s, double* row);
 
-/* The table as CSV: a header line, then one row per sample (%.17g). With stick_slip set
- * (an engine whose samples carry the exact Coulomb law's stick flags: ulEngine.stick_slip)
- * and a dry or hybrid medium, two more columns per link follow, stick_t_i and stick_n_i
- * (1 while link i's tangential / normal velocity component sticks, else 0). UL_ERR_IO if
- * a write fails (the stream is flushed, not closed). Nullable: err. */
+/* The table as CSV: a header line, then one row per sample (%.17g; the stick flags print as
+ * 0 and 1). UL_ERR_IO if a write fails (the stream is flushed, not closed). Nullable: err. */
 ulStatus ulc_trajectory_csv(FILE* f, const ulParams* p, const ulTrajectory* tr, int stick_slip,
                             char* err, size_t err_sz);
 
