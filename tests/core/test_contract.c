@@ -23,6 +23,7 @@
 
 #include "ul/core.h"
 #include "ul/scene.h"
+#include "box_sample.h"
 #include "ul_test.h"
 
 #ifndef UL_SCENES_DIR
@@ -200,38 +201,14 @@ static void test_figure_points(void) {
   }
 }
 
-static double urand(unsigned long long* s) {
-  *s ^= *s << 13;
-  *s ^= *s >> 7;
-  *s ^= *s << 17;
-  return (double)(*s >> 11) / 9007199254740992.0;
-}
-
-static double logu(unsigned long long* s, double a, double b) {
-  return exp(log(a) + (log(b) - log(a)) * urand(s));
-}
-
 static int g_samples = 40;
 static unsigned long long g_seed = 1;
 
 static void test_box_sample(void) {
   unsigned long long s = 0x9E3779B97F4A7C15ull ^ g_seed;
   for (int i = 0; i < g_samples; ++i) {
-    ulParams p = ul_params_default();
-    p.env = (i % 2) ? UL_ENV_VISCOUS : UL_ENV_DRY;
-    p.length = logu(&s, 0.05, 1.0);
-    p.mass = logu(&s, 0.1, 12.0);
-    const double k = logu(&s, 0.5, 8.0);
-    const double b = (urand(&s) < 0.5) ? 0.0 : urand(&s);
-    for (int j = 0; j < UL_MAX_JOINTS; ++j) {
-      p.stiffness[j] = k;
-      p.damping[j] = b;
-    }
-    p.amplitude = (10.0 + 30.0 * urand(&s)) * UL_PI / 180.0;
-    p.omega = logu(&s, UL_PI / 2, 8 * UL_PI);
-    const double ratio = 2.0 + 40.8 * urand(&s);
-    p.mu_t = p.c_t = 0.07;
-    p.mu_n = p.c_n = 0.07 * ratio;
+    const ulParams p = ul_box_point(&s, (i % 2) ? UL_ENV_VISCOUS : UL_ENV_DRY);
+    const double k = p.stiffness[0], b = p.damping[0];
     char label[96];
     snprintf(label, sizeof label, "box %2d %s L=%.3g M=%.3g k=%.3g b=%.2g", i,
              ul_env_name(p.env), p.length, p.mass, k, b);

@@ -18,6 +18,7 @@
 
 #include "ul/core.h"
 #include "ul/scene.h"
+#include "box_sample.h"
 #include "ul_test.h"
 
 #ifndef UL_SCENES_DIR
@@ -106,17 +107,6 @@ static void test_shipped_dry_scenes(void) {
   check_point("heavy slow undamped (L 0.286, M 10.2)", &p);
 }
 
-static double urand(unsigned long long* s) {
-  *s ^= *s << 13;
-  *s ^= *s >> 7;
-  *s ^= *s << 17;
-  return (double)(*s >> 11) / 9007199254740992.0;
-}
-
-static double logu(unsigned long long* s, double a, double b) {
-  return exp(log(a) + (log(b) - log(a)) * urand(s));
-}
-
 static int g_samples = 30;
 static unsigned long long g_seed = 3;
 
@@ -124,21 +114,8 @@ static void test_box_sample(void) {
   unsigned long long s = 0x2545F4914F6CDD1Dull ^ g_seed;
   const int counted0 = g_counted;
   for (int i = 0; g_counted - counted0 < g_samples && i < 3 * g_samples; ++i) {
-    ulParams p = ul_params_default();
-    p.env = UL_ENV_DRY;
-    p.length = logu(&s, 0.05, 1.0);
-    p.mass = logu(&s, 0.1, 12.0);
-    const double k = logu(&s, 0.5, 8.0);
-    const double b = (urand(&s) < 0.5) ? 0.0 : urand(&s);
-    for (int j = 0; j < UL_MAX_JOINTS; ++j) {
-      p.stiffness[j] = k;
-      p.damping[j] = b;
-    }
-    p.amplitude = (10.0 + 30.0 * urand(&s)) * UL_PI / 180.0;
-    p.omega = logu(&s, UL_PI / 2, 8 * UL_PI);
-    const double ratio = 2.0 + 40.8 * urand(&s);
-    p.mu_t = 0.07;
-    p.mu_n = 0.07 * ratio;
+    const ulParams p = ul_box_point(&s, UL_ENV_DRY);
+    const double k = p.stiffness[0], b = p.damping[0];
     char label[96];
     snprintf(label, sizeof label, "box %2d L=%.3g M=%.3g k=%.3g b=%.2g", i, p.length, p.mass, k, b);
     check_point(label, &p);
