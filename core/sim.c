@@ -867,10 +867,9 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
  * below 1/400 of a cycle: the exact-Jacobian Rosenbrock method for small bodies, the O(N)
  * W-method for large ones. The regularised friction (always RODAS4) and the inertialess
  * model are always stiff. ROS34PW2 with the chain's W (no position derivatives of the drag)
- * is not used for small viscous bodies although it is 2-12x cheaper there (celegans_d:
- * 1.2 M against 22 M f-evaluations): its embedded estimate misses its error by orders of
- * magnitude at rtol 1e-8 (celegans_d 3.8e-4, a figure-8 point 7.1e-4 against the rtol
- * 1e-10 reference; tests/core/test_contract.c). */
+ * is not used for small viscous bodies although it is cheaper there: its embedded estimate
+ * misses its error at rtol 1e-8 (celegans_d 3.8e-4, a figure-8 point 7.1e-4 against the
+ * rtol 1e-10 reference; tests/core/test_contract.c, README "Accuracy contract"). */
 static ulIntegrator choose_method(ulSim* s) {
   const ulParams* p = &s->p;
   if (p->integrator != UL_INTEGRATOR_AUTO) return p->integrator;
