@@ -138,22 +138,44 @@ static void lu_solve(int n, int ld, const double* a, const int* piv, double* b) 
   }
 }
 
-static double err_norm(const ulIntegratorState* w, int n, int n_int, const double* y0,
-                       const double* y1, const double* e) {
-  /* the ledger: each entry's error against the step's whole energy flow (the sum of the
-     entries' increments), so that a small entry (damping in a nearly undamped body) is
-     as accurate as the metrics need, not more */
+/* The tolerance of state component i over the step y0 -> y1. */
+static double state_tol(const ulIntegratorState* w, int i, const double* y0, const double* y1) {
+  /* relative to the larger of the value and its natural scale; scale < 0 marks a position
+     whose value is arbitrary (translation invariance) */
+  const double mag = (w->scale[i] < 0.0) ? -w->scale[i]
+                                         : fmax(fmax(fabs(y0[i]), fabs(y1[i])), w->scale[i]);
+  return w->atol[i] + w->rtol * mag;
+}
+
+/* The tolerance of component i over the step y0 -> y1 (flow: the ledger's energy flow over
+ * the step). */
+static double comp_tol(const ulIntegratorState* w, int n, int n_int, int i, const double* y0,
+                       const double* y1, double flow) {
+  if (i >= n - n_int) return w->atol[i] + w->rtol * flow;
+  double tol = state_tol(w, i, y0, y1);
+  /* a rate that relaxes within rate_tau: its error counts by the displacement e_i rate_tau
+     it causes before it has died out, against the tolerance of the coordinate it is the
+     rate of, where that is the less strict */
+  const int j = w->rate_of[i] - 1;
+  if (j >= 0 && w->rate_tau > 0.0) tol = fmax(tol, state_tol(w, j, y0, y1) / w->rate_tau);
+  return tol;
+}
+
+/* the ledger: each entry's error against the step's whole energy flow (the sum of the
+   entries' increments), so that a small entry (damping in a nearly undamped body) is as
+   accurate as the metrics need, not more */
+static double ledger_flow(int n, int n_int, const double* y0, const double* y1) {
   double flow = 0.0;
   for (int i = n - n_int; i < n; ++i) flow += fabs(y1[i] - y0[i]);
+  return flow;
+}
+
+static double err_norm(const ulIntegratorState* w, int n, int n_int, const double* y0,
+                       const double* y1, const double* e) {
+  const double flow = ledger_flow(n, n_int, y0, y1);
   double sum = 0.0;
   for (int i = 0; i < n; ++i) {
-    double mag = flow;
-    if (i < n - n_int) {
-      /* states: relative to the larger of the value and its natural scale; scale < 0
-         marks a position whose value is arbitrary (translation invariance) */
-      mag = (w->scale[i] < 0.0) ? -w->scale[i] : fmax(fmax(fabs(y0[i]), fabs(y1[i])), w->scale[i]);
-    }
-    const double r = e[i] / (w->atol[i] + w->rtol * mag);
+    const double r = e[i] / comp_tol(w, n, n_int, i, y0, y1, flow);
     sum += r * r;
   }
   return sqrt(sum / n);
@@ -345,6 +367,103 @@ static ulStatus dopri5_step(ulIntegratorState* w, const ulOde* ode, double t, co
   return UL_OK;
 }
 
+/* ---- Dormand-Prince 8(5,3) (DOP853) ----
+ * The coefficients of Hairer, Norsett & Wanner, Solving ODEs I (2nd ed.), sec. II.10 and
+ * their code DOP853: 12 stages, the 13th is f at the solution (FSAL). The error estimate
+ * combines the fifth- and third-order ones as that code does,
+ *   err = err5^2 / sqrt(err5^2 + 0.01 err3^2)   (norms), which behaves as O(h^8). */
+#define D8S 12
+static const double d8C[D8S] = {0.0, 0.526001519587677318785587544488e-01,
+                                0.789002279381515978178381316732e-01,
+                                0.118350341907227396726757197510, 0.281649658092772603273242802490,
+                                0.333333333333333333333333333333, 0.25,
+                                0.307692307692307692307692307692, 0.651282051282051282051282051282,
+                                0.6, 0.857142857142857142857142857142, 1.0};
+static const double d8A[D8S + 1][D8S] = {
+    {0},
+    {5.26001519587677318785587544488e-2},
+    {1.97250569845378994544595329183e-2, 5.91751709536136983633785987549e-2},
+    {2.95875854768068491816892993775e-2, 0.0, 8.87627564304205475450678981324e-2},
+    {2.41365134159266685502369798665e-1, 0.0, -8.84549479328286085344864962717e-1,
+     9.24834003261792003115737966543e-1},
+    {3.7037037037037037037037037037e-2, 0.0, 0.0, 1.70828608729473871279604482173e-1,
+     1.25467687566822425016691814123e-1},
+    {3.7109375e-2, 0.0, 0.0, 1.70252211019544039314978060272e-1,
+     6.02165389804559606850219397283e-2, -1.7578125e-2},
+    {3.70920001185047927108779319836e-2, 0.0, 0.0, 1.70383925712239993810214054705e-1,
+     1.07262030446373284651809199168e-1, -1.53194377486244017527936158236e-2,
+     8.27378916381402288758473766002e-3},
+    {6.24110958716075717114429577812e-1, 0.0, 0.0, -3.36089262944694129406857109825,
+     -8.68219346841726006818189891453e-1, 2.75920996994467083049415600797e1,
+     2.01540675504778934086186788979e1, -4.34898841810699588477366255144e1},
+    {4.77662536438264365890433908527e-1, 0.0, 0.0, -2.48811461997166764192642586468,
+     -5.90290826836842996371446475743e-1, 2.12300514481811942347288949897e1,
+     1.52792336328824235832596922938e1, -3.32882109689848629194453265587e1,
+     -2.03312017085086261358222928593e-2},
+    {-9.3714243008598732571704021658e-1, 0.0, 0.0, 5.18637242884406370830023853209,
+     1.09143734899672957818500254654, -8.14978701074692612513997267357,
+     -1.85200656599969598641566180701e1, 2.27394870993505042818970056734e1,
+     2.49360555267965238987089396762, -3.0467644718982195003823669022},
+    {2.27331014751653820792359768449, 0.0, 0.0, -1.05344954667372501984066689879e1,
+     -2.00087205822486249909675718444, -1.79589318631187989172765950534e1,
+     2.79488845294199600508499808837e1, -2.85899827713502369474065508674,
+     -8.87285693353062954433549289258, 1.23605671757943030647266201528e1,
+     6.43392746015763530355970484046e-1},
+    /* the weights b */
+    {5.42937341165687622380535766363e-2, 0.0, 0.0, 0.0, 0.0, 4.45031289275240888144113950566,
+     1.89151789931450038304281599044, -5.8012039600105847814672114227,
+     3.1116436695781989440891606237e-1, -1.52160949662516078556178806805e-1,
+     2.01365400804030348374776537501e-1, 4.47106157277725905176885569043e-2},
+};
+/* the fifth-order error (stages 1..12) and the third-order one (b - bhat3, stages 1..12, and
+   the FSAL stage) */
+static const double d8E5[D8S] = {0.1312004499419488073250102996e-1, 0.0, 0.0, 0.0, 0.0,
+                                 -0.1225156446376204440720569753e1, -0.4957589496572501915214079952,
+                                 0.1664377182454986536961530415e1, -0.3503288487499736816886487290,
+                                 0.3341791187130174790297318841, 0.8192320648511571246570742613e-1,
+                                 -0.2235530786388629525884427845e-1};
+static const double d8BH0 = 0.244094488188976377952755905512, d8BH8 = 0.733846688281611857341361741547,
+                    d8BH11 = 0.220588235294117647058823529412e-1;
+
+static ulStatus dop853_step(ulIntegratorState* w, const ulOde* ode, double t, const double* y,
+                            const double* f0, double h, double* y1, double* f1, double* errn) {
+  const int n = ode->n;
+  double k[D8S][UL_MAX_Y], yt[UL_MAX_Y];
+  ulStatus st;
+  memcpy(k[0], f0, sizeof(double) * n);
+  for (int s = 1; s <= D8S; ++s) {
+    for (int i = 0; i < n; ++i) {
+      double acc = 0.0;
+      for (int j = 0; j < s; ++j) acc += d8A[s][j] * k[j][i];
+      yt[i] = y[i] + h * acc;
+    }
+    if (s == D8S) break;
+    if ((st = ode->f(ode->ctx, t + d8C[s] * h, yt, k[s])) != UL_OK) return st;
+    w->stats.fevals++;
+  }
+  memcpy(y1, yt, sizeof(double) * n);
+  if (!all_finite(n, y1)) return UL_ERR_NUMERIC;
+  if ((st = ode->f(ode->ctx, t + h, y1, f1)) != UL_OK) return st;
+  w->stats.fevals++;
+  const int n_int = ode->n_int;
+  const double flow = ledger_flow(n, n_int, y, y1);
+  double s5 = 0.0, s3 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double e5 = 0.0, e3 = 0.0;
+    for (int s = 0; s < D8S; ++s) {
+      e5 += d8E5[s] * k[s][i];
+      e3 += d8A[D8S][s] * k[s][i];
+    }
+    e3 -= d8BH0 * k[0][i] + d8BH8 * k[8][i] + d8BH11 * f1[i];
+    const double tol = comp_tol(w, n, n_int, i, y, y1, flow);
+    s5 += (e5 / tol) * (e5 / tol);
+    s3 += (e3 / tol) * (e3 / tol);
+  }
+  const double den = s5 + 0.01 * s3;
+  *errn = den > 0.0 ? fabs(h) * s5 / sqrt(den * n) : 0.0;
+  return UL_OK;
+}
+
 /* One step; f1 receives f(t + h, y1) when the method computes it (dopri5, FSAL): *have_f1. */
 static ulStatus take_step(ulIntegratorState* w, const ulOde* ode, double t, const double* y,
                           const double* f0, double h, double* y1, double* f1, int* have_f1,
@@ -353,6 +472,7 @@ static ulStatus take_step(ulIntegratorState* w, const ulOde* ode, double t, cons
   switch (w->method) {
     case UL_INTEGRATOR_ROS34PW2: return rosenbrock_step(w, ode, &kRos34pw2, t, y, f0, h, y1, errn);
     case UL_INTEGRATOR_RODAS4: return rosenbrock_step(w, ode, &kRodas4, t, y, f0, h, y1, errn);
+    case UL_INTEGRATOR_DOP853: *have_f1 = 1; return dop853_step(w, ode, t, y, f0, h, y1, f1, errn);
     default: *have_f1 = 1; return dopri5_step(w, ode, t, y, f0, h, y1, f1, errn);
   }
 }
@@ -361,6 +481,7 @@ static double method_order(ulIntegrator m) {
   switch (m) {
     case UL_INTEGRATOR_ROS34PW2: return kRos34pw2.q;
     case UL_INTEGRATOR_RODAS4: return kRodas4.q;
+    case UL_INTEGRATOR_DOP853: return 8.0;
     default: return 5.0;
   }
 }

@@ -173,6 +173,11 @@ typedef struct ulIntegratorState {
   double scale[UL_MAX_Y];     /* natural magnitude of each state component: its error is measured
                                  against rtol max(|y|, scale); a negative scale: against rtol
                                  |scale| alone (a position that only matters relative to others) */
+  int rate_of[UL_MAX_Y];      /* j + 1 if component i is the rate of component j (0: none) */
+  double rate_tau;            /* s, > 0: every rate relaxes within rate_tau (a viscous medium);
+                                 a rate's error then counts by the displacement e_i rate_tau
+                                 it causes before it has died out, against j's tolerance,
+                                 where that is the less strict (integrate.c, comp_tol); 0: no */
   double fd_scale[UL_MAX_Y];  /* rodas4: magnitude used for finite-difference increments */
   int fd_skip[UL_MAX_Y];      /* rodas4: 1 if f does not depend on this component */
   double fd_time_scale;       /* rodas4: time scale of the explicit time dependence, s */

@@ -47,7 +47,7 @@ static const ulMetricDef kMetrics[] = {
     {"links", "", "number of links N", UL_METRIC_INT, PAR(nlink), NULL, RUN, 0, 0, 0},
     {"protocol", "", "measuring protocol: window or periodic", UL_METRIC_NAME, CTX, protocol_text,
      RUN, 0, 0, 0},
-    {"integrator", "", "run.integrator: auto, dopri5, rodas4 or ros34pw2", UL_METRIC_NAME, CTX, integrator_text, RUN, 0, 0, 0},
+    {"integrator", "", "run.integrator: auto, dopri5, dop853, rodas4 or ros34pw2", UL_METRIC_NAME, CTX, integrator_text, RUN, 0, 0, 0},
     {"rtol", "1", "relative tolerance of the integrator", UL_METRIC_REAL, PAR(rtol), NULL, RUN, 0, 0,
      0},
     {"atol", "1", "absolute tolerance (scaled units)", UL_METRIC_REAL, PAR(atol), NULL, RUN, 0, 0, 0},

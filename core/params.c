@@ -111,7 +111,7 @@ ulStatus ul_params_validate(const ulParams* p, char* err, size_t err_sz) {
         "run.max_cycles must be > run.periodic_cycles + 2 = %d (got %d)", p->periodic_cycles + 2,
         p->max_cycles);
   CHECK(p->integrator >= 0 && p->integrator < UL_INTEGRATOR_COUNT,
-        "run.integrator is not auto, ros34pw2, rodas4 or dopri5");
+        "run.integrator is not auto, ros34pw2, rodas4, dopri5 or dop853");
   CHECK(isfinite(p->rtol) && p->rtol >= 1e-14 && p->rtol <= 1e-2,
         "run.rtol must be in [1e-14, 1e-2] (got %g)", p->rtol);
   CHECK(isfinite(p->atol) && p->atol > 0 && p->atol <= 1e-2, "run.atol must be in (0, 1e-2] (got %g)",

@@ -870,6 +870,15 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
  * is not used for small viscous bodies although it is cheaper there: its embedded estimate
  * misses its error at rtol 1e-8 (celegans_d 3.8e-4, a figure-8 point 7.1e-4 against the
  * rtol 1e-10 reference; tests/core/test_contract.c, README "Accuracy contract"). */
+/* auto's explicit method: DOP853 where the motion is smooth (viscous: at run.rtol it is more
+ * accurate than DOPRI5 and needs fewer evaluations, base_viscous 56,809 against 94,489);
+ * DOPRI5 with the exact Coulomb law, whose events are located on the step's cubic Hermite
+ * interpolant: DOP853's long steps make that interpolant too coarse (corn snake, speed
+ * 3.3e-5 off against 8.7e-7 with DOPRI5). */
+static ulIntegrator explicit_method(const ulParams* p) {
+  return p->env == UL_ENV_VISCOUS ? UL_INTEGRATOR_DOP853 : UL_INTEGRATOR_DOPRI5;
+}
+
 static ulIntegrator choose_method(ulSim* s) {
   const ulParams* p = &s->p;
   if (p->integrator != UL_INTEGRATOR_AUTO) return p->integrator;
@@ -881,7 +890,7 @@ static ulIntegrator choose_method(ulSim* s) {
   double lam_c, lam_k;
   stiffness(s, &lam_c, &lam_k);
   const double period = 2.0 * UL_PI / p->omega;
-  return (3.3 / fmax(lam_c, 1e-300) >= period / 400.0) ? UL_INTEGRATOR_DOPRI5 : implicit;
+  return (3.3 / fmax(lam_c, 1e-300) >= period / 400.0) ? explicit_method(p) : implicit;
 }
 
 /* ---- making and running ------------------------------------------------------------------ */
@@ -907,11 +916,13 @@ static ulIntegrator trial_method(const ulParams* p) {
   if (!a) return pick;
   if (ul_sim_advance(a, t1, err, sizeof err) == UL_OK) {
     const long fa = a->w.stats.fevals;
-    ulSim* b = sim_make(p, UL_INTEGRATOR_DOPRI5, err, sizeof err);
+    const ulIntegrator ex = explicit_method(p);
+    ulSim* b = sim_make(p, ex, err, sizeof err);
     if (b) {
-      b->w.max_steps = fa / 6 + 1; /* six evaluations per DOPRI5 step (FSAL) */
+      /* evaluations per step (FSAL): six (DOPRI5), twelve (DOP853) */
+      b->w.max_steps = fa / (ex == UL_INTEGRATOR_DOP853 ? 12 : 6) + 1;
       if (ul_sim_advance(b, t1, err, sizeof err) == UL_OK && b->w.stats.fevals <= fa) {
-        pick = UL_INTEGRATOR_DOPRI5;
+        pick = ex;
       }
       ul_sim_free(b);
     }
@@ -1001,11 +1012,24 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
     w->fd_scale[i] = pos;
     if (s->inertia) {
       w->atol[nq + i] = p->atol * vel;
+      w->rate_of[nq + i] = i + 1; /* qd_i = d q_i / dt */
       /* regularised friction varies on the scale friction_eps (m/s; per unit link length
          for angular rates): finite differences must resolve it */
       const double ev = (i < 2) ? eps_v : eps_v / l;
       w->fd_scale[nq + i] = (eps_v > 0.0) ? fmin(vel, ev) : vel;
     }
+  }
+  /* In a viscous medium every velocity relaxes: RFT drag with the smaller coefficient c_min
+     per unit length on a body of mass M / L per unit length takes the kinetic energy down at
+     the rate 2 c_min L / M at least (the joint dampers only add to that). An error in a rate
+     then moves its coordinate by about the error times M / (c_min L) before it has died
+     out, and it is measured by that (integrate.c, comp_tol): on micro-scale bodies
+     (C. elegans: 8e-5 s) the stiff joint modes' rates no longer hold the step to their own
+     relative accuracy, which they do not need; on the paper's box (>= 1.4 s) nothing
+     changes. Dry friction does not relax a sliding velocity: no such measure there. */
+  if (s->inertia && p->env != UL_ENV_DRY) {
+    const double c_min = fmin(p->c_t, p->c_n);
+    if (c_min > 0.0) w->rate_tau = p->mass / (p->length * c_min);
   }
   /* the model is translation invariant: nothing depends on (u1, u2) themselves */
   w->fd_skip[0] = w->fd_skip[1] = 1;
@@ -1102,8 +1126,9 @@ ulStatus ul_sim_advance(ulSim* s, double t_target, char* err, size_t err_sz) {
   }
   if (s->trial_pending) {
     s->trial_pending = 0;
-    if (s->t == 0.0 && trial_method(&s->p) == UL_INTEGRATOR_DOPRI5) {
-      s->w.method = s->w.stats.method = UL_INTEGRATOR_DOPRI5;
+    const ulIntegrator pick = s->t == 0.0 ? trial_method(&s->p) : UL_INTEGRATOR_RODAS4;
+    if (pick != UL_INTEGRATOR_RODAS4) {
+      s->w.method = s->w.stats.method = pick;
       s->w.rtol = s->p.rtol; /* the rtol / 10 is RODAS4's */
     }
   }

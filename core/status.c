@@ -26,7 +26,7 @@ const char* ul_protocol_name(ulProtocol p) {
 }
 
 const char* ul_integrator_name(ulIntegrator i) {
-  static const char* const names[UL_INTEGRATOR_COUNT] = {"rodas4", "dopri5", "ros34pw2", "auto"};
+  static const char* const names[UL_INTEGRATOR_COUNT] = {"rodas4", "dopri5", "ros34pw2", "auto", "dop853"};
   return (i >= 0 && i < UL_INTEGRATOR_COUNT) ? names[i] : "?";
 }
 

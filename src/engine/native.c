@@ -12,7 +12,7 @@
 
 static const uleKey kExtras[] = {
     {"method", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "",
-     "the integrator that ran: dopri5, rodas4 or ros34pw2 (auto resolved)"},
+     "the integrator that ran: dopri5, dop853, rodas4 or ros34pw2 (auto resolved)"},
 };
 
 static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* traj,

@@ -170,7 +170,7 @@ static const KeyDef kKeys[K_COUNT] = {
     [K_PROTOCOL] = {S_RUN, "protocol", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
                     "must be one of window, periodic"},
     [K_INTEGRATOR] = {S_RUN, "integrator", KT_ENUM, G_NONE, 1, R_NONE, 0, 0,
-                      "must be one of auto, ros34pw2, rodas4, dopri5"},
+                      "must be one of auto, ros34pw2, rodas4, dopri5, dop853"},
     [K_RTOL] = {S_RUN, "rtol", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0"},
     [K_ATOL] = {S_RUN, "atol", KT_NUMBER, G_NONE, 1, R_GT, 0, 0, "must be > 0"},
     [K_SAMPLE_DT] = {S_RUN, "sample_dt", KT_NUMBER, G_NONE, 1, R_GE, 0, 0,

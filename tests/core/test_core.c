@@ -307,6 +307,13 @@ static void test_tolerance_convergence(void) {
   ulResult rb = run_ok(&p);
   UL_CHECK_NEAR(ra.metrics.speed, rb.metrics.speed, 0, 1e-5);
   UL_CHECK_NEAR(ra.metrics.cot, rb.metrics.cot, 0, 1e-5);
+  /* and DOP853 against both */
+  p.integrator = UL_INTEGRATOR_DOP853;
+  ulResult rc = run_ok(&p);
+  UL_CHECK(rc.stats.method == UL_INTEGRATOR_DOP853);
+  UL_CHECK_NEAR(rc.metrics.speed, rb.metrics.speed, 0, 1e-6);
+  UL_CHECK_NEAR(rc.metrics.cot, rb.metrics.cot, 0, 1e-6);
+  UL_CHECK_NEAR(rc.metrics.power, rb.metrics.power, 0, 1e-6);
 }
 
 /* ---- the friction regulariser's width ---------------------------------------- */
@@ -467,6 +474,84 @@ static void test_integrator_blowup(void) {
   }
 }
 
+/* ---- every method on an oscillator with a known solution ------------------------
+ * y'' = -y (y = cos t) over [0, 20]: the global error stays within a small multiple of the
+ * tolerance for every method, and it falls as the tolerance does; DOP853 needs fewer
+ * evaluations than DOPRI5 at a tight tolerance (its reason to be auto's explicit method in
+ * a viscous medium). */
+static ulStatus rhs_osc(void* ctx, double t, const double* y, double* f) {
+  (void)ctx;
+  (void)t;
+  f[0] = y[1];
+  f[1] = -y[0];
+  return UL_OK;
+}
+
+static ulStatus w_prepare_osc(void* ctx, double t, const double* y, const double* f0, double hg) {
+  (void)t;
+  (void)y;
+  (void)f0;
+  *(double*)ctx = hg;
+  return UL_OK;
+}
+
+static ulStatus w_solve_osc(void* ctx, double* u) {
+  /* (I/hg - J) x = u with J = [[0, 1], [-1, 0]] */
+  const double a = 1.0 / *(double*)ctx, det = a * a + 1.0;
+  const double x0 = (a * u[0] + u[1]) / det, x1 = (a * u[1] - u[0]) / det;
+  u[0] = x0;
+  u[1] = x1;
+  return UL_OK;
+}
+
+static double osc_error(ulIntegrator m, double rtol, long* fevals) {
+  double hg = 0.0;
+  ulOde ode;
+  memset(&ode, 0, sizeof ode);
+  ode.n = 2;
+  ode.ctx = &hg;
+  ode.f = rhs_osc;
+  ode.w_prepare = w_prepare_osc;
+  ode.w_solve = w_solve_osc;
+  ulIntegratorState w;
+  ul_integrator_init(&w);
+  w.method = m;
+  w.rtol = rtol;
+  for (int i = 0; i < 2; ++i) {
+    w.atol[i] = 1e-3 * rtol;
+    w.scale[i] = 1.0;
+    w.fd_scale[i] = 1.0;
+  }
+  w.fd_time_scale = 1.0;
+  w.h = 1e-3;
+  w.h_max = 1.0;
+  w.h_min = 1e-14;
+  w.max_steps = 10000000;
+  double t = 0.0, y[2] = {1.0, 0.0};
+  char err[256] = "";
+  UL_CHECK(ul_integrate(&w, &ode, &t, y, 20.0, err, sizeof err) == UL_OK);
+  *fevals = w.stats.fevals;
+  ul_integrator_destroy(&w);
+  return fmax(fabs(y[0] - cos(20.0)), fabs(y[1] + sin(20.0)));
+}
+
+static void test_integrator_oscillator(void) {
+  const ulIntegrator ms[] = {UL_INTEGRATOR_DOPRI5, UL_INTEGRATOR_DOP853, UL_INTEGRATOR_RODAS4,
+                             UL_INTEGRATOR_ROS34PW2};
+  long f_dopri5 = 0, f_dop853 = 0;
+  for (size_t k = 0; k < sizeof ms / sizeof ms[0]; ++k) {
+    long f6, f9;
+    const double e6 = osc_error(ms[k], 1e-6, &f6), e9 = osc_error(ms[k], 1e-9, &f9);
+    fprintf(stderr, "    %-8s rtol 1e-6: error %.2e (%ld f-evals)  rtol 1e-9: error %.2e (%ld)\n",
+            ul_integrator_name(ms[k]), e6, f6, e9, f9);
+    UL_CHECK(e6 < 1e-4 && e9 < 1e-7); /* 20 time units: error within 100 rtol */
+    UL_CHECK(e9 < 0.1 * e6);
+    if (ms[k] == UL_INTEGRATOR_DOPRI5) f_dopri5 = f9;
+    if (ms[k] == UL_INTEGRATOR_DOP853) f_dop853 = f9;
+  }
+  UL_CHECK(f_dop853 < f_dopri5);
+}
+
 /* ---- determinism --------------------------------------------------------------- */
 static void test_determinism(void) {
   ulParams p = base(UL_ENV_HYBRID, 2.0);
@@ -494,6 +579,7 @@ int main(int argc, char** argv) {
   UL_RUN(test_trajectory_samples);
   UL_RUN(test_numeric_failure);
   UL_RUN(test_integrator_blowup);
+  UL_RUN(test_integrator_oscillator);
   UL_RUN(test_determinism);
   return ul_test_finish();
 }

@@ -99,9 +99,12 @@ typedef enum ulIntegrator {
   UL_INTEGRATOR_DOPRI5,     /* explicit Dormand-Prince 5(4): a cross-check on non-stiff cases */
   UL_INTEGRATOR_ROS34PW2,   /* L-stable Rosenbrock-W 3(2) of Rang & Angermann with the chain's
                                structured analytic Jacobian, O(N) per step */
-  UL_INTEGRATOR_AUTO,       /* chosen per run from the body's stiffness (default): dopri5 when
-                               the fastest mode allows explicit steps, else rodas4 (N <= 10)
-                               or ros34pw2 (ul_sim_method reports the choice) */
+  UL_INTEGRATOR_AUTO,       /* chosen per run from the body's stiffness (default): explicit
+                               when the fastest mode allows it (dop853 in a viscous medium,
+                               dopri5 with dry friction), else rodas4 (N <= 10) or ros34pw2
+                               (ul_sim_method reports the choice) */
+  UL_INTEGRATOR_DOP853,     /* explicit Dormand-Prince 8(5,3) of Hairer's DOP853 (after AUTO:
+                               the earlier values stay as they were) */
   UL_INTEGRATOR_COUNT
 } ulIntegrator;
 
