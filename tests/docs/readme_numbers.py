@@ -221,6 +221,21 @@ text("slow", R, r"over \[0, 20\] s and (\S+) in the steady state", ("bench", "wi
      lambda t: float(next(v for k, v in t["celegans_a"].items() if k.startswith("periodic"))[0]),
      "metric", fmt_sig(3))
 
+# README "Speed": the native rows' steps, f-evaluations and Jacobians (`undulab bench` prints
+# the same counts; `undulab run SCENE --json` gives them alone, without the twins)
+SPEED = (("base_dry", "dopri5 \\(exact law\\)", ("scenes/base_dry.ini",), "fast"),
+         ("base_dry \\(tanh\\)", "rodas4", ("scenes/base_dry.ini", "--set", "environment.friction_law=tanh"), "slow"),
+         ("base_viscous", "dop853", ("scenes/base_viscous.ini",), "fast"),
+         ("corn_snake", "dopri5 \\(exact law\\)", ("scenes/corn_snake.ini",), "fast"),
+         ("corn_snake \\(tanh\\)", "rodas4", ("scenes/corn_snake.ini", "--set", "environment.friction_law=tanh"), "fast"),
+         ("celegans_d", "rodas4 \\(`auto`'s trial\\)", ("scenes/celegans_d.ini",), "slow"),
+         ("celegans_d \\(inertia off\\)", "rodas4", ("scenes/celegans_d.ini", "--set", "body.inertia=off"), "slow"))
+for case, method, args, group in SPEED:
+    head = r"\| %s \| native \| %s \| \S+ \| \S+ \| " % (case, method)
+    for k, key in enumerate(("steps", "fevals", "jacobians")):
+        text(group, R, head + r"\S+ \| " * k + r"(\S+) \|", ("run",) + args,
+             (lambda kk: lambda j: j[kk])(key), "steps", fmt_int)
+
 # README "The Bullet twin": its tables (box sample, issue points, shipped scenes) come from
 # `build/test_bullet box_sample` / `issue_*` and the committed compare reports
 # (compare/REPORT*.md), not from single `undulab run` calls; not covered here.
