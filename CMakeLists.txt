@@ -100,6 +100,11 @@ configure_file(core/revision.h.in ${CMAKE_BINARY_DIR}/core/ul_revision.h @ONLY)
 file(RELATIVE_PATH UL_REL_BIN_TO_LIB ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
 file(RELATIVE_PATH UL_REL_LIB_TO_SCENES ${CMAKE_INSTALL_FULL_LIBDIR}
      ${CMAKE_INSTALL_FULL_DATADIR}/undulab/scenes)
+# the static front end (BINDIR/undulab) finds the scenes and the full program
+# (LIBDIR/undulab/undulab-full) from its own place, and the full program the front end
+file(RELATIVE_PATH UL_REL_BIN_TO_SCENES ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/undulab/scenes)
+file(RELATIVE_PATH UL_REL_PLUGIN_TO_BIN ${CMAKE_INSTALL_FULL_LIBDIR}/undulab ${CMAKE_INSTALL_FULL_BINDIR})
 
 # Libraries and modules. Every library is a shared library with a SONAME in lib/ of the
 # build tree (LIBDIR of an install): the light ones (core, engine registry, scene,

@@ -1,10 +1,12 @@
 /* undulab command-line program: helpers shared by the subcommands (see cli_util.h). */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include "cli_util.h"
 #include "ul/compare.h" /* ulc_json_string */
 #include "ul/metrics.h"
 
 #include <errno.h>
 #include <signal.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -226,6 +228,76 @@ const char* ul_cli_scenes_dir(void) {
     done = 1;
   }
   return dir;
+}
+
+/* ---- the two programs ------------------------------------------------------------------------- */
+
+#ifndef UL_FULL_PROGRAM
+#define UL_FULL_PROGRAM "undulab-full"
+#endif
+#ifndef UL_REL_FRONT_TO_FULL
+#define UL_REL_FRONT_TO_FULL "lib", "../lib/undulab"
+#endif
+#ifndef UL_REL_FULL_TO_FRONT
+#define UL_REL_FULL_TO_FRONT "..", "../../bin"
+#endif
+
+/* The running program's directory into dir and its file name into base; 0 if unknown. */
+static int self_path(char* dir, size_t dir_sz, const char** base) {
+  const ssize_t n = readlink("/proc/self/exe", dir, dir_sz - 1);
+  if (n <= 0) return 0;
+  dir[n] = '\0';
+  char* slash = strrchr(dir, '/');
+  if (!slash) return 0;
+  *slash = '\0';
+  *base = slash + 1;
+  return 1;
+}
+
+/* The first of dir/rel[i]/file that is an executable file, into out: 0; else -1 with the
+ * paths tried ("A nor B") in out. */
+static int find_program(const char* dir, const char* const* rel, int nrel, const char* file,
+                        char* out, size_t sz) {
+  char tried[4096] = "", path[PATH_MAX + 256];
+  size_t n = 0;
+  for (int i = 0; i < nrel; ++i) {
+    char canon[PATH_MAX];
+    snprintf(path, sizeof path, "%s/%s", dir, rel[i]);
+    if (realpath(path, canon)) snprintf(path, sizeof path, "%s", canon); /* a canonical dir */
+    snprintf(path + strlen(path), sizeof path - strlen(path), "/%s", file);
+    if (access(path, X_OK) == 0) {
+      snprintf(out, sz, "%s", path);
+      return 0;
+    }
+    int w = snprintf(tried + n, sizeof tried - n, "%s%s", i ? " nor " : "no ", path);
+    if (w > 0 && (size_t)w < sizeof tried - n) n += (size_t)w;
+  }
+  snprintf(out, sz, "%s", tried);
+  return -1;
+}
+
+int ul_cli_full_program(char* out, size_t sz) {
+  static const char* const kRel[] = {UL_REL_FRONT_TO_FULL};
+  char dir[PATH_MAX];
+  const char* base = NULL;
+  if (!self_path(dir, sizeof dir, &base)) {
+    snprintf(out, sz, "the program's own path (/proc/self/exe) is unknown");
+    return -1;
+  }
+  return find_program(dir, kRel, (int)(sizeof kRel / sizeof kRel[0]), UL_FULL_PROGRAM, out, sz);
+}
+
+void ul_cli_front_end(char* out, size_t sz) {
+  static const char* const kRel[] = {UL_REL_FULL_TO_FRONT};
+  char dir[PATH_MAX];
+  const char* base = NULL;
+  out[0] = '\0';
+  if (!self_path(dir, sizeof dir, &base)) return;
+  if (strcmp(base, UL_FULL_PROGRAM) == 0 &&
+      find_program(dir, kRel, (int)(sizeof kRel / sizeof kRel[0]), "undulab", out, sz) == 0) {
+    return;
+  }
+  snprintf(out, sz, "%s/%s", dir, base); /* the front end itself, or no front end found */
 }
 
 /* ---- engines ----------------------------------------------------------------------------------- */

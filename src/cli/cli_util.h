@@ -117,6 +117,22 @@ const char* ul_cli_scenes_dir(void);
 #undef UL_SCENES_DIR
 #define UL_SCENES_DIR ul_cli_scenes_dir()
 
+/* ---- the two programs ---------------------------------------------------------------------- */
+
+/* `undulab` is a static front end: it runs the commands that need no module itself and
+ * hands every other over to the full program, `undulab-full` (dynamic, opens the
+ * modules), with execv, the same argv and environment (main.c; README "Start-up and
+ * modules"). The full program sits with the command modules: lib/ next to the front
+ * end in the build tree, LIBDIR/undulab of an install. */
+
+/* The full program's path, found relative to the running front end (/proc/self/exe),
+ * into out: 0; or -1 with the paths looked for in out ("no A nor B"). */
+int ul_cli_full_program(char* out, size_t sz);
+
+/* The front end's path from either program: the running program unless it is the full
+ * program and the front end is found next to it (bench times `undulab run` processes). */
+void ul_cli_front_end(char* out, size_t sz);
+
 /* ---- engines ------------------------------------------------------------------------------ */
 
 /* The engine of spec NAME (or NAME:VARIANT, variant copied out) that must be able to run:

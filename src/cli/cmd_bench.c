@@ -98,13 +98,13 @@ static int load_case(const char* dir, const BenchCase* c, ulsScene* sc) {
   return UL_EXIT_OK;
 }
 
-/* Wall time of `undulab run SCENE --quiet [--set ...] [--engine E]` as a whole process (this
- * program, start-up included), best of repeat; NAN if it cannot be started. */
+/* Wall time of `undulab run SCENE --quiet [--set ...] [--engine E]` as a whole process (the
+ * program people run, the front end, start-up and any hand-over included), best of repeat;
+ * NAN if it cannot be started. */
 static double process_wall(const char* dir, const BenchCase* c, const char* engine, int repeat) {
   char exe[4096], scene[1024];
-  const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-  if (n <= 0) return NAN;
-  exe[n] = '\0';
+  ul_cli_front_end(exe, sizeof exe);
+  if (!exe[0]) return NAN;
   snprintf(scene, sizeof scene, "%s/%s", dir, c->scene);
   const char* args[12];
   int na = 0;
@@ -145,6 +145,9 @@ static double process_wall(const char* dir, const BenchCase* c, const char* engi
 }
 
 static int timings(const char* dir, int repeat) {
+  /* every engine resolved before anything is printed: the static front end hands over
+     to the full program here as soon as one needs a module */
+  for (int e = 0; e < ule_engine_count(); ++e) (void)ule_engine_available(ule_engine_at(e), NULL, 0);
   printf("%-26s %-8s %-9s %11s %11s %9s %10s %10s %10s\n", "case", "engine", "method",
          "process[ms]", "in-proc[ms]", "sim [s]", "steps", "f-evals", "jacobians");
   for (int i = 0; i < NCASES; ++i) {

@@ -316,19 +316,21 @@ int ul_cmd_compare(int argc, char** argv) {
     code = ul_cli_trajectory_check(CMD, &scenes[s].params);
     if (code != UL_EXIT_OK) goto done;
   }
-  if (report_path) {
-    rf = ul_outfile_open(&rout, report_path, "w", oerr, sizeof oerr) == 0 ? rout.f : NULL;
-    if (!rf) {
-      ul_cli_error(CMD, "cannot write report '%s': %s", report_path, strerror(errno));
-      code = UL_EXIT_USAGE;
-      goto done;
-    }
-  }
+  /* every engine resolved (its module opened; the static front end hands over to the
+     full program here) before any file is created */
   for (int i = 0; i < n_eng; ++i) {
     char why[512] = "";
     if (!ule_engine_available(slots[i].e, why, sizeof why)) {
       ul_cli_error(CMD, "engine '%s' is not available: %s", slots[i].name, why);
       code = UL_EXIT_NUMERIC;
+      goto done;
+    }
+  }
+  if (report_path) {
+    rf = ul_outfile_open(&rout, report_path, "w", oerr, sizeof oerr) == 0 ? rout.f : NULL;
+    if (!rf) {
+      ul_cli_error(CMD, "cannot write report '%s': %s", report_path, strerror(errno));
+      code = UL_EXIT_USAGE;
       goto done;
     }
   }

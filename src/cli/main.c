@@ -1,9 +1,21 @@
 /* undulab: entry point. Dispatches to the subcommands listed in kCommands: the ones
  * linked in, or a command module opened on demand (render, figure: OSMesa, FFmpeg,
- * PLplot stay out of every other command's process). */
+ * PLplot stay out of every other command's process).
+ *
+ * Built twice (README "Start-up and modules"): as the full program (undulab-full,
+ * dynamic, opens the modules), and with UL_FRONT_END as `undulab`, a static front end
+ * that runs the commands needing no module itself and hands the process over to the
+ * full program (execv, the same argv and environment) at the first module open: the
+ * one decision point is the registry's module loader (ule_module_handover), reached
+ * when a command resolves its engines after parsing its options and loading its scenes,
+ * before it writes anything; at dispatch for the command modules and optimize (NLopt
+ * has no static library); at the start of sweep under an MPI launcher. */
+#define _GNU_SOURCE /* realpath */
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -19,6 +31,15 @@ typedef struct Command {
   const char* summary;
 } Command;
 
+#ifdef UL_FRONT_END
+/* optimize needs NLopt, which has no static library: the full program runs it */
+#define OPTIMIZE_FN NULL
+#define OPTIMIZE_MODULE UL_MODULE_OPTIMIZE
+#else
+#define OPTIMIZE_FN ul_cmd_optimize
+#define OPTIMIZE_MODULE NULL
+#endif
+
 /* One line per subcommand; keep in the order shown by --help. */
 static const Command kCommands[] = {
   {"run", ul_cmd_run, NULL, "run one scene with one engine and print speed, COT, power, energy balance"},
@@ -26,7 +47,7 @@ static const Command kCommands[] = {
   {"render", NULL, UL_MODULE_RENDER, "draw a run off-screen: PNG frames, an MP4 video, a strobe figure"},
   {"compare", ul_cmd_compare, NULL, "run engines on the same scene(s), report discrepancies, check tolerances"},
   {"sweep", ul_cmd_sweep, NULL, "run a grid of scenes (any keys, threads, MPI) into one CSV"},
-  {"optimize", ul_cmd_optimize, NULL, "minimise a metric or fit targets over scene keys (NLopt)"},
+  {"optimize", OPTIMIZE_FN, OPTIMIZE_MODULE, "minimise a metric or fit targets over scene keys (NLopt)"},
   {"figure", NULL, UL_MODULE_FIGURE, "plot the paper's figures 4-9 (COT, efficiency vs length and mass)"},
 };
 
@@ -95,8 +116,35 @@ static int finish(const char* cmd, int rc) {
   return rc == UL_EXIT_OK ? ul_cli_stdout_check(cmd) : rc;
 }
 
+#ifdef UL_FRONT_END
+static char** g_argv; /* main's, for the hand-over */
+
+/* ule_module_handover: replaces this process by the full program with the same argv
+ * (argv[0] as given) and environment. Returns only if it cannot, with the reason in err. */
+static void hand_over(const char* module, char* err, size_t err_sz) {
+  (void)module;
+  char full[3 * PATH_MAX];
+  if (ul_cli_full_program(full, sizeof full) != 0) {
+    snprintf(err, err_sz, "this undulab (the static front end) opens no modules, and the full "
+             "program that does is missing: %s", full);
+    return;
+  }
+  char self[PATH_MAX], target[PATH_MAX];
+  if (realpath("/proc/self/exe", self) && realpath(full, target) && strcmp(self, target) == 0) {
+    snprintf(err, err_sz, "%s is this program, not the full program", full);
+    return;
+  }
+  execv(full, g_argv);
+  snprintf(err, err_sz, "cannot run the full program %s: %s", full, strerror(errno));
+}
+#endif
+
 int main(int argc, char** argv) {
   guard_std_fds();
+#ifdef UL_FRONT_END
+  g_argv = argv;
+  ule_module_handover(hand_over);
+#endif
   if (argc < 2) {
     usage(stderr);
     return UL_EXIT_USAGE;

@@ -1,10 +1,17 @@
 /* undulab engines: registry look-ups, section keys, running an engine, and the loader
  * of shared modules (ul/engine.h). The table itself is registry.c.
+ *
+ * Compiled twice: into libul_engine.so with the loader (dlopen), and with ULE_NO_DLOPEN
+ * into the static `undulab` front end, which has no loader (no dlopen or dladdr in a
+ * static program): there every module open goes to the hand-over function the program
+ * registered (ule_module_handover), which runs the full program instead.
  */
 #define _GNU_SOURCE /* dladdr */
 #include "ul/engine.h"
 
+#ifndef ULE_NO_DLOPEN
 #include <dlfcn.h>
+#endif
 #include <limits.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -122,6 +129,13 @@ int ule_option_choice(const uleKey* k, const uleOption* o, int n, int fallback) 
 
 /* ---- modules -------------------------------------------------------------------------------- */
 
+static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
+static uleRunFn g_run[ULE_MAX_ENGINES]; /* resolved entry points, by registry index */
+static uleModuleHandoverFn g_handover;  /* set once at start-up (ule_module_handover) */
+
+void ule_module_handover(uleModuleHandoverFn fn) { g_handover = fn; }
+
+#ifndef ULE_NO_DLOPEN
 #define MAX_MODULES 16
 
 typedef struct Module {
@@ -129,10 +143,9 @@ typedef struct Module {
   void* handle;
 } Module;
 
-static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
 static Module g_modules[MAX_MODULES];
 static int g_nmodules;
-static uleRunFn g_run[ULE_MAX_ENGINES]; /* resolved entry points, by registry index */
+
 
 /* The directory of the running program ("" if unknown). */
 static void exe_dir(char* out, size_t sz) {
@@ -219,11 +232,25 @@ static void* try_open(const char* dir, const char* file, int flags, char* tried,
   return h;
 }
 
+#endif /* !ULE_NO_DLOPEN */
+
 void* ule_module_open(const char* file, int global, char* err, size_t err_sz) {
   if (!file) {
     ul_fail(UL_ERR_ARG, err, err_sz, "no module file given");
     return NULL;
   }
+  if (g_handover) {
+    char why[1024] = "";
+    g_handover(file, why, sizeof why); /* returns only if it could not hand over */
+    ul_fail(UL_ERR_BACKEND, err, err_sz, "module %s: %s", file, why[0] ? why : "cannot hand over");
+    return NULL;
+  }
+#ifdef ULE_NO_DLOPEN
+  (void)global;
+  ul_fail(UL_ERR_BACKEND, err, err_sz, "module %s: this program is linked statically and opens no modules",
+          file);
+  return NULL;
+#else
   pthread_mutex_lock(&g_lock);
   for (int i = 0; i < g_nmodules; ++i) {
     if (strcmp(g_modules[i].file, file) == 0) {
@@ -270,11 +297,17 @@ void* ule_module_open(const char* file, int global, char* err, size_t err_sz) {
     }
   }
   return h;
+#endif /* ULE_NO_DLOPEN */
 }
 
 void* ule_module_symbol(void* module, const char* file, const char* symbol, char* err,
                         size_t err_sz) {
+#ifdef ULE_NO_DLOPEN
+  void* p = NULL; /* no module is ever open */
+  (void)module;
+#else
   void* p = module ? dlsym(module, symbol) : NULL;
+#endif
   if (!p) ul_fail(UL_ERR_BACKEND, err, err_sz, "module %s has no %s", file ? file : "?", symbol);
   return p;
 }

@@ -1,8 +1,9 @@
 # Install rules of the whole tree (README "Install"): `cmake --install build --prefix P`
 #
-#   P/bin/undulab                             the program, RUNPATH $ORIGIN/../lib
+#   P/bin/undulab                             the program: the static front end
 #   P/lib/libul_NAME.so.0.1.0 (.so.0, .so)    the libraries (SONAME libul_NAME.so.0), RUNPATH $ORIGIN
-#   P/lib/undulab/                            the command modules and the MPI transport
+#   P/lib/undulab/                            the full program undulab-full (run by the front
+#                                             end), the command modules and the MPI transport
 #                                             (dlopen'd, not linked), RUNPATH $ORIGIN/..
 #   P/include/ul/*.h                          the public headers, ul/version.h
 #   P/lib/pkgconfig/undulab.pc                the light libraries; undulab-NAME.pc the others
@@ -108,8 +109,9 @@ install(TARGETS ${_ul_libs} ul_undulab EXPORT undulabTargets
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # ---- the program and its modules ---------------------------------------------------------
-set_target_properties(undulab PROPERTIES INSTALL_RPATH "$ORIGIN/${UL_REL_BIN_TO_LIB}")
+# the front end (static: no RUNPATH) and the full program it hands over to, with the modules
 install(TARGETS undulab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS undulab_full RUNTIME DESTINATION ${UL_PLUGIN_INSTALL_DIR})
 foreach(t IN LISTS UL_INSTALL_PLUGINS)
   if(TARGET ${t})
     # LIBDIR from LIBDIR/undulab installed, from build/lib in the build tree: both, no rewrite

@@ -8,12 +8,18 @@
  * (UL_REL_LIB_TO_SCENES from LIBDIR, e.g. ../share/undulab/scenes), and the build tree
  * mirrors that layout with build/share/undulab/scenes, a link to scenes/ of the source
  * tree. $UL_SCENE_PATH (colon-separated directories) replaces the search.
+ * Compiled with ULS_NO_DLADDR into the static `undulab` front end, which has no dladdr:
+ * there the code is in the program itself, and the scenes are found relative to it
+ * (/proc/self/exe: BINDIR/UL_REL_BIN_TO_SCENES of an install, build/share/undulab/scenes),
+ * the same directory the library finds.
  */
 #define _GNU_SOURCE /* dladdr */
 #include "ul/scene.h"
 
 #include <dirent.h>
+#ifndef ULS_NO_DLADDR
 #include <dlfcn.h>
+#endif
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,9 +29,36 @@
 #ifndef UL_REL_LIB_TO_SCENES
 #define UL_REL_LIB_TO_SCENES "../share/undulab/scenes"
 #endif
+#ifndef UL_REL_BIN_TO_SCENES
+#define UL_REL_BIN_TO_SCENES "../share/undulab/scenes"
+#endif
 
+#ifdef ULS_NO_DLADDR
+#include <unistd.h>
+
+/* The file holding this code: the program itself. 0 if unknown. */
+static int code_file(char* out, size_t sz) {
+  const ssize_t n = readlink("/proc/self/exe", out, sz - 1);
+  if (n <= 0) return 0;
+  out[n] = '\0';
+  return out[0] == '/';
+}
+#define UL_REL_CODE_TO_SCENES UL_REL_BIN_TO_SCENES
+#else
 /* an address inside this library, for dladdr */
 static const char kAnchor = 0;
+
+/* The file holding this code: this library (or the program it is linked into). 0 if
+ * unknown. */
+static int code_file(char* out, size_t sz) {
+  Dl_info info;
+  memset(&info, 0, sizeof info);
+  if (!dladdr(&kAnchor, &info) || !info.dli_fname || info.dli_fname[0] != '/') return 0;
+  snprintf(out, sz, "%s", info.dli_fname);
+  return 1;
+}
+#define UL_REL_CODE_TO_SCENES UL_REL_LIB_TO_SCENES
+#endif
 
 static int is_dir(const char* path) {
   struct stat st;
@@ -69,15 +102,14 @@ int uls_scene_dirs(char (*dirs)[ULS_PATH_MAX], int max) {
     }
     return n;
   }
-  /* relative to the file holding this code: LIBDIR of an install or build/lib */
-  Dl_info info;
-  memset(&info, 0, sizeof info);
-  if (dladdr(&kAnchor, &info) && info.dli_fname && info.dli_fname[0] == '/') {
-    char base[PATH_MAX], dir[PATH_MAX + 64];
-    snprintf(base, sizeof base, "%s", info.dli_fname);
+  /* relative to the file holding this code: LIBDIR of an install or build/lib (the
+     library), BINDIR or build/ (the static program) */
+  char base[PATH_MAX];
+  if (code_file(base, sizeof base)) {
+    char dir[PATH_MAX + 64];
     char* slash = strrchr(base, '/');
     if (slash) *slash = '\0';
-    static const char* const kRel[] = {UL_REL_LIB_TO_SCENES, "../share/undulab/scenes",
+    static const char* const kRel[] = {UL_REL_CODE_TO_SCENES, "../share/undulab/scenes",
                                        "share/undulab/scenes"};
     for (size_t i = 0; i < sizeof kRel / sizeof kRel[0]; ++i) {
       snprintf(dir, sizeof dir, "%s/%s", base, kRel[i]);

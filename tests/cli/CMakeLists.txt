@@ -165,3 +165,10 @@ ul_cli_test(set_bare_key 2 "'mass=1': expected section\\.key=value .*; did you m
 ul_cli_test(set_wrong_section 2 "gait\\.mass: unknown key in \\[gait\\] .*; did you mean body\\.mass\\?" -n run --set gait.mass=1)
 ul_cli_test(set_typo 2 "body\\.lenght: unknown key .*; did you mean body\\.length\\?" -n run --set body.lenght=1)
 ul_cli_test(sweep_one_point 0 "undulab sweep: 1 point \\(" sweep --set run.end=0.1 --vary body.length=0.3)
+
+# the static front end and the full program it hands over to (README "Start-up and
+# modules"): static, the same help texts, who runs which command (strace), no full program
+add_test(NAME cli.front_end
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/front_end.sh ${UNDULAB} $<TARGET_FILE:undulab_full>
+                 ${UL_SCENES} $<BOOL:${UL_FRONT_STATIC}>)
+set_tests_properties(cli.front_end PROPERTIES LABELS "cli;engine" TIMEOUT 120)

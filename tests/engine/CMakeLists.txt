@@ -8,7 +8,8 @@ set_tests_properties(engine PROPERTIES LABELS "engine" TIMEOUT 60)
 # `undulab run`, `--help`, `sweep`, `compare` and `bench --help` with the native engine
 # load no heavy library (ld.so's own list of what it loads)
 add_test(NAME engine.lean_start
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/lean_start.sh $<TARGET_FILE:undulab> ${CMAKE_SOURCE_DIR}/scenes)
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/lean_start.sh $<TARGET_FILE:undulab> ${CMAKE_SOURCE_DIR}/scenes
+                 $<TARGET_FILE:undulab_full>)
 # modules missing (UL_MODULE_PATH pointing nowhere): exit 3 with a clear message for the
 # commands that need one, everything else works
 add_test(NAME engine.missing_modules

@@ -30,7 +30,7 @@ if(UL_SANITIZE)
 endif()
 add_test(NAME install.prefix
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
-          "" "${_py}" "${_pydir}" ${_bullet} ${_san})
+          "" "${_py}" "${_pydir}" ${_bullet} ${_san} $<BOOL:${UL_FRONT_STATIC}>)
 set_tests_properties(install.prefix PROPERTIES LABELS "install" TIMEOUT 600
                      ENVIRONMENT "UL_ASAN_RUNTIME=${_asan}")
 

@@ -1,5 +1,5 @@
 #!/bin/sh
-# install_test.sh BUILD SRC WORK PYTHON PYDIR BULLET SANITIZE
+# install_test.sh BUILD SRC WORK PYTHON PYDIR BULLET SANITIZE STATIC
 #
 # A fresh install and everything built against it, as a user gets them (CI runs this
 # through ctest, and .ci/run shows it):
@@ -8,7 +8,10 @@
 #      headers, pkg-config, CMake package, scenes, man page, Python module;
 #   2. the installed program from an empty directory in a clean environment: --version,
 #      a shipped scene by name, the Bullet twin and the command modules found next to it,
-#      and (strace, where it works) no file of the source or build tree opened;
+#      and (strace, where it works) no file of the source or build tree opened; the front
+#      end bin/undulab runs a native run itself (one execve) and hands a Bullet run and
+#      `render --help` over to LIBDIR/undulab/undulab-full (two), with the same output as
+#      the full program run directly;
 #   3. the examples of src/examples built both ways, pkg-config (Makefile) and
 #      find_package(undulab) (CMakeLists.txt), -Wall -Wextra -Werror, and run: their
 #      numbers are the program's;
@@ -18,7 +21,8 @@
 # PYTHON is the interpreter ("" skips 4), PYDIR the module's directory under the prefix,
 # BULLET 1 if the twin is built, SANITIZE 1 for an ASan/UBSan build (the examples get the
 # same flags, the interpreter the ASan runtime first; leak checking off: this test is
-# about the layout). Exits 1 at the first failure, saying what.
+# about the layout), STATIC 1 if the front end is linked statically. Exits 1 at the first
+# failure, saying what.
 set -eu
 B=$(cd "$1" && pwd)
 S=$(cd "$2" && pwd)
@@ -27,6 +31,7 @@ PY=$4
 PYDIR=$5
 BULLET=$6
 SAN=$7
+STATIC=${8:-0}
 
 step() { echo "== $*"; }
 fail() { echo "FAIL: $*"; exit 1; }
@@ -57,7 +62,7 @@ run_clean() { env -i PATH=/usr/bin:/bin HOME="$W" $SANENV "$@"; }
 step "cmake --install $B --prefix $W/stage (then moved to $P)"
 cmake --install "$B" --prefix "$W/stage" >"$W/install.log" || { cat "$W/install.log"; fail "cmake --install"; }
 mv "$W/stage" "$P"
-for f in bin/undulab include/ul/core.h include/ul/metrics.h include/ul/engine.h include/ul/scene.h \
+for f in bin/undulab lib/undulab/undulab-full include/ul/core.h include/ul/metrics.h include/ul/engine.h include/ul/scene.h \
          include/ul/compare.h include/ul/sweep.h include/ul/version.h lib/pkgconfig/undulab.pc \
          lib/cmake/undulab/undulabConfig.cmake lib/cmake/undulab/undulabConfigVersion.cmake \
          lib/cmake/undulab/undulabTargets.cmake share/undulab/scenes/corn_snake.ini \
@@ -75,7 +80,11 @@ for l in $libs; do
   readelf -d "$so.0" | grep -q "SONAME.*\[libul_$l\.so\.0\]" || fail "libul_$l.so.0 has no SONAME libul_$l.so.0"
   readelf -d "$so.0" | grep -q 'R.*PATH.*\[\$ORIGIN' || fail "libul_$l.so.0: RUNPATH not \$ORIGIN"
 done
-readelf -d "$P/bin/undulab" | grep -q 'R.*PATH.*\[\$ORIGIN/\.\./lib' || fail "undulab: RUNPATH not \$ORIGIN/../lib"
+readelf -d "$P/lib/undulab/undulab-full" | grep -q 'R.*PATH.*\[\$ORIGIN/\.\.' ||
+  fail "undulab-full: RUNPATH not \$ORIGIN/.."
+if [ "$STATIC" = 1 ] && readelf -l "$P/bin/undulab" | grep -q INTERP; then
+  fail "bin/undulab is not a static executable (it has a PT_INTERP)"
+fi
 if grep -r -l -e "$S" -e "$B" "$P/lib/pkgconfig" "$P/lib/cmake" >/dev/null 2>&1; then
   fail "pkg-config or CMake files name the source or build tree"
 fi
@@ -101,13 +110,31 @@ fi
 if command -v strace >/dev/null 2>&1 && strace -f -qq -o /dev/null true 2>/dev/null; then
   for c in "$cmds" "render --help" "sweep base_viscous --vary body.length=0.3,0.5 --set run.end=0.2 --quiet"; do
     # shellcheck disable=SC2086
-    run_clean strace -f -qq -e trace=%file -o trace.log "$P/bin/undulab" $c >/dev/null
+    run_clean strace -f -qq -e trace=%file,execve -o trace.log "$P/bin/undulab" $c >/dev/null
     if grep -o '"/[^"]*"' trace.log | grep -e "^\"$S" -e "^\"$B" | grep -v "^\"$W" >bad.log; then
       head -5 bad.log
       fail "undulab $c opens files of the source or build tree"
     fi
   done
   echo "ok: no file of the source or build tree opened (strace)"
+  # the hand-over: native in the front end, a module's command in the full program
+  execs() { # CMD...: the programs execve'd (after the first), one a line
+    run_clean strace -f -qq -e trace=execve -o exec.log "$@" >/dev/null
+    sed -n 's/^[0-9]* *execve("\([^"]*\)".*= 0$/\1/p' exec.log | sed 1d
+  }
+  got=$(execs "$P/bin/undulab" run corn_snake --quiet --set run.end=0.2)
+  [ -z "$got" ] || fail "a native run handed over to: $got"
+  hand="render --help"
+  [ "$BULLET" = 1 ] && hand="$hand|run base_viscous --engine bullet --json --quiet --set run.end=0.2"
+  echo "$hand" | tr '|' '\n' | while read -r c; do
+    # shellcheck disable=SC2086
+    got=$(execs "$P/bin/undulab" $c)
+    [ "$got" = "$P/lib/undulab/undulab-full" ] || fail "undulab $c: handed over to '$got', not $P/lib/undulab/undulab-full"
+    # shellcheck disable=SC2086
+    run_clean "$P/bin/undulab" $c >front.out && run_clean "$P/lib/undulab/undulab-full" $c >full.out &&
+      cmp -s front.out full.out || fail "undulab $c: the front end's output differs from undulab-full's"
+  done
+  echo "ok: the front end runs a native run itself, hands render and the Bullet twin over to lib/undulab/undulab-full"
 else
   echo "(strace not usable here: the file check is skipped)"
 fi

@@ -69,7 +69,8 @@ if(UL_MUJOCO_FOUND)
                    0 "" -- $<TARGET_FILE:undulab> compare ${UL_MUJOCO_SCENES}/base_viscous.ini
                    --engines native,bullet,mujoco --set run.end=1 --min-checks 28)
   add_test(NAME mujoco.cli.lean_start
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/lean_start.sh $<TARGET_FILE:undulab> ${UL_MUJOCO_SCENES})
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/lean_start.sh $<TARGET_FILE:undulab> ${UL_MUJOCO_SCENES}
+                   $<TARGET_FILE:undulab_full>)
   set_tests_properties(mujoco.cli.json_values mujoco.cli.table mujoco.cli.blowup mujoco.cli.bad_key
                        mujoco.cli.compare3 mujoco.cli.lean_start
                        PROPERTIES LABELS "mujoco;cli" TIMEOUT 120)

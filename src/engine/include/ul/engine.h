@@ -206,6 +206,17 @@ ulStatus ule_run(const uleEngine* e, const ulParams* p, const void* opts, ulTraj
  * naming the file, the places tried and the loader's reason. Thread-safe. Nullable: err. */
 void* ule_module_open(const char* file, int global, char* err, size_t err_sz);
 
+/* A program that cannot open modules itself (the static `undulab`, README "Start-up and
+ * modules") registers fn: from then on every module open, whatever asks for it (an
+ * engine's first use, ule_engine_available, a command module, MPI), calls fn(file, err,
+ * err_sz) instead of the loader. fn does not return when it hands the process over (it
+ * replaces it with a program that can open modules); when it returns, err says why it
+ * could not, and the open fails with that message. NULL: the loader again. Call it at
+ * start-up, before any thread. The registry built for static programs (ULE_NO_DLOPEN)
+ * has no loader: without fn every open fails. */
+typedef void (*uleModuleHandoverFn)(const char* file, char* err, size_t err_sz);
+void ule_module_handover(uleModuleHandoverFn fn);
+
 /* The address of symbol in an open module; NULL with a message if it has none. */
 void* ule_module_symbol(void* module, const char* file, const char* symbol, char* err,
                         size_t err_sz);
