@@ -102,11 +102,13 @@ int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out
 /* The scene of a saved run JSON (`undulab run --json`, its "inputs"), not finished, for
  * `undulab run --from FILE.json`: every saved key, loaded under the saved scene's name,
  * the keys of inputs.set applied again as overrides; the saved engine's name is copied
- * into engine. A note on stderr if the JSON was made by another version or revision.
- * Returns UL_EXIT_OK, or prints why and returns UL_EXIT_USAGE (unreadable, not a run
- * JSON, no inputs, a bad key). Nullable: engine. */
+ * into engine. If the JSON was made by another version or revision, a note for stderr
+ * ("undulab CMD: note: ...\n") into note, else "" (the caller prints it once it is sure
+ * to run: after the hand-over point of the static front end). Returns UL_EXIT_OK, or
+ * prints why and returns UL_EXIT_USAGE (unreadable, not a run JSON, no inputs, a bad
+ * key). Nullable: engine, note. */
 int ul_cli_scene_from_json(const char* cmd, const char* path, ulsScene* out, char* engine,
-                           size_t engine_sz);
+                           size_t engine_sz, char* note, size_t note_sz);
 
 /* The directory of the shipped scenes, found at run time (uls_scenes_dir: DATADIR/
  * undulab/scenes of an install, build/share/undulab/scenes -> scenes/ in the build tree;

@@ -107,9 +107,9 @@ int ul_cmd_run(int argc, char** argv) {
 
   /* --from: the saved scene and engine (the engine unless --engine says otherwise) */
   ulsScene sc;
-  char saved_engine[64] = "";
+  char saved_engine[64] = "", note[2048] = "";
   if (from) {
-    code = ul_cli_scene_from_json(CMD, from, &sc, saved_engine, sizeof saved_engine);
+    code = ul_cli_scene_from_json(CMD, from, &sc, saved_engine, sizeof saved_engine, note, sizeof note);
     if (code != UL_EXIT_OK) return code;
     if (!engine_name && saved_engine[0]) engine_name = saved_engine;
   }
@@ -140,8 +140,11 @@ int ul_cmd_run(int argc, char** argv) {
     code = ul_cli_scene_prepare(CMD, &sa, &sc);
     if (code != UL_EXIT_OK) return code;
   }
+  /* the decision point: the engine resolved (its module opened, or the static front end
+     hands over to the full program) before anything is written */
   const uleEngine* engine = ul_cli_engine(CMD, engine_name, NULL, 0, &code);
   if (!engine) return code;
+  fputs(note, stderr);
 
   /* open the trajectory file (a temporary file next to it, renamed when complete:
      outfile.h) before running, so a bad path fails fast */

@@ -306,7 +306,8 @@ static int put(char** buf, size_t* n, size_t* cap, const char* text) {
 }
 
 int ul_cli_scene_from_json(const char* cmd, const char* path, ulsScene* out, char* engine,
-                           size_t engine_sz) {
+                           size_t engine_sz, char* note, size_t note_sz) {
+  if (note && note_sz) note[0] = '\0';
   int code = UL_EXIT_USAGE;
   size_t len = 0;
   char* text = read_all(path, &len);
@@ -337,10 +338,10 @@ int ul_cli_scene_from_json(const char* cmd, const char* path, ulsScene* out, cha
     goto done;
   }
   if (fr->version[0] && (strcmp(fr->version, ul_version()) != 0 ||
-                         strcmp(fr->revision, ul_source_revision()) != 0)) {
-    fprintf(stderr, "undulab %s: note: %s was made by undulab %s (revision %s), this is %s "
-            "(revision %s); the numbers may differ\n", cmd, path, fr->version,
-            fr->revision[0] ? fr->revision : "?", ul_version(), ul_source_revision());
+                         strcmp(fr->revision, ul_source_revision()) != 0) && note && note_sz) {
+    snprintf(note, note_sz, "undulab %s: note: %s was made by undulab %s (revision %s), this is %s "
+             "(revision %s); the numbers may differ\n", cmd, path, fr->version,
+             fr->revision[0] ? fr->revision : "?", ul_version(), ul_source_revision());
   }
 
   /* every key as INI text, section by section in the saved order */
