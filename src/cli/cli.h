@@ -2,8 +2,10 @@
  * Only this folder decides exit codes (UL_EXIT_*); libraries return ulStatus.
  *
  * Commands that run the native engine (run, bench, compare, sweep) are linked into
- * `undulab`; the heavy ones (render, figure) are command modules, shared objects that
- * main.c opens with dlopen when they are asked for (ul_cli_command). */
+ * both programs, the static front end `undulab` and the full program `undulab-full`
+ * (optimize into the full program only); the heavy ones (render, figure) are command
+ * modules, shared objects that the full program opens with dlopen when they are asked
+ * for (ul_cli_command), and that the front end hands over for (main.c). */
 #ifndef UL_CLI_H
 #define UL_CLI_H
 
