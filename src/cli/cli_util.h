@@ -102,11 +102,13 @@ int ul_cli_scene_prepare(const char* cmd, const ulCliSceneArgs* a, ulsScene* out
 /* The scene of a saved run JSON (`undulab run --json`, its "inputs"), not finished, for
  * `undulab run --from FILE.json`: every saved key, loaded under the saved scene's name,
  * the keys of inputs.set applied again as overrides; the saved engine's name is copied
- * into engine. A note on stderr if the JSON was made by another version or revision.
- * Returns UL_EXIT_OK, or prints why and returns UL_EXIT_USAGE (unreadable, not a run
- * JSON, no inputs, a bad key). Nullable: engine. */
+ * into engine. If the JSON was made by another version or revision, a note for stderr
+ * ("undulab CMD: note: ...\n") into note, else "" (the caller prints it once it is sure
+ * to run: after the hand-over point of the static front end). Returns UL_EXIT_OK, or
+ * prints why and returns UL_EXIT_USAGE (unreadable, not a run JSON, no inputs, a bad
+ * key). Nullable: engine, note. */
 int ul_cli_scene_from_json(const char* cmd, const char* path, ulsScene* out, char* engine,
-                           size_t engine_sz);
+                           size_t engine_sz, char* note, size_t note_sz);
 
 /* The directory of the shipped scenes, found at run time (uls_scenes_dir: DATADIR/
  * undulab/scenes of an install, build/share/undulab/scenes -> scenes/ in the build tree;
@@ -116,6 +118,22 @@ int ul_cli_scene_from_json(const char* cmd, const char* path, ulsScene* out, cha
 const char* ul_cli_scenes_dir(void);
 #undef UL_SCENES_DIR
 #define UL_SCENES_DIR ul_cli_scenes_dir()
+
+/* ---- the two programs ---------------------------------------------------------------------- */
+
+/* `undulab` is a static front end: it runs the commands that need no module itself and
+ * hands every other over to the full program, `undulab-full` (dynamic, opens the
+ * modules), with execv, the same argv and environment (main.c; README "Start-up and
+ * modules"). The full program sits with the command modules: lib/ next to the front
+ * end in the build tree, LIBDIR/undulab of an install. */
+
+/* The full program's path, found relative to the running front end (/proc/self/exe),
+ * into out: 0; or -1 with the paths looked for in out ("no A nor B"). */
+int ul_cli_full_program(char* out, size_t sz);
+
+/* The front end's path from either program: the running program unless it is the full
+ * program and the front end is found next to it (bench times `undulab run` processes). */
+void ul_cli_front_end(char* out, size_t sz);
 
 /* ---- engines ------------------------------------------------------------------------------ */
 
