@@ -63,7 +63,9 @@ configure_file(src/install/version.h.in ${CMAKE_BINARY_DIR}/include/ul/version.h
 # The source revision (provenance of every result: run --json, sweep CSVs, PNGs, videos,
 # reports): the git commit of the source tree at configure time, "-dirty" when tracked
 # files differ from it, "unknown" outside a git checkout (a tarball) or without git.
-# Private to ul_core (ul_source_revision()); re-run cmake to refresh it.
+# Private to ul_core (ul_source_revision()); refreshed when HEAD, the branch or the index
+# changes (a commit, checkout, merge or `git add`: CMake configures again), not by edits
+# that are not staged.
 set(UL_SOURCE_REVISION "unknown")
 find_package(Git QUIET)
 if(GIT_FOUND)
@@ -87,6 +89,33 @@ if(GIT_FOUND)
                       RESULT_VARIABLE _ul_git_rc ERROR_QUIET)
       if(_ul_git_rc EQUAL 0 AND NOT _ul_dirty STREQUAL "")
         set(UL_SOURCE_REVISION "${UL_SOURCE_REVISION}-dirty")
+      endif()
+      # configure again (and so refresh the revision) when HEAD moves: a commit, a
+      # checkout, a merge, or staging (the index); edits not yet staged are not seen
+      execute_process(COMMAND ${GIT_EXECUTABLE} -C ${CMAKE_SOURCE_DIR} rev-parse
+                              --absolute-git-dir --git-common-dir --symbolic-full-name HEAD
+                      OUTPUT_VARIABLE _ul_git_paths OUTPUT_STRIP_TRAILING_WHITESPACE
+                      RESULT_VARIABLE _ul_git_rc ERROR_QUIET)
+      if(_ul_git_rc EQUAL 0)
+        string(REPLACE "\n" ";" _ul_git_paths "${_ul_git_paths}")
+        list(LENGTH _ul_git_paths _ul_n)
+        if(_ul_n GREATER_EQUAL 2)
+          list(GET _ul_git_paths 0 _ul_git_dir)
+          list(GET _ul_git_paths 1 _ul_common)
+          if(NOT IS_ABSOLUTE "${_ul_common}")
+            set(_ul_common "${CMAKE_SOURCE_DIR}/${_ul_common}")
+          endif()
+          set(_ul_deps "${_ul_git_dir}/HEAD" "${_ul_git_dir}/index" "${_ul_common}/packed-refs")
+          if(_ul_n GREATER_EQUAL 3)
+            list(GET _ul_git_paths 2 _ul_ref)
+            list(APPEND _ul_deps "${_ul_common}/${_ul_ref}")
+          endif()
+          foreach(_f ${_ul_deps})
+            if(EXISTS "${_f}")
+              set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_f}")
+            endif()
+          endforeach()
+        endif()
       endif()
     endif()
   endif()
