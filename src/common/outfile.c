@@ -4,22 +4,15 @@
 #endif
 #include "outfile.h"
 
+#include "ul/core.h" /* ul_fail */
+
 #include <errno.h>
 #include <fcntl.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-
-static void set_err(char* err, size_t err_sz, const char* fmt, ...) {
-  if (!err || err_sz == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, err_sz, fmt, ap);
-  va_end(ap);
-}
 
 /* 1 if path exists and is not a regular file (a device, FIFO or socket): written in
  * place, never replaced; -1 (errno EISDIR) if it is a folder; 0 otherwise. */
@@ -52,7 +45,7 @@ static int make_tmp(const char* path, char* tmp, size_t tmp_sz) {
 int ul_outfile_open(ulOutFile* o, const char* path, const char* mode, char* err, size_t err_sz) {
   memset(o, 0, sizeof *o);
   if (!path || !path[0] || strlen(path) >= sizeof o->path) {
-    set_err(err, err_sz, "%s: cannot create: %s", path ? path : "(null)",
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot create: %s", path ? path : "(null)",
             path && path[0] ? strerror(ENAMETOOLONG) : "empty file name");
     errno = path && path[0] ? ENAMETOOLONG : ENOENT;
     return -1;
@@ -60,7 +53,7 @@ int ul_outfile_open(ulOutFile* o, const char* path, const char* mode, char* err,
   snprintf(o->path, sizeof o->path, "%s", path);
   const int where = in_place(path);
   if (where < 0) {
-    set_err(err, err_sz, "%s: cannot create: %s", path, strerror(EISDIR));
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot create: %s", path, strerror(EISDIR));
     errno = EISDIR;
     return -1;
   }
@@ -68,7 +61,7 @@ int ul_outfile_open(ulOutFile* o, const char* path, const char* mode, char* err,
     o->f = fopen(path, mode);
     if (!o->f) {
       int e = errno;
-      set_err(err, err_sz, "%s: cannot open: %s", path, strerror(e));
+      ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot open: %s", path, strerror(e));
       errno = e;
       return -1;
     }
@@ -77,7 +70,7 @@ int ul_outfile_open(ulOutFile* o, const char* path, const char* mode, char* err,
   int fd = make_tmp(path, o->tmp, sizeof o->tmp);
   if (fd < 0) {
     int e = errno;
-    set_err(err, err_sz, "%s: cannot create: %s", path, strerror(e));
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot create: %s", path, strerror(e));
     o->tmp[0] = '\0';
     errno = e;
     return -1;
@@ -88,7 +81,7 @@ int ul_outfile_open(ulOutFile* o, const char* path, const char* mode, char* err,
     close(fd);
     unlink(o->tmp);
     o->tmp[0] = '\0';
-    set_err(err, err_sz, "%s: cannot create: %s", path, strerror(e));
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot create: %s", path, strerror(e));
     errno = e;
     return -1;
   }
@@ -104,7 +97,7 @@ int ul_outfile_stream_error(FILE* f) {
 
 int ul_outfile_commit(ulOutFile* o, char* err, size_t err_sz) {
   if (!o->f) {
-    set_err(err, err_sz, "%s: not open", o->path);
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: not open", o->path);
     ul_outfile_abort(o);
     return -1;
   }
@@ -112,7 +105,7 @@ int ul_outfile_commit(ulOutFile* o, char* err, size_t err_sz) {
   if (fclose(o->f) != 0 && !e) e = errno ? errno : EIO;
   o->f = NULL;
   if (e) {
-    set_err(err, err_sz, "%s: write error: %s", o->path, strerror(e));
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: write error: %s", o->path, strerror(e));
     ul_outfile_abort(o);
     errno = e;
     return -1;
@@ -135,7 +128,7 @@ void ul_outfile_abort(ulOutFile* o) {
 int ul_outfile_tmpname(const char* path, char* tmp, size_t tmp_sz, char* err, size_t err_sz) {
   const int where = in_place(path);
   if (where < 0) {
-    set_err(err, err_sz, "%s: cannot create: %s", path, strerror(EISDIR));
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot create: %s", path, strerror(EISDIR));
     tmp[0] = '\0';
     errno = EISDIR;
     return -1;
@@ -152,7 +145,7 @@ int ul_outfile_tmpname(const char* path, char* tmp, size_t tmp_sz, char* err, si
   int fd = make_tmp(base, tmp, tmp_sz);
   if (fd < 0) {
     int e = errno;
-    set_err(err, err_sz, "%s: cannot create: %s", path, strerror(e));
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot create: %s", path, strerror(e));
     tmp[0] = '\0';
     errno = e;
     return -1;
@@ -190,7 +183,7 @@ int ul_outfile_rename(const char* tmp, const char* path, char* err, size_t err_s
     int e = copy_into(tmp, path);
     unlink(tmp);
     if (e) {
-      set_err(err, err_sz, "%s: write error: %s", path, strerror(e));
+      ul_fail(UL_ERR_IO, err, err_sz, "%s: write error: %s", path, strerror(e));
       errno = e;
       return -1;
     }
@@ -198,7 +191,7 @@ int ul_outfile_rename(const char* tmp, const char* path, char* err, size_t err_s
   }
   if (rename(tmp, path) != 0) {
     int e = errno;
-    set_err(err, err_sz, "%s: cannot rename the finished file into place: %s", path, strerror(e));
+    ul_fail(UL_ERR_IO, err, err_sz, "%s: cannot rename the finished file into place: %s", path, strerror(e));
     unlink(tmp);
     errno = e;
     return -1;

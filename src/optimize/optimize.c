@@ -7,7 +7,6 @@
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,19 +18,6 @@
 #include "text.h"
 
 /* ---- small helpers -------------------------------------------------------------------- */
-
-static void set_err(char* err, size_t err_sz, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-static void set_err(char* err, size_t err_sz, const char* fmt, ...) {
-  if (!err || err_sz == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, err_sz, fmt, ap);
-  va_end(ap);
-}
 
 static void trim_copy(char* dst, size_t dst_sz, const char* b, const char* e) {
   while (b < e && (*b == ' ' || *b == '\t')) ++b;
@@ -58,13 +44,11 @@ void ulo_problem_destroy(uloProblem* pb) {
 ulStatus ulo_problem_add_scene(uloProblem* pb, const ulsScene* base, char* err, size_t err_sz) {
   if (!pb || !base) return UL_ERR_ARG;
   if (pb->nscenes == ULO_MAX_SCENES) {
-    set_err(err, err_sz, "at most %d scenes", ULO_MAX_SCENES);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "at most %d scenes", ULO_MAX_SCENES);
   }
   ulsScene* sc = malloc(sizeof *sc);
   if (!sc) {
-    set_err(err, err_sz, "out of memory");
-    return UL_ERR_NOMEM;
+    return ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory");
   }
   *sc = *base;
   pb->scene[pb->nscenes++] = sc;
@@ -74,13 +58,11 @@ ulStatus ulo_problem_add_scene(uloProblem* pb, const ulsScene* base, char* err, 
 ulStatus ulo_problem_add_var(uloProblem* pb, const char* spec, char* err, size_t err_sz) {
   if (!pb || !spec) return UL_ERR_ARG;
   if (pb->nvar == ULO_MAX_VARS) {
-    set_err(err, err_sz, "--vary %s: at most %d varied keys", spec, ULO_MAX_VARS);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: at most %d varied keys", spec, ULO_MAX_VARS);
   }
   const char* eq = strchr(spec, '=');
   if (!eq) {
-    set_err(err, err_sz, "--vary %s: expected KEY=LO:HI or KEY=LO:HI:log", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: expected KEY=LO:HI or KEY=LO:HI:log", spec);
   }
   uloVar v;
   memset(&v, 0, sizeof v);
@@ -89,14 +71,12 @@ ulStatus ulo_problem_add_var(uloProblem* pb, const char* spec, char* err, size_t
   const char* dot = strchr(key, '.');
   if (!dot || dot == key || dot[1] == '\0' || strlen(key) >= ULO_KEY_MAX ||
       strpbrk(key, " =,;:+\t\n\v\f\r")) {
-    set_err(err, err_sz, "--vary %s: '%s' is not a scene key (section.key)", spec, key);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: '%s' is not a scene key (section.key)", spec, key);
   }
   memcpy(v.key, key, strlen(key) + 1); /* shorter than ULO_KEY_MAX: checked above */
   for (int i = 0; i < pb->nvar; ++i) {
     if (strcmp(pb->var[i].key, v.key) == 0) {
-      set_err(err, err_sz, "--vary %s: %s is varied twice", spec, v.key);
-      return UL_ERR_RANGE;
+      return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: %s is varied twice", spec, v.key);
     }
   }
   /* LO:HI[:log|:lin] */
@@ -111,30 +91,25 @@ ulStatus ulo_problem_add_var(uloProblem* pb, const char* spec, char* err, size_t
     *c = '\0';
   }
   if (np < 2 || np > 3 || strchr(parts[np - 1], ':')) {
-    set_err(err, err_sz, "--vary %s: expected KEY=LO:HI or KEY=LO:HI:log", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: expected KEY=LO:HI or KEY=LO:HI:log", spec);
   }
   char lo[64], hi[64], sc[16] = "lin";
   trim_copy(lo, sizeof lo, parts[0], parts[0] + strlen(parts[0]));
   trim_copy(hi, sizeof hi, parts[1], parts[1] + strlen(parts[1]));
   if (np == 3) trim_copy(sc, sizeof sc, parts[2], parts[2] + strlen(parts[2]));
   if (!ul_text_parse_double(lo, &v.lo) || !ul_text_parse_double(hi, &v.hi)) {
-    set_err(err, err_sz, "--vary %s: LO and HI must be finite numbers", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: LO and HI must be finite numbers", spec);
   }
   if (strcmp(sc, "log") == 0) {
     v.log = 1;
   } else if (strcmp(sc, "lin") != 0) {
-    set_err(err, err_sz, "--vary %s: the scale must be 'log' or 'lin' (got '%s')", spec, sc);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: the scale must be 'log' or 'lin' (got '%s')", spec, sc);
   }
   if (!(v.lo < v.hi)) {
-    set_err(err, err_sz, "--vary %s: LO = %.10g must be < HI = %.10g", spec, v.lo, v.hi);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: LO = %.10g must be < HI = %.10g", spec, v.lo, v.hi);
   }
   if (v.log && !(v.lo > 0)) {
-    set_err(err, err_sz, "--vary %s: a log scale needs LO > 0 (got %.10g)", spec, v.lo);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: a log scale needs LO > 0 (got %.10g)", spec, v.lo);
   }
   pb->var[pb->nvar++] = v;
   return UL_OK;
@@ -164,17 +139,15 @@ ulStatus ulo_problem_set_metric(uloProblem* pb, uloGoal goal, const char* name, 
                                 size_t err_sz) {
   if (!pb || !name || (goal != ULO_MINIMIZE && goal != ULO_MAXIMIZE)) return UL_ERR_ARG;
   if (pb->ntarget > 0 || pb->metric) {
-    set_err(err, err_sz, "%s %s: give one goal: --minimize, --maximize or --target", goal_option(goal),
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "%s %s: give one goal: --minimize, --maximize or --target", goal_option(goal),
             name);
-    return UL_ERR_PARSE;
   }
   const ulMetricDef* m = ulo_metric(name);
   if (!m) {
     char list[1024];
     ulo_metric_list(list, sizeof list);
-    set_err(err, err_sz, "%s %s: unknown metric (numeric keys of `undulab run --json`: %s)",
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "%s %s: unknown metric (numeric keys of `undulab run --json`: %s)",
             goal_option(goal), name, list);
-    return UL_ERR_PARSE;
   }
   pb->goal = goal;
   pb->metric = m;
@@ -199,20 +172,17 @@ static ulStatus unknown_metric(const char* opt, const char* spec, const char* na
                                size_t err_sz) {
   char list[1024];
   ulo_metric_list(list, sizeof list);
-  set_err(err, err_sz, "%s %s: '%s' is not a metric (numeric keys of `undulab run --json`: %s)",
+  return ul_fail(UL_ERR_PARSE, err, err_sz, "%s %s: '%s' is not a metric (numeric keys of `undulab run --json`: %s)",
           opt, spec, name, list);
-  return UL_ERR_PARSE;
 }
 
 ulStatus ulo_problem_add_target(uloProblem* pb, const char* spec, char* err, size_t err_sz) {
   if (!pb || !spec) return UL_ERR_ARG;
   if (pb->metric) {
-    set_err(err, err_sz, "--target %s: give one goal: --minimize, --maximize or --target", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--target %s: give one goal: --minimize, --maximize or --target", spec);
   }
   if (pb->ntarget == ULO_MAX_TARGETS) {
-    set_err(err, err_sz, "--target %s: at most %d targets", spec, ULO_MAX_TARGETS);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--target %s: at most %d targets", spec, ULO_MAX_TARGETS);
   }
   uloTarget t;
   memset(&t, 0, sizeof t);
@@ -223,8 +193,7 @@ ulStatus ulo_problem_add_target(uloProblem* pb, const char* spec, char* err, siz
   if (*rest == '\0') {
     snprintf(t.expect, sizeof t.expect, "%s", name); /* the scenes' [expect] value */
   } else if (*rest != '=') {
-    set_err(err, err_sz, "--target %s: expected METRIC=VALUE, METRIC or METRIC=expect.NAME", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--target %s: expected METRIC=VALUE, METRIC or METRIC=expect.NAME", spec);
   } else {
     char value[128];
     trim_copy(value, sizeof value, rest + 1, rest + 1 + strlen(rest + 1));
@@ -232,23 +201,19 @@ ulStatus ulo_problem_add_target(uloProblem* pb, const char* spec, char* err, siz
       if (!uls_metric_known(value + 7, 0)) {
         char list[512];
         ul_metric_list(0, list, sizeof list);
-        set_err(err, err_sz, "--target %s: '%s' is not an [expect] metric (%s)", spec, value + 7,
+        return ul_fail(UL_ERR_PARSE, err, err_sz, "--target %s: '%s' is not an [expect] metric (%s)", spec, value + 7,
                 list);
-        return UL_ERR_PARSE;
       }
       snprintf(t.expect, sizeof t.expect, "%.47s", value + 7); /* a metric name: short */
     } else if (!ul_text_parse_double(value, &t.value)) {
-      set_err(err, err_sz, "--target %s: the target must be a finite number (or expect.NAME)", spec);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "--target %s: the target must be a finite number (or expect.NAME)", spec);
     } else if (t.value == 0) {
-      set_err(err, err_sz, "--target %s: a relative misfit needs a target other than 0", spec);
-      return UL_ERR_RANGE;
+      return ul_fail(UL_ERR_RANGE, err, err_sz, "--target %s: a relative misfit needs a target other than 0", spec);
     }
   }
   for (int i = 0; i < pb->ntarget; ++i) {
     if (pb->target[i].metric == t.metric) {
-      set_err(err, err_sz, "--target %s: %s is targeted twice", spec, name);
-      return UL_ERR_RANGE;
+      return ul_fail(UL_ERR_RANGE, err, err_sz, "--target %s: %s is targeted twice", spec, name);
     }
   }
   pb->target[pb->ntarget++] = t;
@@ -259,23 +224,20 @@ ulStatus ulo_problem_add_target(uloProblem* pb, const char* spec, char* err, siz
 ulStatus ulo_problem_add_constraint(uloProblem* pb, const char* spec, char* err, size_t err_sz) {
   if (!pb || !spec) return UL_ERR_ARG;
   if (pb->ncon == ULO_MAX_CONSTRAINTS) {
-    set_err(err, err_sz, "--constraint %s: at most %d constraints", spec, ULO_MAX_CONSTRAINTS);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--constraint %s: at most %d constraints", spec, ULO_MAX_CONSTRAINTS);
   }
   uloConstraint c;
   memset(&c, 0, sizeof c);
   char name[ULS_NAME_MAX];
   const char* rest = metric_name(spec, name, sizeof name);
   if (name[0] == '\0' || (strncmp(rest, ">=", 2) != 0 && strncmp(rest, "<=", 2) != 0)) {
-    set_err(err, err_sz, "--constraint %s: expected METRIC>=VALUE or METRIC<=VALUE", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--constraint %s: expected METRIC>=VALUE or METRIC<=VALUE", spec);
   }
   c.metric = ulo_metric(name);
   if (!c.metric) return unknown_metric("--constraint", spec, name, err, err_sz);
   c.upper = rest[0] == '<';
   if (!ul_text_parse_double(rest + 2, &c.bound)) {
-    set_err(err, err_sz, "--constraint %s: the bound must be a finite number", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--constraint %s: the bound must be a finite number", spec);
   }
   pb->con[pb->ncon++] = c;
   return UL_OK;
@@ -308,16 +270,13 @@ static const char* scene_label(const ulsScene* sc) {
 ulStatus ulo_problem_check(const uloProblem* pb, char* err, size_t err_sz) {
   if (!pb) return UL_ERR_ARG;
   if (pb->nscenes == 0) {
-    set_err(err, err_sz, "no scene");
-    return UL_ERR_ARG;
+    return ul_fail(UL_ERR_ARG, err, err_sz, "no scene");
   }
   if (pb->nvar == 0) {
-    set_err(err, err_sz, "--vary: give at least one varied key (--vary KEY=LO:HI)");
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary: give at least one varied key (--vary KEY=LO:HI)");
   }
   if ((pb->goal == ULO_TARGET && pb->ntarget == 0) || (pb->goal != ULO_TARGET && !pb->metric)) {
-    set_err(err, err_sz, "no goal: give --minimize METRIC, --maximize METRIC or --target METRIC=VALUE");
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "no goal: give --minimize METRIC, --maximize METRIC or --target METRIC=VALUE");
   }
   /* targets from [expect]: present and non-zero in every scene */
   for (int t = 0; t < pb->ntarget; ++t) {
@@ -326,16 +285,14 @@ ulStatus ulo_problem_check(const uloProblem* pb, char* err, size_t err_sz) {
     for (int s = 0; s < pb->nscenes; ++s) {
       const ulsEntry* e = uls_scene_expect(pb->scene[s], tg->expect);
       if (!e) {
-        set_err(err, err_sz, "--target %s%s%s: %s has no [expect] %s (give --target %s=VALUE)",
+        return ul_fail(UL_ERR_RANGE, err, err_sz, "--target %s%s%s: %s has no [expect] %s (give --target %s=VALUE)",
                 tg->metric->name, strcmp(tg->expect, tg->metric->name) ? "=expect." : "",
                 strcmp(tg->expect, tg->metric->name) ? tg->expect : "", scene_label(pb->scene[s]),
                 tg->expect, tg->metric->name);
-        return UL_ERR_RANGE;
       }
       if (e->value == 0) {
-        set_err(err, err_sz, "--target %s: [expect] %s of %s is 0: a relative misfit needs a target other than 0",
+        return ul_fail(UL_ERR_RANGE, err, err_sz, "--target %s: [expect] %s of %s is 0: a relative misfit needs a target other than 0",
                 tg->metric->name, tg->expect, scene_label(pb->scene[s]));
-        return UL_ERR_RANGE;
       }
     }
   }
@@ -350,9 +307,8 @@ ulStatus ulo_problem_check(const uloProblem* pb, char* err, size_t err_sz) {
     snprintf(spec, sizeof spec, "%s=%.10g:%.10g%s", v->key, v->lo, v->hi, v->log ? ":log" : "");
     if (strncmp(v->key, "expect.", 7) == 0 || strncmp(v->key, "tolerance.", 10) == 0 ||
         strncmp(v->key, "scene.", 6) == 0) {
-      set_err(err, err_sz, "--vary %s: %s is not a model key (it does not change a run)", spec,
+      st = ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: %s is not a model key (it does not change a run)", spec,
               v->key);
-      st = UL_ERR_PARSE;
       break;
     }
     for (int s = 0; s < pb->nscenes && st == UL_OK; ++s) {
@@ -368,18 +324,16 @@ ulStatus ulo_problem_check(const uloProblem* pb, char* err, size_t err_sz) {
         if (r == UL_OK) {
           accepted = 1;
         } else if (r == UL_ERR_PARSE) {
-          set_err(err, err_sz, "--vary %s: %s does not take a number between LO and HI: %s", spec,
+          st = ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: %s does not take a number between LO and HI: %s", spec,
                   v->key, msg);
-          st = UL_ERR_PARSE;
           break;
         } else if (!first[0]) {
           snprintf(first, sizeof first, "%s", msg);
         }
       }
       if (st == UL_OK && !accepted) {
-        set_err(err, err_sz, "--vary %s: no value between LO and HI is accepted (%s): %s", spec,
+        st = ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: no value between LO and HI is accepted (%s): %s", spec,
                 scene_label(pb->scene[s]), first);
-        st = UL_ERR_RANGE;
       }
     }
   }
@@ -973,34 +927,29 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
   memset(res, 0, sizeof *res);
   res->best = -1;
   if (!pb || !o || pb->nscenes < 1 || pb->nvar < 1) {
-    set_err(err, err_sz, "ulo_solve: no problem (scenes and varied keys)");
-    return UL_ERR_ARG;
+    return ul_fail(UL_ERR_ARG, err, err_sz, "ulo_solve: no problem (scenes and varied keys)");
   }
   int d = pb->nvar, ns = pb->nscenes;
   int starts = o->starts > 0 ? o->starts : ulo_default_starts(d);
   long budget = o->max_evals > 0 ? o->max_evals : ulo_default_max_evals(d, starts);
   long min_per = 2L * d + 3;
   if (o->starts < 0 || starts > 10000) {
-    set_err(err, err_sz, "--starts %d: expected 1..10000", o->starts);
-    return UL_ERR_ARG;
+    return ul_fail(UL_ERR_ARG, err, err_sz, "--starts %d: expected 1..10000", o->starts);
   }
   if (!(o->xtol > 0) || !(o->xtol < 1)) {
-    set_err(err, err_sz, "--xtol %g: expected a fraction of the range in (0, 1)", o->xtol);
-    return UL_ERR_ARG;
+    return ul_fail(UL_ERR_ARG, err, err_sz, "--xtol %g: expected a fraction of the range in (0, 1)", o->xtol);
   }
   if (budget / starts < min_per) {
-    set_err(err, err_sz,
+    return ul_fail(UL_ERR_ARG, err, err_sz,
             "--max-evals %ld: %d starts need at least %ld evaluations each (2 x %d variables + 3): "
             "give --max-evals >= %ld or fewer --starts",
             budget, starts, min_per, d, min_per * starts);
-    return UL_ERR_ARG;
   }
   if (o->have_x0) {
     for (int i = 0; i < d; ++i) {
       if (!(o->x0[i] >= pb->var[i].lo && o->x0[i] <= pb->var[i].hi)) {
-        set_err(err, err_sz, "--from %s=%.10g: outside the bounds [%.10g, %.10g]", pb->var[i].key,
+        return ul_fail(UL_ERR_ARG, err, err_sz, "--from %s=%.10g: outside the bounds [%.10g, %.10g]", pb->var[i].key,
                 o->x0[i], pb->var[i].lo, pb->var[i].hi);
-        return UL_ERR_ARG;
       }
     }
   }
@@ -1022,8 +971,7 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
   ulStatus st = UL_OK;
   if (!sh.ctx || !res->start) {
     free(sh.ctx);
-    set_err(err, err_sz, "out of memory (%d starts)", starts);
-    return UL_ERR_NOMEM;
+    return ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory (%d starts)", starts);
   }
   for (int s = 0; s < starts && st == UL_OK; ++s) {
     StartCtx* c = &sh.ctx[s];
@@ -1042,8 +990,7 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
     c->best_run = calloc((size_t)ns, sizeof *c->best_run);
     c->best_info = calloc((size_t)ns, sizeof *c->best_info);
     if (!c->best_run || !c->best_info) {
-      st = UL_ERR_NOMEM;
-      set_err(err, err_sz, "out of memory (%d starts x %d scenes)", starts, ns);
+      st = ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory (%d starts x %d scenes)", starts, ns);
       break;
     }
   }
@@ -1068,15 +1015,14 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
         }
       }
       if (started == 0) {
-        st = UL_ERR_BACKEND;
-        set_err(err, err_sz, "could not start threads");
+        st = ul_fail(UL_ERR_BACKEND, err, err_sz, "could not start threads");
       }
       for (int t = 0; t < started; ++t) pthread_join(tid[t], NULL);
       free(tid);
     }
     if (st == UL_OK && sh.fail != UL_OK) {
       st = sh.fail;
-      set_err(err, err_sz, "%s", sh.fail_msg);
+      ul_fail(st, err, err_sz, "%s", sh.fail_msg);
     }
   }
 
@@ -1089,8 +1035,7 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
     res->run = calloc((size_t)ns, sizeof *res->run);
     res->info = calloc((size_t)ns, sizeof *res->info);
     if (!res->eval || !res->scene || !res->run || !res->info) {
-      st = UL_ERR_NOMEM;
-      set_err(err, err_sz, "out of memory (%ld evaluations)", total);
+      st = ul_fail(UL_ERR_NOMEM, err, err_sz, "out of memory (%ld evaluations)", total);
     }
   }
   if (st == UL_OK) {
@@ -1129,7 +1074,7 @@ ulStatus ulo_solve(const uloProblem* pb, const uloOptions* o, uloResult* res, ch
       for (int s = 0; s < ns && st == UL_OK; ++s) {
         char m[512] = "";
         st = make_scene(pb, s, val, &res->scene[s], m, sizeof m);
-        if (st != UL_OK) set_err(err, err_sz, "internal: the best point's scene: %s", m);
+        if (st != UL_OK) ul_fail(st, err, err_sz, "internal: the best point's scene: %s", m);
       }
       memcpy(res->run, c->best_run, (size_t)ns * sizeof *res->run);
       memcpy(res->info, c->best_info, (size_t)ns * sizeof *res->info);
@@ -1152,13 +1097,11 @@ ulStatus ulo_history_write(const uloProblem* pb, const uloResult* r, const char*
   ulOutFile* o = malloc(sizeof *o);
   ulStatus st = UL_OK;
   if (!header || !o) {
-    st = UL_ERR_NOMEM;
-    set_err(err, err_sz, "%s: out of memory", path);
+    st = ul_fail(UL_ERR_NOMEM, err, err_sz, "%s: out of memory", path);
     goto done;
   }
   if (ulo_history_header(pb, header, ROW_MAX) != UL_OK) {
-    st = UL_ERR_RANGE;
-    set_err(err, err_sz, "%s: too many columns for one CSV line", path);
+    st = ul_fail(UL_ERR_RANGE, err, err_sz, "%s: too many columns for one CSV line", path);
     goto done;
   }
   /* through a temporary file and a rename: complete or not at all (outfile.h) */

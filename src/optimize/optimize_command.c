@@ -5,7 +5,6 @@
  * writer of `undulab run --json` (ulc_run_json, ul_compare). */
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,32 +14,15 @@
 
 /* ---- options ------------------------------------------------------------------------------ */
 
-static void set_err(char* err, size_t err_sz, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-
-/* The message into err (Nullable). */
-static void set_err(char* err, size_t err_sz, const char* fmt, ...) {
-  if (!err || err_sz == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, err_sz, fmt, ap);
-  va_end(ap);
-}
-
 ulStatus ulo_problem_parse(uloProblem* pb, const char* const* vary, int nvary,
                            const char* minimize, const char* maximize,
                            const char* const* target, int ntarget,
                            const char* const* constraint, int ncon, char* err, size_t err_sz) {
   if ((minimize != NULL) + (maximize != NULL) + (ntarget > 0) != 1) {
-    set_err(err, err_sz, "give one goal: --minimize METRIC, --maximize METRIC or --target METRIC=VALUE");
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "give one goal: --minimize METRIC, --maximize METRIC or --target METRIC=VALUE");
   }
   if (nvary <= 0) {
-    set_err(err, err_sz, "--vary: give at least one varied key (--vary KEY=LO:HI[:log])");
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary: give at least one varied key (--vary KEY=LO:HI[:log])");
   }
   ulStatus st = UL_OK;
   for (int k = 0; st == UL_OK && k < nvary; ++k) st = ulo_problem_add_var(pb, vary[k], err, err_sz);
@@ -77,51 +59,43 @@ ulStatus ulo_option_parse(const char* opt, const char* v, uloOptions* o, double*
   long n = 0;
   double x = 0;
   if (!opt || !v || !o) {
-    set_err(err, err_sz, "ulo_option_parse: NULL argument");
-    return UL_ERR_ARG;
+    return ul_fail(UL_ERR_ARG, err, err_sz, "ulo_option_parse: NULL argument");
   }
   if (strcmp(opt, "--starts") == 0) {
     if (parse_long(v, 1, 10000, &n) != 0) {
-      set_err(err, err_sz, "%s: expected an integer 1..10000, got '%s'", opt, v);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "%s: expected an integer 1..10000, got '%s'", opt, v);
     }
     o->starts = (int)n;
   } else if (strcmp(opt, "--threads") == 0) {
     if (parse_long(v, 1, 1024, &n) != 0) {
-      set_err(err, err_sz, "%s: expected an integer 1..1024 (leave it out for all processors), got '%s'",
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "%s: expected an integer 1..1024 (leave it out for all processors), got '%s'",
               opt, v);
-      return UL_ERR_PARSE;
     }
     o->threads = (int)n;
   } else if (strcmp(opt, "--max-evals") == 0) {
     if (parse_long(v, 1, 100000000, &n) != 0) {
-      set_err(err, err_sz, "%s: expected an integer 1..100000000, got '%s'", opt, v);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "%s: expected an integer 1..100000000, got '%s'", opt, v);
     }
     o->max_evals = n;
   } else if (strcmp(opt, "--seed") == 0) {
     char* end = NULL;
     unsigned long long seed = 0;
     if (v[0] < '0' || v[0] > '9' || (seed = strtoull(v, &end, 10), *end != '\0')) {
-      set_err(err, err_sz, "%s: expected a non-negative integer, got '%s'", opt, v);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "%s: expected a non-negative integer, got '%s'", opt, v);
     }
     o->seed = (uint64_t)seed;
   } else if (strcmp(opt, "--xtol") == 0) {
     if (parse_double(v, &x) != 0 || !(x > 0) || !(x < 1)) {
-      set_err(err, err_sz, "%s: expected a fraction of the range in (0, 1), got '%s'", opt, v);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "%s: expected a fraction of the range in (0, 1), got '%s'", opt, v);
     }
     o->xtol = x;
   } else if (strcmp(opt, "--target-tol") == 0 && target_tol) {
     if (parse_double(v, &x) != 0 || !(x > 0)) {
-      set_err(err, err_sz, "%s: expected a relative tolerance > 0, got '%s'", opt, v);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "%s: expected a relative tolerance > 0, got '%s'", opt, v);
     }
     *target_tol = x;
   } else {
-    set_err(err, err_sz, "%s: not an option of the search", opt);
-    return UL_ERR_ARG;
+    return ul_fail(UL_ERR_ARG, err, err_sz, "%s: not an option of the search", opt);
   }
   return UL_OK;
 }
@@ -139,13 +113,11 @@ ulStatus ulo_options_from(const uloProblem* pb, const char* const* from, int nfr
     }
     double x = 0;
     if (!eq || found < 0) {
-      set_err(err, err_sz, "--from %s: expected KEY=VALUE with KEY one of the --vary keys", from[k]);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "--from %s: expected KEY=VALUE with KEY one of the --vary keys", from[k]);
     }
     if (parse_double(eq + 1, &x) != 0 || !(x >= pb->var[found].lo && x <= pb->var[found].hi)) {
-      set_err(err, err_sz, "--from %s: VALUE must be a number in [%.10g, %.10g]", from[k],
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "--from %s: VALUE must be a number in [%.10g, %.10g]", from[k],
               pb->var[found].lo, pb->var[found].hi);
-      return UL_ERR_PARSE;
     }
     o->x0[found] = x;
   }

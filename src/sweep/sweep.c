@@ -6,7 +6,6 @@
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -18,19 +17,6 @@
 #include "ul/metrics.h"
 
 /* ---- small helpers ------------------------------------------------------------------ */
-
-static void set_err(char* err, size_t err_sz, const char* fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-static void set_err(char* err, size_t err_sz, const char* fmt, ...) {
-  if (!err || err_sz == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, err_sz, fmt, ap);
-  va_end(ap);
-}
 
 static char* trim(char* s) {
   while (*s == ' ' || *s == '\t') ++s;
@@ -93,8 +79,7 @@ static ulStatus parse_keys(ulwAxis* a, const char* keys, const char* spec, char*
                            size_t err_sz) {
   char buf[ULW_MAX_LINKED * ULW_KEY_MAX];
   if (strlen(keys) >= sizeof buf) {
-    set_err(err, err_sz, "--vary %s: key list too long", spec);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: key list too long", spec);
   }
   strcpy(buf, keys);
   a->nkeys = 0;
@@ -108,12 +93,10 @@ static ulStatus parse_keys(ulwAxis* a, const char* keys, const char* spec, char*
        into the CSV header; no blank of any kind in a key */
     if (!dot || dot == k || dot[1] == '\0' || strlen(k) >= ULW_KEY_MAX ||
         strpbrk(k, " =,;\t\n\v\f\r")) {
-      set_err(err, err_sz, "--vary %s: '%s' is not a scene key (section.key)", spec, k);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: '%s' is not a scene key (section.key)", spec, k);
     }
     if (a->nkeys == ULW_MAX_LINKED) {
-      set_err(err, err_sz, "--vary %s: at most %d linked keys", spec, ULW_MAX_LINKED);
-      return UL_ERR_RANGE;
+      return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: at most %d linked keys", spec, ULW_MAX_LINKED);
     }
     strcpy(a->keys[a->nkeys], k);
     if (a->nkeys) strcat(a->name, "+");
@@ -121,8 +104,7 @@ static ulStatus parse_keys(ulwAxis* a, const char* keys, const char* spec, char*
     a->nkeys++;
   }
   if (a->nkeys == 0) {
-    set_err(err, err_sz, "--vary %s: no key before '='", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: no key before '='", spec);
   }
   return UL_OK;
 }
@@ -138,19 +120,16 @@ static ulStatus parse_range(ulwAxis* a, char* text, int log_default, const char*
     parts[np++] = trim(t);
   }
   if (np < 3 || np > 4) {
-    set_err(err, err_sz, "--vary %s: a range is start:stop:count[:log|:lin]", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: a range is start:stop:count[:log|:lin]", spec);
   }
   double lo = 0, hi = 0;
   int count = 0;
   if (!ul_text_parse_double(parts[0], &lo) || !ul_text_parse_double(parts[1], &hi)) {
-    set_err(err, err_sz, "--vary %s: start and stop must be finite numbers", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: start and stop must be finite numbers", spec);
   }
   if (!parse_count(parts[2], &count)) {
-    set_err(err, err_sz, "--vary %s: count must be an integer in 1..1000000 (got '%s')", spec,
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: count must be an integer in 1..1000000 (got '%s')", spec,
             parts[2]);
-    return UL_ERR_PARSE;
   }
   int lg = log_default != 0;
   if (np == 4) {
@@ -159,18 +138,15 @@ static ulStatus parse_range(ulwAxis* a, char* text, int log_default, const char*
     } else if (strcmp(parts[3], "lin") == 0) {
       lg = 0;
     } else {
-      set_err(err, err_sz, "--vary %s: spacing must be 'log' or 'lin' (got '%s')", spec,
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: spacing must be 'log' or 'lin' (got '%s')", spec,
               parts[3]);
-      return UL_ERR_PARSE;
     }
   }
   if (lg && (lo <= 0 || hi <= 0)) {
-    set_err(err, err_sz, "--vary %s: a log range needs start and stop > 0", spec);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: a log range needs start and stop > 0", spec);
   }
   if (!axis_alloc(a, count)) {
-    set_err(err, err_sz, "--vary %s: out of memory", spec);
-    return UL_ERR_NOMEM;
+    return ul_fail(UL_ERR_NOMEM, err, err_sz, "--vary %s: out of memory", spec);
   }
   a->log = lg;
   for (int i = 0; i < count; ++i) {
@@ -197,8 +173,7 @@ static ulStatus parse_list(ulwAxis* a, char* text, const char* spec, char* err, 
   int count = 1;
   for (const char* c = text; *c; ++c) count += (*c == ',');
   if (!axis_alloc(a, count)) {
-    set_err(err, err_sz, "--vary %s: out of memory", spec);
-    return UL_ERR_NOMEM;
+    return ul_fail(UL_ERR_NOMEM, err, err_sz, "--vary %s: out of memory", spec);
   }
   char* p = text;
   for (int i = 0; i < count; ++i) {
@@ -206,12 +181,10 @@ static ulStatus parse_list(ulwAxis* a, char* text, const char* spec, char* err, 
     if (comma) *comma = '\0';
     char* v = trim(p);
     if (*v == '\0') {
-      set_err(err, err_sz, "--vary %s: empty value in the list (value %d)", spec, i + 1);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: empty value in the list (value %d)", spec, i + 1);
     }
     if (strlen(v) >= ULW_VALUE_MAX || strpbrk(v, "\"\n\r")) {
-      set_err(err, err_sz, "--vary %s: value '%s' too long or has quotes/newlines", spec, v);
-      return UL_ERR_PARSE;
+      return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: value '%s' too long or has quotes/newlines", spec, v);
     }
     strcpy(a->values[i], v);
     double d;
@@ -225,21 +198,18 @@ ulStatus ulw_plan_add_axis(ulwPlan* plan, const char* spec, int log_default, cha
                            size_t err_sz) {
   if (!plan || !spec) return UL_ERR_ARG;
   if (plan->naxes == ULW_MAX_AXES) {
-    set_err(err, err_sz, "--vary %s: at most %d axes", spec, ULW_MAX_AXES);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: at most %d axes", spec, ULW_MAX_AXES);
   }
   const char* eq = strchr(spec, '=');
   if (!eq) {
-    set_err(err, err_sz, "--vary %s: expected KEY=start:stop:count or KEY=v1,v2,...", spec);
-    return UL_ERR_PARSE;
+    return ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: expected KEY=start:stop:count or KEY=v1,v2,...", spec);
   }
   ulwAxis a;
   memset(&a, 0, sizeof a);
   char keys[ULW_MAX_LINKED * ULW_KEY_MAX + 1];
   size_t nk = (size_t)(eq - spec);
   if (nk >= sizeof keys) {
-    set_err(err, err_sz, "--vary %s: key list too long", spec);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: key list too long", spec);
   }
   memcpy(keys, spec, nk);
   keys[nk] = '\0';
@@ -249,8 +219,7 @@ ulStatus ulw_plan_add_axis(ulwPlan* plan, const char* spec, int log_default, cha
     for (int k = 0; k < plan->axes[i].nkeys; ++k) {
       for (int j = 0; j < a.nkeys; ++j) {
         if (strcmp(plan->axes[i].keys[k], a.keys[j]) == 0) {
-          set_err(err, err_sz, "--vary %s: %s is varied twice", spec, a.keys[j]);
-          return UL_ERR_RANGE;
+          return ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: %s is varied twice", spec, a.keys[j]);
         }
       }
     }
@@ -259,8 +228,7 @@ ulStatus ulw_plan_add_axis(ulwPlan* plan, const char* spec, int log_default, cha
   if (!text) return UL_ERR_NOMEM;
   char* t = trim(text);
   if (*t == '\0') {
-    set_err(err, err_sz, "--vary %s: no values after '='", spec);
-    st = UL_ERR_PARSE;
+    st = ul_fail(UL_ERR_PARSE, err, err_sz, "--vary %s: no values after '='", spec);
   } else if (strchr(t, ':')) {
     st = parse_range(&a, t, log_default, spec, err, err_sz);
   } else {
@@ -279,8 +247,7 @@ ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err
   char buf[128], names[256];
   ule_engine_names(0, names, sizeof names);
   if (!list || strlen(list) >= sizeof buf) {
-    set_err(err, err_sz, "--engines: expected a comma-separated list of %s", names);
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--engines: expected a comma-separated list of %s", names);
   }
   strcpy(buf, list);
   unsigned mask = 0;
@@ -295,20 +262,17 @@ ulStatus ulw_plan_engines(ulwPlan* plan, const char* list, char* err, size_t err
       }
     }
     if (!found) {
-      set_err(err, err_sz, "--engines: unknown engine '%s' (available: %s)", e, names);
-      return UL_ERR_RANGE;
+      return ul_fail(UL_ERR_RANGE, err, err_sz, "--engines: unknown engine '%s' (available: %s)", e, names);
     }
   }
   if (mask == 0) {
-    set_err(err, err_sz, "--engines: no engine given");
-    return UL_ERR_RANGE;
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "--engines: no engine given");
   }
   for (int i = 0; i < ule_engine_count(); ++i) {
     char why[512] = "";
     const uleEngine* d = ule_engine_at(i);
     if ((mask & (1u << i)) && !ule_engine_available(d, why, sizeof why)) {
-      set_err(err, err_sz, "--engines %s: the %s is not available: %s", d->name, d->label, why);
-      return UL_ERR_BACKEND;
+      return ul_fail(UL_ERR_BACKEND, err, err_sz, "--engines %s: the %s is not available: %s", d->name, d->label, why);
     }
   }
   plan->engines = mask;
@@ -345,14 +309,13 @@ static ulStatus make_scene(const ulwPlan* plan, const int* vi, ulsScene* out, ch
       snprintf(assign, sizeof assign, "%s=%s", a->keys[k], a->values[vi[i]]);
       ulStatus st = uls_scene_set(out, assign, msg, sizeof msg);
       if (st != UL_OK) {
-        set_err(err, err_sz, "%s", msg);
-        return st;
+        return ul_fail(st, err, err_sz, "%s", msg);
       }
     }
   }
   ulStatus st = uls_scene_finish(out, msg, sizeof msg);
-  if (st != UL_OK) set_err(err, err_sz, "%s", msg);
-  return st;
+  if (st != UL_OK) return ul_fail(st, err, err_sz, "%s", msg);
+  return UL_OK;
 }
 
 ulStatus ulw_plan_point_scene(const ulwPlan* plan, size_t idx, ulsScene* out, char* err,
@@ -386,8 +349,7 @@ ulStatus ulw_plan_check(const ulwPlan* plan, char* err, size_t err_sz) {
         }
       }
       if (!accepted) {
-        set_err(err, err_sz, "--vary %s: no value accepted: %s", a->name, first);
-        st = UL_ERR_RANGE;
+        st = ul_fail(UL_ERR_RANGE, err, err_sz, "--vary %s: no value accepted: %s", a->name, first);
       }
     }
   }
@@ -719,8 +681,7 @@ ulStatus ulw_run_list(const ulwPlan* plan, const size_t* idx, size_t n, int thre
   r.fail = UL_OK;
   r.slots = calloc(n > 0 ? n : 1, sizeof *r.slots);
   if (!r.slots) {
-    set_err(err, err_sz, "sweep: out of memory (%zu points)", n);
-    return UL_ERR_NOMEM;
+    return ul_fail(UL_ERR_NOMEM, err, err_sz, "sweep: out of memory (%zu points)", n);
   }
   pthread_mutex_init(&r.lock, NULL);
   ulStatus st = UL_OK;
@@ -735,19 +696,17 @@ ulStatus ulw_run_list(const ulwPlan* plan, const size_t* idx, size_t n, int thre
       }
     }
     if (started == 0) {
-      st = UL_ERR_BACKEND;
-      set_err(err, err_sz, "sweep: could not start threads");
+      st = ul_fail(UL_ERR_BACKEND, err, err_sz, "sweep: could not start threads");
     }
     for (int t = 0; t < started; ++t) pthread_join(tid[t], NULL);
     free(tid);
   }
   if (st == UL_OK && r.fail != UL_OK) {
     st = r.fail;
-    set_err(err, err_sz, "sweep: %s while running points",
+    ul_fail(st, err, err_sz, "sweep: %s while running points",
             r.fail == UL_ERR_NOMEM ? "out of memory" : "a CSV row too long");
   } else if (st == UL_OK && r.stop) {
-    st = UL_ERR_ARG;
-    set_err(err, err_sz, "sweep: stopped");
+    st = ul_fail(UL_ERR_ARG, err, err_sz, "sweep: stopped");
   }
   for (size_t k = 0; k < n; ++k) {
     free(r.slots[k].pt);
@@ -775,8 +734,7 @@ ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char*
   FILE* f = fopen(path, "r");
   if (!f) {
     if (errno == ENOENT) return UL_OK;
-    set_err(err, err_sz, "%s: %s", path, strerror(errno));
-    return UL_ERR_IO;
+    return ul_fail(UL_ERR_IO, err, err_sz, "%s: %s", path, strerror(errno));
   }
   char* line = malloc(ULW_ROW_MAX);
   char* header = malloc(ULW_ROW_MAX);
@@ -794,11 +752,10 @@ ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char*
     ++lineno;
   }
   if (strcmp(line, header) != 0) {
-    set_err(err, err_sz,
+    st = ul_fail(UL_ERR_PARSE, err, err_sz,
             "%s: its header is not this sweep's (other --vary keys or engines); use another "
             "--out or delete it",
             path);
-    st = UL_ERR_PARSE;
     goto done;
   }
   while (fgets(line, ULW_ROW_MAX, f)) {
@@ -807,11 +764,10 @@ ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char*
     if (!ulw_csv_row_match(plan, line, &idx)) {
       size_t len = strlen(line);
       if (len > 0 && line[len - 1] != '\n' && feof(f)) break; /* killed mid-write */
-      set_err(err, err_sz,
+      st = ul_fail(UL_ERR_PARSE, err, err_sz,
               "%s:%ld: not a row of this sweep (its values differ from the grid's); use "
               "another --out or delete it",
               path, lineno);
-      st = UL_ERR_PARSE;
       goto done;
     }
     if (!rows[idx]) {
@@ -823,11 +779,10 @@ ulStatus ulw_rows_load(const ulwPlan* plan, const char* path, char** rows, char*
     }
   }
   if (ferror(f)) {
-    set_err(err, err_sz, "%s: read error", path);
-    st = UL_ERR_IO;
+    st = ul_fail(UL_ERR_IO, err, err_sz, "%s: read error", path);
   }
 done:
-  if (st == UL_ERR_NOMEM) set_err(err, err_sz, "%s: out of memory", path);
+  if (st == UL_ERR_NOMEM) ul_fail(st, err, err_sz, "%s: out of memory", path);
   if (st != UL_OK) ulw_rows_free(rows, total);
   free(line);
   free(header);
@@ -844,8 +799,7 @@ ulStatus ulw_rows_write(const ulwPlan* plan, const char* path, char* const* rows
   if (!header || !o) {
     free(header);
     free(o);
-    set_err(err, err_sz, "%s: out of memory", path);
-    return UL_ERR_NOMEM;
+    return ul_fail(UL_ERR_NOMEM, err, err_sz, "%s: out of memory", path);
   }
   if ((st = ulw_csv_preamble(plan, header, ULW_ROW_MAX)) != UL_OK) goto done;
   {
