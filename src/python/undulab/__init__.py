@@ -108,8 +108,10 @@ def _assignments(overrides, what="overrides"):
     return out
 
 
-def _axes(vary):
-    """vary -> ["KEY=SPEC", ...] in order."""
+def _vary_specs(vary, join, value_sep):
+    """vary (a string, a mapping KEY -> text or values, or 'KEY=SPEC' strings) ->
+    ["KEY=SPEC", ...] in order; a mapping's values are joined with join, each value's own
+    list (per joint) with value_sep."""
     if vary is None:
         return []
     if isinstance(vary, str):
@@ -120,9 +122,14 @@ def _axes(vary):
             if isinstance(v, str):
                 out.append("%s=%s" % (k, v))
             else:
-                out.append("%s=%s" % (k, ",".join(_value_text(x, " ") for x in v)))
+                out.append("%s=%s" % (k, join.join(_value_text(x, value_sep) for x in v)))
         return out
     return _assignments(vary, "vary")
+
+
+def _axes(vary):
+    """vary -> ["KEY=SPEC", ...] in order: a sweep's values, comma-separated."""
+    return _vary_specs(vary, ",", " ")
 
 
 def _scene(scene):
@@ -319,19 +326,7 @@ def compare(scene=None, *, engines=("native", "bullet"), overrides=None, toleran
 
 def _bounds(vary):
     """vary -> ["KEY=LO:HI[:log]", ...] in order."""
-    if vary is None:
-        return []
-    if isinstance(vary, str):
-        return [vary]
-    if hasattr(vary, "items"):
-        out = []
-        for k, v in vary.items():
-            if isinstance(v, str):
-                out.append("%s=%s" % (k, v))
-            else:
-                out.append("%s=%s" % (k, ":".join(_value_text(x) for x in v)))
-        return out
-    return _assignments(vary, "vary")
+    return _vary_specs(vary, ":", ",")
 
 
 def _targets(target):
