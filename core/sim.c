@@ -870,11 +870,12 @@ static void stiffness(ulSim* s, double* lam_c, double* lam_k) {
  * is not used for small viscous bodies although it is cheaper there: its embedded estimate
  * misses its error at rtol 1e-8 (celegans_d 3.8e-4, a figure-8 point 7.1e-4 against the
  * rtol 1e-10 reference; tests/core/test_contract.c, README "Accuracy contract"). */
-/* auto's explicit method: DOP853 where the motion is smooth (viscous: at run.rtol it is more
- * accurate than DOPRI5 and needs fewer evaluations, base_viscous 56,809 against 94,489);
- * DOPRI5 with the exact Coulomb law, whose events are located on the step's cubic Hermite
- * interpolant: DOP853's long steps make that interpolant too coarse (corn snake, speed
- * 3.3e-5 off against 8.7e-7 with DOPRI5). */
+/* auto's explicit method: DOP853 where the motion is smooth (viscous: at run.rtol it is
+ * about ten times more accurate than DOPRI5 and needs up to half the evaluations on the
+ * contract's box points; base_viscous 95,149 against 94,489); DOPRI5 with the exact Coulomb
+ * law, whose events are located on the step's cubic Hermite interpolant, coarse on DOP853's
+ * long steps: there DOP853 saves only 7-12% of the evaluations and is less accurate (speed
+ * against rtol 1e-11: base_dry 5.0e-8 against 3.8e-10, corn snake 3.0e-6 against 8.7e-7). */
 static ulIntegrator explicit_method(const ulParams* p) {
   return p->env == UL_ENV_VISCOUS ? UL_INTEGRATOR_DOP853 : UL_INTEGRATOR_DOPRI5;
 }

@@ -14,7 +14,7 @@
  * sensitive, e.g. chaotic, stick-slip history). Near-zero speeds: speed, COT and
  * efficiency are compared on the scale max(|v|, 1e-3 L f) (f = omega / 2 pi).
  *
- *   test_contract [SAMPLES [SEED]]    (defaults 40, 1; label slow)
+ *   test_contract [SAMPLES [SEED [RTOL]]]    (defaults 40, 1, the default run.rtol; label slow)
  */
 #include <math.h>
 #include <stdio.h>
@@ -46,6 +46,8 @@ static char g_plot_where[2][96];
 
 #define PLOT_RTOL 1e-6 /* the figure presets: set = run.rtol=1e-6 */
 
+static double g_rtol = 0.0; /* > 0: run.rtol of the runs checked (argv[3]), not the default */
+
 static ulStatus run(const ulParams* p, ulResult* r, char* err, size_t n) {
   return ul_run(p, NULL, NULL, NULL, r, err, n);
 }
@@ -74,7 +76,9 @@ static void check_point(const char* label, const ulParams* p, double residual_ma
                         double plot_rtol) {
   ulResult d, r, r2;
   char err[512] = "";
-  if (run(p, &d, err, sizeof err) != UL_OK) {
+  ulParams pd = *p;
+  if (g_rtol > 0.0) pd.rtol = g_rtol; /* a probe of another default (argv[3]) */
+  if (run(&pd, &d, err, sizeof err) != UL_OK) {
     fprintf(stderr, "    %s: the default run failed: %s\n", label, err);
     UL_CHECK(0);
     return;
@@ -217,10 +221,12 @@ static void test_box_sample(void) {
 }
 
 int main(int argc, char** argv) {
-  /* argv[1], argv[2]: sample count and seed (a test-name filter otherwise) */
+  /* argv[1], argv[2], argv[3]: sample count, seed and a run.rtol to probe instead of the
+     default (a test-name filter otherwise) */
   if (argc > 1 && atoi(argv[1]) > 0) {
     g_samples = atoi(argv[1]);
     if (argc > 2) g_seed = strtoull(argv[2], NULL, 10);
+    if (argc > 3) g_rtol = strtod(argv[3], NULL);
     argc = 1;
   }
   setvbuf(stdout, NULL, _IOLBF, 0); /* progress of a long test, line by line */
