@@ -1011,6 +1011,13 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
     w->scale[i] = (i < 2) ? -p->length : 1.0;
     w->scale[nq + i] = ((i < 2) ? p->length : 1.0) * p->omega * fabs(p->amplitude);
     w->fd_scale[i] = pos;
+    /* regularised friction turns with a link's angle too: the link's velocity components
+       in its own frame rotate with it, d(vt, vn)/d theta = (vn, -vt), so the force varies
+       over an angle of friction_eps / v for link points moving at v ~ L omega a. A
+       difference over the 1 rad scale there leaves the angles' Jacobian columns wrong by
+       about their own relative size, which RODAS4 (not a W-method) pays for with steps:
+       base_dry with the tanh law took 2.4 times as many (README, "Speed") */
+    if (i >= 2 && eps_v > 0.0 && v_scale > 0.0) w->fd_scale[i] = fmin(pos, eps_v / v_scale);
     if (s->inertia) {
       w->atol[nq + i] = p->atol * vel;
       w->rate_of[nq + i] = i + 1; /* qd_i = d q_i / dt */

@@ -8,13 +8,17 @@
  *   - a seeded sample of the paper's parameter box: L 0.05-1 m, M 0.1-12 kg (log-uniform),
  *     k 0.5-8 N m/rad (log), b 0 or 0-1 N m s/rad, amplitude 10-40 deg, omega pi/2-8 pi
  *     rad/s (log), anisotropy mu_n/mu_t = c_n/c_t 2-42.8 with mu_t = c_t = 0.07; dry and
- *     viscous, half each.
+ *     viscous, half each,
+ *   - the tanh law (the Bullet twin's applied-mode reference, environment.friction_law =
+ *     tanh, its default width): the shipped dry scenes and a seeded sample of dry and hybrid
+ *     points of the same box (their own stream of the seed; 8 unless SAMPLES says fewer).
  * The converged value is the same run (the method that ran) at rtol 1e-10 (atol 1e-13); a point counts only if
  * that agrees with rtol 1e-11 to 1e-6 (otherwise it is listed as not converged: a
  * sensitive, e.g. chaotic, stick-slip history). Near-zero speeds: speed, COT and
  * efficiency are compared on the scale max(|v|, 1e-3 L f) (f = omega / 2 pi).
  *
  *   test_contract [SAMPLES [SEED [RTOL]]]    (defaults 40, 1, the default run.rtol; label slow)
+ *   (SAMPLES also caps the tanh sample)
  */
 #include <math.h>
 #include <stdio.h>
@@ -220,6 +224,32 @@ static void test_box_sample(void) {
   }
 }
 
+/* The tanh law: its steep friction near zero velocity is what RODAS4 steps through on
+   dry ground (the Jacobian's accuracy there decides its cost: sim.c, fd_scale). */
+static void test_tanh_points(void) {
+  static const char* const kScenes[] = {"base_dry", "corn_snake"};
+  for (size_t i = 0; i < sizeof kScenes / sizeof kScenes[0]; ++i) {
+    char path[512], err[512], label[96];
+    snprintf(path, sizeof path, "%s/%s.ini", UL_SCENES_DIR, kScenes[i]);
+    ulsScene sc;
+    UL_CHECK(uls_scene_load(path, &sc, err, sizeof err) == UL_OK);
+    UL_CHECK(uls_scene_finish(&sc, err, sizeof err) == UL_OK);
+    sc.params.friction_law = UL_FRICTION_TANH;
+    snprintf(label, sizeof label, "%s tanh", kScenes[i]);
+    check_point(label, &sc.params, 1e-6, 0.0);
+  }
+  unsigned long long s = 0xD1B54A32D192ED03ull ^ g_seed;
+  const int n = g_samples < 8 ? g_samples : 8;
+  for (int i = 0; i < n; ++i) {
+    ulParams p = ul_box_point(&s, (i % 2) ? UL_ENV_HYBRID : UL_ENV_DRY);
+    p.friction_law = UL_FRICTION_TANH;
+    char label[96];
+    snprintf(label, sizeof label, "tanh %d %s L=%.3g M=%.3g k=%.3g b=%.2g", i,
+             ul_env_name(p.env), p.length, p.mass, p.stiffness[0], p.damping[0]);
+    check_point(label, &p, 1e-6, 0.0);
+  }
+}
+
 int main(int argc, char** argv) {
   /* argv[1], argv[2], argv[3]: sample count, seed and a run.rtol to probe instead of the
      default (a test-name filter otherwise) */
@@ -234,6 +264,7 @@ int main(int argc, char** argv) {
   UL_RUN(test_shipped_scenes);
   UL_RUN(test_figure_points);
   UL_RUN(test_box_sample);
+  UL_RUN(test_tanh_points);
   printf("contract: %d points checked, %d failed, %d not converged (excluded)\n", g_worst.points,
          g_worst.failed, g_worst.excluded);
   for (int k = 0; k < N_METRICS; ++k) {
