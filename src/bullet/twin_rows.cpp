@@ -2,11 +2,16 @@
 #include "twin_rows.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 
 namespace ulb {
 
 namespace {
+
+/* The exact solve's residual target, velocity in body units (L omega = 1): far below
+   anything a metric sees. */
+constexpr double kTol = 1e-13;
 
 /* The island of the body's colliders (every link of the twin has one). */
 int body_island(const btMultiBody* mb) {
@@ -290,38 +295,53 @@ btScalar TwinSolver::resolve_tanh(btMultiBodySolverConstraint& c) {
  * rows), in velocity units; fills lam_ (every row's impulse) and active_ (linear rows at
  * a bound). A linear row with bounds [lo, hi] is written as F = A_ii (lambda - mid(lo,
  * lambda - w / A_ii, hi)), w = (A lambda)_i + s_i lambda_i - e_i, which is w inside the
- * bounds. Returns max |F|. */
-double TwinSolver::residual(const std::vector<double>& x, std::vector<double>& F, int m) {
+ * bounds. Returns max |F|; excess (if not NULL) gets max |F_i| / tol_i, the test of
+ * convergence (<= 1), with tol_i = max(kTol, gamma_m sum_i) where sum_i is the sum of the
+ * magnitudes of the terms that make up F_i and gamma_m = m u / (1 - m u) (u the unit
+ * roundoff) bounds the rounding error of such a sum of m products (Higham, Accuracy and
+ * Stability of Numerical Algorithms, eq. 3.5): below it F_i is rounding noise. */
+double TwinSolver::residual(const std::vector<double>& x, std::vector<double>& F, int m, double* excess) {
   const size_t M = static_cast<size_t>(m);
   for (size_t i = 0; i < M; ++i) lam_[i] = (kind_[i] == 2) ? -B_[i] * std::tanh(x[i]) : (kind_[i] == 1 ? x[i] : 0.0);
-  double worst = 0.0;
+  const double u = 0.5 * DBL_EPSILON, gamma = (m + 2) * u / (1.0 - (m + 2) * u);
+  double worst = 0.0, over = 0.0;
   for (size_t i = 0; i < M; ++i) {
     if (kind_[i] == 0) {
       F[i] = 0.0;
       continue;
     }
     const double* a = &A_[i * M];
-    double v = 0.0;
-    for (size_t c = 0; c < M; ++c) v += a[c] * lam_[c];
+    double v = 0.0, va = 0.0;
+    for (size_t c = 0; c < M; ++c) {
+      v += a[c] * lam_[c];
+      va += std::fabs(a[c] * lam_[c]);
+    }
+    double terms; /* sum of the magnitudes of F_i's terms */
     if (kind_[i] == 2) {
       F[i] = rel_[i] + v - eps_[i] * x[i];
+      terms = std::fabs(rel_[i]) + va + std::fabs(eps_[i] * x[i]);
     } else {
       const double w = v + s_[i] * lam_[i] - e_[i];
       const double aii = a[i];
       const double trial = lam_[i] - w / aii;
       if (trial <= lo_[i]) {
         F[i] = aii * (lam_[i] - lo_[i]);
+        terms = aii * (std::fabs(lam_[i]) + std::fabs(lo_[i]));
         active_[i] = 1;
       } else if (trial >= hi_[i]) {
         F[i] = aii * (lam_[i] - hi_[i]);
+        terms = aii * (std::fabs(lam_[i]) + std::fabs(hi_[i]));
         active_[i] = 1;
       } else {
         F[i] = w;
+        terms = va + std::fabs(s_[i] * lam_[i]) + std::fabs(e_[i]);
         active_[i] = 0;
       }
     }
     worst = std::fmax(worst, std::fabs(F[i]));
+    over = std::fmax(over, std::fabs(F[i]) / std::fmax(kTol, gamma * terms));
   }
+  if (excess) *excess = over;
   return worst;
 }
 
@@ -398,9 +418,9 @@ bool TwinSolver::solve_direct() {
       z_[i] = std::fmin(std::fmax(warm0, lo_[i]), hi_[i]);
     }
   }
-  const double tol = 1e-13;
-  double worst = residual(z_, F_, m);
-  bool ok = worst <= tol;
+  double over = 0.0;
+  residual(z_, F_, m, &over);
+  bool ok = over <= 1.0;
   for (int it = 0; it < 60 && !ok; ++it) {
     newton++;
     for (size_t r = 0; r < M; ++r) {
@@ -427,11 +447,11 @@ bool TwinSolver::solve_direct() {
     double f0 = 0.0;
     for (size_t r = 0; r < M; ++r) f0 += F_[r] * F_[r];
     x0_ = z_;
-    double t = 1.0, wn = worst;
+    double t = 1.0, on = over;
     bool accepted = false;
     for (int ls = 0; ls < 40; ++ls) {
       for (size_t r = 0; r < M; ++r) z_[r] = x0_[r] + t * dx_[r];
-      wn = residual(z_, Fn_, m);
+      residual(z_, Fn_, m, &on);
       double f1 = 0.0;
       for (size_t r = 0; r < M; ++r) f1 += Fn_[r] * Fn_[r];
       if (std::isfinite(f1) && f1 <= (1.0 - 1e-4 * t) * f0) {
@@ -442,8 +462,8 @@ bool TwinSolver::solve_direct() {
     }
     if (!accepted) break;
     std::swap(F_, Fn_);
-    worst = wn;
-    ok = worst <= tol;
+    over = on;
+    ok = over <= 1.0;
   }
   if (!ok) return false;
   residual(z_, F_, m); /* lam_ at the solution */

@@ -107,7 +107,12 @@ class DriveMotor : public btMultiBodyJointMotor {
  * point of Bullet's resolveSingleConstraintRowGeneric: s = cfm / D, e = rhs / D), a tanh
  * row v_r = eps_r z_r with lambda_r = -B_r tanh(z_r). A semismooth Newton iteration on
  * (lambda of the linear rows, z of the tanh rows) with a backtracking line search on the
- * squared residual solves it to 1e-13 of the body's velocity scale; it is warm-started
+ * squared residual solves it to 1e-13 of the body's velocity scale, or to the rounding
+ * error of each row's own terms where that is larger (a stiff explicit force, such as
+ * the joint spring's -k q0 at h sqrt(k / J) >> 1, puts free velocities far above the
+ * body's scale into e, and 1e-13 is then below what a double resolves: Newton stalled
+ * at 1.1e-13 on the light filament and handed the step to the sweeps, which diverged);
+ * it is warm-started
  * from the last step's impulses, so a step takes one to three iterations. Hard rows get a
  * compliance of 1e-11 of their own response, so that redundant rows (every link stuck
  * and the drive) leave the system regular. If Newton fails, or there are contact rows,
@@ -125,7 +130,7 @@ class TwinSolver : public btMultiBodyConstraintSolver {
 
  private:
   bool solve_direct();
-  double residual(const std::vector<double>& x, std::vector<double>& F, int m);
+  double residual(const std::vector<double>& x, std::vector<double>& F, int m, double* excess = nullptr);
   void warm();
   btScalar resolve_tanh(btMultiBodySolverConstraint& c);
   void apply(btMultiBodySolverConstraint& c, double dl, int nd);
