@@ -12,6 +12,9 @@
  *   dt_shrinks      one level's discrepancy shrinks as bullet.dt shrinks (base dry)
  *   issue_*         the three points of issue 11, both modes, within 0.25%
  *   box_small       three points of the box sample, both modes, within 0.25%
+ *   light_filament* scenes/light_filament.ini (N = 32, M = 1 g; issue 11): every step of
+ *                   the default levels solved exactly, and the defaults within 0.25% of
+ *                   native in three runs (about 10-20 s)
  *   energy_balance  the twin's ledger closes (residual stated below)
  *   probe_*         a single link sliding at yaw 0..90 deg in 15 deg steps in many
  *                   directions feels the per-component law in both modes; in contact
@@ -851,6 +854,79 @@ static void test_issue_heavy_slow(void) { issue_point("heavy_slow", 0.286, 10.22
 static void test_issue_long_stiff(void) { issue_point("long_stiff", 1, 12, 8, 0.5, 10 * UL_PI / 180, UL_PI, 0.07, 3); }
 static void test_issue_low_aniso(void) { issue_point("low_aniso", 0.906, 0.842, 4, 0.3, 0.408, 3.69, 0.75, 3); }
 
+/* ---- the light filament (issue 11) --------------------------------------------------- */
+
+/* scenes/light_filament.ini (N = 32, M = 1 g, k = 37.7 N m/rad, b = 0, viscous): at the
+ * automatic step the joint springs are rows (h sqrt(k / J) ~ 240) and the explicit part
+ * -k q0 of each spring puts free velocities of ~600 L omega into the rows; the exact
+ * solve used to stall at 1.1e-13 against its 1e-13, fall back to Gauss-Seidel sweeps,
+ * and diverge (energy balance lost at t = 0.04 s). One world per level step of the
+ * first refinement (the finest default step h and its 2h, 4h), over [0, 1] s: every
+ * step solved exactly (no fallback), and the ledger's residual that of a first-order
+ * scheme (measured 7.9e-3, 1.6e-2, 3.1e-2: over the first second, the backward-Euler
+ * springs damp the joint modes the start from rest excites), not of a diverging one
+ * (the runner gives up at 5e-2 of the energy scale). */
+static void test_light_filament_solve(void) {
+  ulsScene sc = load_scene("light_filament");
+  ulParams p = sc.params;
+  p.t_end = 1.0;
+  const double h = ulb_dt_default(&p);
+  double res[3] = {0.0, 0.0, 0.0};
+  for (int lv = 0; lv < 3; ++lv) {
+    ulbOptions o = scene_options(&sc);
+    o.dt = h * (double)(1 << lv);
+    char err[512] = "";
+    ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
+    UL_CHECK(w != NULL);
+    if (!w) continue;
+    ulSample a, b;
+    ulb_get_sample(w, &a);
+    const ulStatus st = ulb_world_advance(w, p.t_end, err, sizeof err);
+    if (st != UL_OK) printf("    %s\n", err);
+    UL_CHECK(st == UL_OK);
+    ulb_get_sample(w, &b);
+    ulbInfo info;
+    ulb_world_info(w, &info);
+    ulMetrics m;
+    UL_CHECK(ul_metrics_compute(&p, &a, &b, &m, err, sizeof err) == UL_OK);
+    printf("    dt %.4g s: %ld steps, %ld fallbacks, springs %s, residual %.2e\n", o.dt, info.steps,
+           info.fallbacks, info.spring_implicit ? "implicit" : "explicit", m.residual);
+    UL_CHECK(info.spring_implicit == 1);
+    UL_CHECK(info.fallbacks == 0);
+    res[lv] = m.residual;
+    ulb_world_free(w);
+  }
+  UL_CHECK(res[0] < 0.01);
+  for (int lv = 1; lv < 3; ++lv) UL_CHECK(res[lv] > 1.5 * res[lv - 1] && res[lv] < 2.5 * res[lv - 1]);
+}
+
+/* The light filament at the twin's defaults over the scene's window, against native:
+ * within 0.25% on speed, COT and power like the reference scenes (measured 0.013%,
+ * 0.0077%, 0.0049%), within 4x the twin's own estimate, and with no level wasted: the
+ * first three runs (h = period / 512, 2h, 4h) meet tol, no retry, no refinement. */
+static void test_light_filament(void) {
+  ulsScene sc = load_scene("light_filament");
+  const ulResult n = native_run(&sc.params);
+  ulbOptions o = scene_options(&sc);
+  ulbInfo info;
+  const double t0 = now_s();
+  const ulResult b = twin_run(&sc.params, &o, &info);
+  const double wall = now_s() - t0;
+  print_row("light_filament", &n.metrics, &b.metrics, &info);
+  printf("    %-28s error estimate speed %.1e  cot %.1e  power %.1e  (%d runs, %ld steps, %.1f s)\n", "",
+         b.error_estimate[0], b.error_estimate[1], b.error_estimate[2], info.runs, info.steps, wall);
+  UL_CHECK_NEAR(b.metrics.speed, n.metrics.speed, 0, 0.0025);
+  UL_CHECK_NEAR(b.metrics.cot, n.metrics.cot, 0, 0.0025);
+  UL_CHECK_NEAR(b.metrics.power, n.metrics.power, 0, 0.0025);
+  UL_CHECK(fabs(rel(b.metrics.speed, n.metrics.speed)) < fmax(4.0 * b.error_estimate[0], 5e-4));
+  UL_CHECK(fabs(rel(b.metrics.cot, n.metrics.cot)) < fmax(4.0 * b.error_estimate[1], 5e-4));
+  UL_CHECK(fabs(rel(b.metrics.power, n.metrics.power)) < fmax(4.0 * b.error_estimate[2], 5e-4));
+  UL_CHECK(info.runs == 3);
+  UL_CHECK(info.dt == ulb_dt_default(&sc.params));
+  UL_CHECK(info.fallbacks == 0);
+  UL_CHECK(b.start.t == n.start.t && b.end.t == n.end.t);
+}
+
 /* ---- explicit studies ---------------------------------------------------------------- */
 
 /* The dt study of the scheme: one level (no step doubling) at h = period / 128 ...
@@ -970,6 +1046,8 @@ int main(int argc, char** argv) {
   UL_RUN(test_issue_long_stiff);
   UL_RUN(test_issue_low_aniso);
   UL_RUN(test_box_small);
+  UL_RUN(test_light_filament_solve);
+  UL_RUN(test_light_filament);
   UL_RUN_EXPLICIT(test_box_sample);
   UL_RUN_EXPLICIT(test_contact_full_base_dry);
   UL_RUN_EXPLICIT(test_contact_full_corn_snake);
