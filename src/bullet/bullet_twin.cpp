@@ -288,8 +288,13 @@ void normal_impulses(const ulbWorld* w, std::vector<double>& out) {
   }
 }
 
-/* The fastest joint mode of the chain with explicit springs, rad/s: max_j sqrt(k_j / J),
- * J = m l^2 / 12 the smallest link inertia (a conservative bound of the mode). */
+/* The joint-spring rate of the chain, rad/s: max_j sqrt(k_j / J), J = m l^2 / 12 the
+ * inertia of a link about its centre. Not itself a bound of the fastest joint mode, but
+ * half of one: the kinetic energy is at least (J / 2) sum theta_i'^2 (the links' own
+ * rotation), so by the Rayleigh quotient omega_max^2 <= lambda_max(K) / J, K the springs'
+ * stiffness in the absolute angles, and by Gershgorin lambda_max(K) <= 2 max_i (k_{i-1} +
+ * k_i) <= 4 k_max: omega_max <= 2 joint_rate. A long chain's zigzag mode (every link
+ * turning about its fixed centre) reaches it; the driven link's motor only lowers it. */
 double joint_rate(const ulParams& p) {
   const int n = p.nlink;
   const double l = p.length / n, m = p.mass / n, jc = m * l * l / 12.0;
@@ -299,11 +304,20 @@ double joint_rate(const ulParams& p) {
 }
 
 /* The automatic finest step: period / ULB_STEPS_PER_CYCLE (bullet.h). Dry friction (tanh
- * or Coulomb rows), the dampers and viscous drag are implicit rows, stable at any step. */
+ * or Coulomb rows), the dampers and viscous drag are implicit rows, stable at any step,
+ * and the joint springs become rows wherever explicit springs would come within a factor
+ * 4 of their stability limit (springs_implicit), so no joint mode, however fast (the
+ * light filament's are bounded by 2 joint_rate = 2.4e5 rad/s), limits the step: accuracy
+ * does, through the step doubling (one level of the light filament runs at period / 16,
+ * the largest bullet.dt allowed). Following the fastest mode instead (h < 2 / omega_max) would cost the light
+ * filament about 240 times the steps (h omega_max / 2 at period / 512) and gain nothing a
+ * metric sees. */
 double default_dt(const ulParams& p) { return 2.0 * UL_PI / p.omega / ULB_STEPS_PER_CYCLE; }
 
-/* The joint springs are rows too (backward Euler) when the explicit spring (symplectic
- * Euler, stable for h w < 2) would not keep a margin of 2 at the coarsest level 4 h. */
+/* The joint springs are rows too (backward Euler) at a level of step h when 4 h
+ * joint_rate > 1. Each level decides for its own step, so an explicit spring has h
+ * omega_max <= 2 h joint_rate <= 1/2: a margin of 4 to the stability limit h omega < 2 of
+ * the explicit spring (symplectic Euler; the dampers are rows). */
 bool springs_implicit(const ulParams& p, double h_finest) { return 4.0 * h_finest * joint_rate(p) > 1.0; }
 
 ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t err_sz) {
