@@ -308,8 +308,8 @@ double joint_rate(const ulParams& p) {
  * and the joint springs become rows wherever explicit springs would come within a factor
  * 4 of their stability limit (springs_implicit), so no joint mode, however fast (the
  * light filament's are bounded by 2 joint_rate = 2.4e5 rad/s), limits the step: accuracy
- * does, through the step doubling (one level of the light filament runs at period / 16,
- * the largest bullet.dt allowed). Following the fastest mode instead (h < 2 / omega_max) would cost the light
+ * does, through the step doubling (one level of the light filament stays stable over
+ * [0, 2] s at period / 16, the largest bullet.dt allowed). Following the fastest mode instead (h < 2 / omega_max) would cost the light
  * filament about 240 times the steps (h omega_max / 2 at period / 512) and gain nothing a
  * metric sees. */
 double default_dt(const ulParams& p) { return 2.0 * UL_PI / p.omega / ULB_STEPS_PER_CYCLE; }

@@ -6,7 +6,8 @@
 #   compare.cli.*           usage and bad input of `undulab compare` (exit 2)
 #   compare.gate.SCENE      every scene in scenes/ with a [tolerance] section, native against
 #                           the Bullet twin (applied), must hold its tolerances (exit 0). The
-#                           base cases and the corn snake run their full default window; the
+#                           base cases, the corn snake and the light filament (N = 32, issue
+#                           11; ~10 s CPU) run their full default window; the
 #                           C. elegans rows run [0, 2] s (the twin's discrepancies over
 #                           [0, 2] s and [0, 20] s agree to 2 digits, see compare/REPORT.md,
 #                           although the speeds themselves settle over a few cycles: row a
@@ -30,8 +31,9 @@ set(UL_SCENES ${CMAKE_SOURCE_DIR}/scenes)
 set(UNDULAB $<TARGET_FILE:undulab>)
 set(UL_NO_BULLET "is not available: built without Bullet")
 # every gate asserts its number of checks (issue 17): each shipped scene's [tolerance]
-# gives 14 checks against one twin (speed, cot, ..., head_rms, path_rms, amplitude and
-# phase_lag per joint); a gate with fewer exits 1
+# gives at least 14 checks against one twin (speed, cot, ..., head_rms, path_rms, amplitude
+# and phase_lag per joint: 14 for 3 links, 72 for the light filament's 32); a gate with
+# fewer exits 1
 set(UL_GATE_CHECKS 14)
 
 # ul_compare_test(NAME LABELS TIMEOUT CODE ERE [-o ERE]... ARGS...): `undulab compare ARGS`
