@@ -46,10 +46,14 @@ if(UL_BULLET_FOUND)
   add_test(NAME bullet.cli.table
            COMMAND ${UL_BULLET_EXPECT} -o "^bullet +Bullet 3\\.[0-9]+, double precision, friction applied, dt 0\\.0001 s"
                    0 "" -- $<TARGET_FILE:undulab> run --engine bullet --set run.end=1 --set bullet.dt=1e-4)
+  # a numeric failure: at bullet.dt = period/16 with k = 1e9 N m/rad (h sqrt(k/J) ~ 1e5) the
+  # exact solve of the first step fails, Bullet's sweeps take over and the energy balance is
+  # lost at once. (k = 1e6 at dt = 0.01 s, used before, failed the same way only because the
+  # exact solve's tolerance was below rounding; it runs now, the springs being rows.)
   add_test(NAME bullet.cli.blowup
-           COMMAND ${UL_BULLET_EXPECT} -n 3 "numeric failure: bullet twin: .*bullet\\.dt = 0\\.01 s"
-                   -- $<TARGET_FILE:undulab> run --engine bullet --set run.end=1 --set bullet.dt=0.01
-                   --set body.stiffness=1e6)
+           COMMAND ${UL_BULLET_EXPECT} -n 3 "numeric failure: bullet twin: .*bullet\\.dt = 0\\.0625 s"
+                   -- $<TARGET_FILE:undulab> run --engine bullet --set run.end=1 --set bullet.dt=0.0625
+                   --set bullet.extrapolate=no --set body.stiffness=1e9)
   set_tests_properties(bullet.cli.json_values bullet.cli.table bullet.cli.blowup
                        PROPERTIES LABELS "bullet;cli" TIMEOUT 120)
 else()
