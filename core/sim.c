@@ -1088,9 +1088,15 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
      reaches 5.5e-4 of a slow body's speed (tests/core/test_contract.c, box 29: L 0.057 m,
      b 0.9; 6e-5 on box 33), where its embedded third-order estimate under-reads the error
      that the neutral translation accumulates; at rtol / 10, 3.5e-5 and 4e-6 */
-  if (p->integrator == UL_INTEGRATOR_AUTO && w->method == UL_INTEGRATOR_RODAS4 &&
-      p->env != UL_ENV_DRY) {
-    w->rtol = 0.1 * p->rtol;
+  /* and under the tanh law at 100 rtol (times the viscous 1/10 in a hybrid medium): at
+     run.rtol its error is ~1e-7 of the metrics where the other methods' is ~1e-5, and at
+     100 run.rtol (1e-6 by default) it is at most 1.6e-5 (corn snake) and the residual
+     3.3e-7 (base_dry) on the contract's tanh points (`build/test_contract 8 1 1e-6
+     test_tanh_points`), so run.rtol asks every method for about the same accuracy;
+     base_dry with the tanh law takes 19,456 steps instead of 44,003 */
+  if (p->integrator == UL_INTEGRATOR_AUTO && w->method == UL_INTEGRATOR_RODAS4) {
+    if (p->env != UL_ENV_DRY) w->rtol *= 0.1;
+    if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) w->rtol *= 100.0;
   }
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {

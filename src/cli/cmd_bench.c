@@ -205,6 +205,9 @@ static int eps_study(const char* dir) {
       ulParams p = sc.params;
       p.friction_law = UL_FRICTION_TANH;
       p.friction_eps = eps[i];
+      /* RODAS4 at run.rtol itself, not auto's 100 run.rtol: the limit is extrapolated
+         from differences of ~1e-5 */
+      p.integrator = UL_INTEGRATOR_RODAS4;
       if ((code = run_native(&p, &r[i])) != 0) return code;
     }
     ulParams p = sc.params;

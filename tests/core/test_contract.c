@@ -17,7 +17,8 @@
  * sensitive, e.g. chaotic, stick-slip history). Near-zero speeds: speed, COT and
  * efficiency are compared on the scale max(|v|, 1e-3 L f) (f = omega / 2 pi).
  *
- *   test_contract [SAMPLES [SEED [RTOL]]]    (defaults 40, 1, the default run.rtol; label slow)
+ *   test_contract [SAMPLES [SEED [RTOL [TEST]]]]    (defaults 40, 1, the default run.rtol, every
+ *   test; label slow)
  *   (SAMPLES also caps the tanh sample)
  */
 #include <math.h>
@@ -252,12 +253,13 @@ static void test_tanh_points(void) {
 
 int main(int argc, char** argv) {
   /* argv[1], argv[2], argv[3]: sample count, seed and a run.rtol to probe instead of the
-     default (a test-name filter otherwise) */
+     default, then a test-name filter (a filter alone otherwise) */
   if (argc > 1 && atoi(argv[1]) > 0) {
     g_samples = atoi(argv[1]);
     if (argc > 2) g_seed = strtoull(argv[2], NULL, 10);
     if (argc > 3) g_rtol = strtod(argv[3], NULL);
-    argc = 1;
+    if (argc > 4) argv[1] = argv[4];
+    argc = argc > 4 ? 2 : 1;
   }
   setvbuf(stdout, NULL, _IOLBF, 0); /* progress of a long test, line by line */
   ul_test_init(argc, argv);

@@ -41,6 +41,9 @@ static void check_point(const char* label, const ulParams* p0) {
     p.friction_law = UL_FRICTION_TANH;
     p.friction_eps = eps[i];
     p.max_steps = 500000000L;
+    /* RODAS4 at run.rtol itself (auto would loosen it 100 times, to the contract's
+       accuracy): the limit eps -> 0 is extrapolated from differences of ~1e-5 */
+    p.integrator = UL_INTEGRATOR_RODAS4;
     if (ul_run(&p, NULL, NULL, NULL, &t[i], err, sizeof err) != UL_OK) {
       fprintf(stderr, "    %s: tanh run at eps %g failed: %s\n", label, eps[i], err);
       UL_CHECK(0);
