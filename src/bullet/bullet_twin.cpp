@@ -306,7 +306,7 @@ double joint_rate(const ulParams& p) {
 /* The automatic finest step: period / ULB_STEPS_PER_CYCLE (bullet.h). Dry friction (tanh
  * or Coulomb rows), the dampers and viscous drag are implicit rows, stable at any step,
  * and the joint springs become rows wherever explicit springs would come within a factor
- * 4 of their stability limit (springs_implicit), so no joint mode, however fast (the
+ * 2 of their stability limit at the run's coarsest level (springs_implicit), so no joint mode, however fast (the
  * light filament's are bounded by 2 joint_rate = 2.4e5 rad/s), limits the step: accuracy
  * does, through the step doubling (one level of the light filament stays stable over
  * [0, 2] s at period / 16, the largest bullet.dt allowed). Following the fastest mode instead (h < 2 / omega_max) would cost the light
@@ -314,11 +314,15 @@ double joint_rate(const ulParams& p) {
  * metric sees. */
 double default_dt(const ulParams& p) { return 2.0 * UL_PI / p.omega / ULB_STEPS_PER_CYCLE; }
 
-/* The joint springs are rows too (backward Euler) at a level of step h when 4 h
- * joint_rate > 1. Each level decides for its own step, so an explicit spring has h
- * omega_max <= 2 h joint_rate <= 1/2: a margin of 4 to the stability limit h omega < 2 of
- * the explicit spring (symplectic Euler; the dampers are rows). */
-bool springs_implicit(const ulParams& p, double h_finest) { return 4.0 * h_finest * joint_rate(p) > 1.0; }
+/* The joint springs are rows too (backward Euler) in a run whose coarsest step h has
+ * 2 h joint_rate > 1 (world_make: one decision for all levels of a run). An explicit
+ * spring then has h omega_max <= 2 h joint_rate <= 1 at every level: a margin of 2 to the
+ * stability limit h omega < 2 of the explicit spring (symplectic Euler; the dampers are
+ * rows). Explicit springs are the more accurate where they are safe: base_dry at
+ * period/512, one level, is 0.86% off in speed with them and 2.5% with rows
+ * (`test_bullet dt_study`); with the margin of 4 the base cases' coarsest level (4h =
+ * period/128) took rows and every level followed. */
+bool springs_implicit(const ulParams& p, double h_coarsest) { return 2.0 * h_coarsest * joint_rate(p) > 1.0; }
 
 ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t err_sz) {
   const double period = 2.0 * UL_PI / p.omega;
@@ -594,8 +598,18 @@ Spec body_spec(const ulParams& p) {
   return s;
 }
 
-ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, ulbWorld** out, char* err,
-                    size_t err_sz) {
+/* spring_h: the coarsest step of the run the world belongs to (0: the world's own step).
+   The joint springs are rows (springs_implicit) if explicit springs would not be safe at
+   that step or at the coarsest level of the automatic step, 4 period / 512, whichever is
+   larger: one scheme for every run of a body at steps up to the automatic one (its levels,
+   its refinements, the dt study's reruns at dt/2 and dt/4, single levels), since
+   Richardson's expansion and a convergence order in h hold for one scheme only.
+   When each level decided for its own step, base_dry and base_viscous had explicit
+   springs at h = period/512 and 2h but rows at 4h: their three levels were then far from
+   the asymptotic range (estimate 0.85% on base_viscous) and the twin refined once more,
+   to 38,400 steps where 17,920 suffice. */
+ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, double spring_h, ulbWorld** out,
+                    char* err, size_t err_sz) {
   *out = nullptr;
   if (!p) return ul_fail(UL_ERR_ARG, err, err_sz, "params is NULL");
   ulStatus st;
@@ -603,7 +617,10 @@ ulStatus world_make(const ulParams* p, const ulbOptions* o_in, int validate, ulb
   ulbOptions o = o_in ? *o_in : ulb_options_default();
   if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
   if (o.dt == 0.0) o.dt = default_dt(*p);
-  *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT, !o.test_explicit_springs && springs_implicit(*p, o.dt));
+  if (spring_h == 0.0) spring_h = o.dt;
+  spring_h = std::fmax(spring_h, 4.0 * default_dt(*p));
+  *out = make_world(*p, o, body_spec(*p), o.friction == ULB_FRICTION_CONTACT,
+                    !o.test_explicit_springs && springs_implicit(*p, spring_h));
   return UL_OK;
 }
 
@@ -943,9 +960,9 @@ struct SolveCounts {
 };
 
 /* One level: p's protocol (or the window [t0, t1] when t1 > t0) at the finest step h. */
-ulStatus run_level(const ulParams* p, const ulbOptions& o, double h, double t0, double t1, ulTrajectory* traj,
-                   ulProgressFn progress, void* user, ulResult* out, ulbInfo* info, SolveCounts* counts,
-                   char* err, size_t err_sz) {
+ulStatus run_level(const ulParams* p, const ulbOptions& o, double h, double spring_h, double t0, double t1,
+                   ulTrajectory* traj, ulProgressFn progress, void* user, ulResult* out, ulbInfo* info,
+                   SolveCounts* counts, char* err, size_t err_sz) {
   ulParams pl = *p;
   if (t1 > t0) {
     pl.protocol = UL_PROTOCOL_WINDOW;
@@ -955,7 +972,7 @@ ulStatus run_level(const ulParams* p, const ulbOptions& o, double h, double t0, 
   ulbOptions ol = o;
   ol.dt = h;
   ulbWorld* made = nullptr;
-  ulStatus st = world_make(&pl, &ol, 0, &made, err, err_sz);
+  ulStatus st = world_make(&pl, &ol, 0, spring_h, &made, err, err_sz);
   std::unique_ptr<ulbWorld> w(made);
   if (st != UL_OK) return st;
   const ulStepper stepper = {w.get(), "bullet twin", kBalanceTol, stepper_advance, stepper_sample,
@@ -1012,10 +1029,13 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
   ulTrajectory* t_two = traj ? &tr[1] : nullptr;
   int refine = 0, retry = 0;
   double hmin = 0.0, hmax = 0.0, t0 = 0.0, t1 = 0.0;
+  /* one scheme for every level (world_make): the springs are decided by the coarsest
+     level of the first three and kept through the refinements, which reuse those levels */
+  double spring_h = o.extrapolate ? 4.0 * h : h;
   for (;;) {
     /* the three levels; with the automatic step a numeric failure of any of them (a
        coarse level beyond a stability limit) halves h and starts again */
-    st = run_level(p, o, h, 0.0, 0.0, t_fine, progress, user, &r[0], &inf, &counts, err, err_sz);
+    st = run_level(p, o, h, spring_h, 0.0, 0.0, t_fine, progress, user, &r[0], &inf, &counts, err, err_sz);
     runs++;
     hmin = r[0].stats.h_min;
     hmax = r[0].stats.h_max;
@@ -1024,7 +1044,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
       t0 = r[0].start.t;
       t1 = r[0].end.t;
       for (int lv = 1; lv < 3 && st == UL_OK; ++lv, ++runs) {
-        st = run_level(p, o, h * (1 << lv), t0, t1, lv == 1 ? t_two : nullptr, nullptr, nullptr, &r[lv], nullptr,
+        st = run_level(p, o, h * (1 << lv), spring_h, t0, t1, lv == 1 ? t_two : nullptr, nullptr, nullptr, &r[lv], nullptr,
                        &counts, err, err_sz);
         steps += r[lv].stats.steps;
       }
@@ -1032,6 +1052,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
     if (st == UL_ERR_NUMERIC && automatic && retry < o.max_refine) {
       retry++;
       h *= 0.5;
+      spring_h = o.extrapolate ? 4.0 * h : h;
       for (ulTrajectory& t : tr) {
         ul_trajectory_destroy(&t);
         ul_trajectory_init(&t, p->nlink);
@@ -1051,7 +1072,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
         tr[1] = tr[0];
         ul_trajectory_init(&tr[0], p->nlink);
       }
-      st = run_level(p, o, h, 0.0, 0.0, t_fine, progress, user, &fine, &inf, &counts, err, err_sz);
+      st = run_level(p, o, h, spring_h, 0.0, 0.0, t_fine, progress, user, &fine, &inf, &counts, err, err_sz);
       runs++;
       if (st != UL_OK) break;
       steps += fine.stats.steps;
@@ -1067,7 +1088,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
           ul_trajectory_init(&tr[1], p->nlink);
         }
         for (int lv = 1; lv < 3 && st == UL_OK; ++lv, ++runs) {
-          st = run_level(p, o, h * (1 << lv), t0, t1, lv == 1 ? t_two : nullptr, nullptr, nullptr, &r[lv], nullptr,
+          st = run_level(p, o, h * (1 << lv), spring_h, t0, t1, lv == 1 ? t_two : nullptr, nullptr, nullptr, &r[lv], nullptr,
                          &counts, err, err_sz);
           steps += r[lv].stats.steps;
         }
@@ -1190,7 +1211,7 @@ int ulb_available(char* why, size_t why_sz) {
 ulbWorld* ulb_world_make(const ulParams* p, const ulbOptions* o, char* err, size_t err_sz) {
   try {
     ulbWorld* w = nullptr;
-    world_make(p, o, 1, &w, err, err_sz);
+    world_make(p, o, 1, 0.0, &w, err, err_sz);
     return w;
   } catch (...) {
     backend_error(err, err_sz);
@@ -1202,7 +1223,7 @@ ulbWorld* ulb_testing_world_make(const ulParams* p, const ulbOptions* o, int val
                                  size_t err_sz) {
   try {
     ulbWorld* w = nullptr;
-    world_make(p, o, validate, &w, err, err_sz);
+    world_make(p, o, validate, 0.0, &w, err, err_sz);
     return w;
   } catch (...) {
     backend_error(err, err_sz);
