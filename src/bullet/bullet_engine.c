@@ -17,7 +17,7 @@ static const char* const kYesNo[3] = {"no", "yes", NULL};
 static const uleKey kKeys[] = {
     {"dt", ULE_KEY_NUMBER, 0.0, NULL, "must be > 0 s", NULL, "s",
      "step of the finest level (default 0: period / 512, halved while the error estimate "
-     "exceeds tol)"},
+     "exceeds tol); at most period / 64 with step doubling, period / 16 without"},
     {"friction", ULE_KEY_ENUM, 0.0, kFriction, "must be one of applied, contact", "applied", "",
      "friction: applied (the tanh law as implicit rows) or contact (Coulomb rows, dry media)"},
     {"normal_load", ULE_KEY_ENUM, 0.0, kLoad, "must be one of weight, ground", NULL, "",

@@ -1004,6 +1004,14 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
   if (st != UL_OK) return st;
   const ulbOptions o = o_in ? *o_in : ulb_options_default();
   if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
+  const double period = 2.0 * UL_PI / p->omega;
+  if (o.extrapolate && o.dt > period / 64.0) {
+    /* the coarsest level, 4 dt, must itself be a step the twin takes (<= period/16) */
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "bullet.dt must be 0 (default) or in (0, period/64 = %g] s with step doubling "
+                   "(bullet.extrapolate = yes: its coarsest level runs at 4 dt <= period/16) (got %g)",
+                   period / 64.0, o.dt);
+  }
   const bool automatic = (o.dt == 0.0);
   double h = automatic ? default_dt(*p) : o.dt;
   SolveCounts counts;

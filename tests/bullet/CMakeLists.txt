@@ -54,7 +54,11 @@ if(UL_BULLET_FOUND)
            COMMAND ${UL_BULLET_EXPECT} -n 3 "numeric failure: bullet twin: .*bullet\\.dt = 0\\.0625 s"
                    -- $<TARGET_FILE:undulab> run --engine bullet --set run.end=1 --set bullet.dt=0.0625
                    --set bullet.extrapolate=no --set body.stiffness=1e9)
-  set_tests_properties(bullet.cli.json_values bullet.cli.table bullet.cli.blowup
+  # step doubling runs 4 dt: a dt above period/64 is refused by name, before any run
+  add_test(NAME bullet.cli.dt_doubling
+           COMMAND ${UL_BULLET_EXPECT} -n 2 "bullet\.dt must be .* period/64 = 0\.015625\] s with step doubling.*\(got 0\.05\)"
+                   -- $<TARGET_FILE:undulab> run --engine bullet --set bullet.dt=0.05)
+  set_tests_properties(bullet.cli.json_values bullet.cli.table bullet.cli.blowup bullet.cli.dt_doubling
                        PROPERTIES LABELS "bullet;cli" TIMEOUT 120)
 else()
   add_test(NAME bullet.cli.unavailable
