@@ -1084,20 +1084,7 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
                      w->method == UL_INTEGRATOR_RODAS4 && s->inertia &&
                      !(p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH);
   w->stats.method = w->method;
-  /* auto's RODAS4 in a viscous medium runs at rtol / 10: at run.rtol there its global error
-     reaches 5.5e-4 of a slow body's speed (tests/core/test_contract.c, box 29: L 0.057 m,
-     b 0.9; 6e-5 on box 33), where its embedded third-order estimate under-reads the error
-     that the neutral translation accumulates; at rtol / 10, 3.5e-5 and 4e-6 */
-  /* and under the tanh law at 100 rtol (times the viscous 1/10 in a hybrid medium): at
-     run.rtol its error is ~1e-7 of the metrics where the other methods' is ~1e-5, and at
-     100 run.rtol (1e-6 by default) it is at most 1.6e-5 (corn snake) and the residual
-     3.3e-7 (base_dry) on the contract's tanh points (`build/test_contract 8 1 1e-6
-     test_tanh_points`), so run.rtol asks every method for about the same accuracy;
-     base_dry with the tanh law takes 19,456 steps instead of 44,003 */
-  if (p->integrator == UL_INTEGRATOR_AUTO && w->method == UL_INTEGRATOR_RODAS4) {
-    if (p->env != UL_ENV_DRY) w->rtol *= 0.1;
-    if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) w->rtol *= 100.0;
-  }
+  w->rtol = ul_method_rtol(p, w->method);
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {
     s->rc_valid = 0;
@@ -1143,7 +1130,7 @@ ulStatus ul_sim_advance(ulSim* s, double t_target, char* err, size_t err_sz) {
     const ulIntegrator pick = s->t == 0.0 ? trial_method(&s->p) : UL_INTEGRATOR_RODAS4;
     if (pick != UL_INTEGRATOR_RODAS4) {
       s->w.method = s->w.stats.method = pick;
-      s->w.rtol = s->p.rtol; /* the rtol / 10 is RODAS4's */
+      s->w.rtol = ul_method_rtol(&s->p, pick); /* the rtol / 10 is RODAS4's */
     }
   }
   double t = s->t;
@@ -1215,4 +1202,23 @@ ulStatus ul_sim_decide_mode(ulSim* s, char* err, size_t err_sz) {
   s->ev_valid = 0;
   s->w.have_f0 = 0;
   return mode_decide(s, s->t, s->y, in, -1, NULL, err, err_sz);
+}
+
+/* auto's RODAS4 in a viscous medium runs at rtol / 10: at run.rtol there its global error
+   reaches 5.5e-4 of a slow body's speed (tests/core/test_contract.c, box 29: L 0.057 m,
+   b 0.9; 6e-5 on box 33), where its embedded third-order estimate under-reads the error
+   that the neutral translation accumulates; at rtol / 10, 3.5e-5 and 4e-6.
+   And under the tanh law at 100 rtol (times the viscous 1/10 in a hybrid medium): at
+   run.rtol its error is ~1e-7 of the metrics where the other methods' is ~1e-5, and at
+   100 run.rtol (1e-6 by default) it is at most 1.6e-5 (corn snake) and the residual
+   3.3e-7 (base_dry) on the contract's tanh points (`build/test_contract 8 1 1e-6
+   test_tanh_points`), so run.rtol asks every method for about the same accuracy;
+   base_dry with the tanh law takes 19,456 steps instead of 44,003. */
+double ul_method_rtol(const ulParams* p, ulIntegrator method) {
+  double rtol = p->rtol;
+  if (p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4) {
+    if (p->env != UL_ENV_DRY) rtol *= 0.1;
+    if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) rtol *= 100.0;
+  }
+  return rtol;
 }

@@ -13,6 +13,9 @@
 static const uleKey kExtras[] = {
     {"method", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "",
      "the integrator that ran: dopri5, dop853, rodas4 or ros34pw2 (auto resolved)"},
+    {"method_rtol", ULE_KEY_NUMBER, 0.0, NULL, NULL, NULL, "1",
+     "relative tolerance the method ran at (run.rtol, except auto's rodas4: x 1/10 in a "
+     "viscous or hybrid medium, x 100 under the tanh law)"},
 };
 
 static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* traj,
@@ -32,12 +35,17 @@ static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* tr
       snprintf(law, sizeof law, ", %s friction", ul_friction_law_name(p->friction_law));
     }
   }
-  snprintf(info->settings, sizeof info->settings, "%s%s%s, rtol %g, atol %g%s",
+  /* the tolerance the method ran at, where auto set another than run.rtol */
+  char at[48] = "";
+  const double mr = ul_method_rtol(p, m);
+  if (st == UL_OK && mr != p->rtol) snprintf(at, sizeof at, " (%s at rtol %g)", ul_integrator_name(m), mr);
+  snprintf(info->settings, sizeof info->settings, "%s%s%s, rtol %g%s, atol %g%s",
            ul_integrator_name(p->integrator),
            (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? " " : "",
            (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? ul_integrator_name(m) : "",
-           p->rtol, p->atol, law);
+           p->rtol, at, p->atol, law);
   snprintf(info->text[0], sizeof info->text[0], "%s", ul_integrator_name(m));
+  info->number[1] = mr;
   if (st == UL_OK) info->steps = out->stats.steps;
   return st;
 }

@@ -183,6 +183,10 @@ const char* ul_integrator_name(ulIntegrator i);
 const char* ul_mode_name(ulMode m);
 const char* ul_friction_law_name(ulFrictionLaw f); /* "coulomb", "tanh" */
 
+/* The relative tolerance method runs at under p: run.rtol, except auto's RODAS4 (x 1/10 in
+ * a viscous or hybrid medium, x 100 under the tanh law; core/sim.c says why). */
+double ul_method_rtol(const ulParams* p, ulIntegrator method);
+
 /* ---- physics building blocks (shared with the Bullet twin) -------------------- */
 
 /* Regularised sign used for dry friction: tanh(v / eps). */
