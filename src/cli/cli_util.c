@@ -377,8 +377,14 @@ void ul_cli_result_table(FILE* f, const uleEngine* e, const ulsScene* sc, const 
     /* a fixed-step engine: its step and settings, not the native integrator's */
     fprintf(f, "engine       %s (dt %g s, %s)\n", e->name, info->dt, info->settings);
   } else {
-    fprintf(f, "engine       %s (%s, rtol %g, atol %g)\n", e->name, ul_integrator_name(p->integrator),
-            p->rtol, p->atol);
+    /* where auto ran the native method at another tolerance than run.rtol, say so */
+    char at[64] = "";
+    const double mr = ul_method_rtol(p, r->stats.method);
+    if (strcmp(e->name, ule_reference_name) == 0 && mr != p->rtol) {
+      snprintf(at, sizeof at, "; %s ran at rtol %g", ul_integrator_name(r->stats.method), mr);
+    }
+    fprintf(f, "engine       %s (%s, rtol %g, atol %g%s)\n", e->name, ul_integrator_name(p->integrator),
+            p->rtol, p->atol, at);
   }
   fprintf(f, "body         N = %d, L = %g m, M = %g kg, k = ", p->nlink, p->length, p->mass);
   joint_values(f, p->stiffness, p->nlink - 1);
