@@ -39,11 +39,14 @@ static ulStatus native_run(const ulParams* p, const void* opts, ulTrajectory* tr
   char at[48] = "";
   const double mr = ul_method_rtol(p, m);
   if (st == UL_OK && mr != p->rtol) snprintf(at, sizeof at, " (%s at rtol %g)", ul_integrator_name(m), mr);
-  snprintf(info->settings, sizeof info->settings, "%s%s%s, rtol %g%s, atol %g%s",
+  const int len = snprintf(info->settings, sizeof info->settings, "%s%s%s, rtol %g%s, atol %g%s",
            ul_integrator_name(p->integrator),
            (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? " " : "",
            (p->integrator == UL_INTEGRATOR_AUTO && st == UL_OK) ? ul_integrator_name(m) : "",
            p->rtol, at, p->atol, law);
+  if (len >= (int)sizeof info->settings) { /* (not with these fields) mark a cut line */
+    memcpy(info->settings + sizeof info->settings - 4, "...", 4);
+  }
   snprintf(info->text[0], sizeof info->text[0], "%s", ul_integrator_name(m));
   info->number[1] = mr;
   if (st == UL_OK) info->steps = out->stats.steps;
