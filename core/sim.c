@@ -1130,7 +1130,7 @@ ulStatus ul_sim_advance(ulSim* s, double t_target, char* err, size_t err_sz) {
     const ulIntegrator pick = s->t == 0.0 ? trial_method(&s->p) : UL_INTEGRATOR_RODAS4;
     if (pick != UL_INTEGRATOR_RODAS4) {
       s->w.method = s->w.stats.method = pick;
-      s->w.rtol = ul_method_rtol(&s->p, pick); /* the rtol / 10 is RODAS4's */
+      s->w.rtol = ul_method_rtol(&s->p, pick); /* RODAS4's scaling does not apply */
     }
   }
   double t = s->t;
@@ -1211,8 +1211,8 @@ ulStatus ul_sim_decide_mode(ulSim* s, char* err, size_t err_sz) {
    And under the tanh law at 100 rtol (times the viscous 1/10 in a hybrid medium): at
    run.rtol its error is ~1e-7 of the metrics where the other methods' is ~1e-5, and at
    100 run.rtol (1e-6 by default) it is at most 1.6e-5 (corn snake) and the residual
-   3.3e-7 (base_dry) on the contract's tanh points (`build/test_contract 8 1 1e-6
-   test_tanh_points`), so run.rtol asks every method for about the same accuracy;
+   3.3e-7 (base_dry) on the contract's tanh points (`build/test_contract 8 1 0
+   test_tanh_points`; with 1e-10 instead of 0, RODAS4 runs at 1e-8 as before), so run.rtol asks every method for about the same accuracy;
    base_dry with the tanh law takes 19,456 steps instead of 44,003. */
 double ul_method_rtol(const ulParams* p, ulIntegrator method) {
   double rtol = p->rtol;

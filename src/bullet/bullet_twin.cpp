@@ -319,8 +319,8 @@ double default_dt(const ulParams& p) { return 2.0 * UL_PI / p.omega / ULB_STEPS_
  * spring then has h omega_max <= 2 h joint_rate <= 1 at every level: a margin of 2 to the
  * stability limit h omega < 2 of the explicit spring (symplectic Euler; the dampers are
  * rows). Explicit springs are the more accurate where they are safe: base_dry at
- * period/512, one level, is 0.86% off in speed with them and 2.5% with rows
- * (`test_bullet dt_study`); with the margin of 4 the base cases' coarsest level (4h =
+ * period/512, one level, is 0.86% off in speed with them (`test_bullet dt_study`) and was
+ * 2.5% with rows (that build's dt_study, rows forced, not kept); with the margin of 4 the base cases' coarsest level (4h =
  * period/128) took rows and every level followed. */
 bool springs_implicit(const ulParams& p, double h_coarsest) { return 2.0 * h_coarsest * joint_rate(p) > 1.0; }
 
@@ -1038,8 +1038,9 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
   int refine = 0, retry = 0;
   double hmin = 0.0, hmax = 0.0, t0 = 0.0, t1 = 0.0;
   /* one scheme for every level (world_make): the springs are decided by the coarsest
-     level of the first three and kept through the refinements, which reuse those levels */
-  double spring_h = o.extrapolate ? 4.0 * h : h;
+     level of the first three and kept through the refinements and retries (h only
+     shrinks; world_make's floor covers the automatic step) */
+  const double spring_h = o.extrapolate ? 4.0 * h : h;
   for (;;) {
     /* the three levels; with the automatic step a numeric failure of any of them (a
        coarse level beyond a stability limit) halves h and starts again */
@@ -1060,7 +1061,6 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
     if (st == UL_ERR_NUMERIC && automatic && retry < o.max_refine) {
       retry++;
       h *= 0.5;
-      spring_h = o.extrapolate ? 4.0 * h : h;
       for (ulTrajectory& t : tr) {
         ul_trajectory_destroy(&t);
         ul_trajectory_init(&t, p->nlink);

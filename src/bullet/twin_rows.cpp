@@ -295,16 +295,15 @@ btScalar TwinSolver::resolve_tanh(btMultiBodySolverConstraint& c) {
  * rows), in velocity units; fills lam_ (every row's impulse) and active_ (linear rows at
  * a bound). A linear row with bounds [lo, hi] is written as F = A_ii (lambda - mid(lo,
  * lambda - w / A_ii, hi)), w = (A lambda)_i + s_i lambda_i - e_i, which is w inside the
- * bounds. Returns max |F|; excess (if not NULL) gets max |F_i| / tol_i, the test of
- * convergence (<= 1), with tol_i = max(kTol, gamma_n sum_i) where sum_i is the sum of the
+ * bounds. Returns max_i |F_i| / tol_i, the test of convergence (<= 1), with tol_i = max(kTol, gamma_n sum_i) where sum_i is the sum of the
  * magnitudes of the n = m + 2 terms that make up F_i and gamma_n = n u / (1 - n u) (u the
  * unit roundoff) bounds the rounding error of such a sum (Higham, Accuracy and Stability
  * of Numerical Algorithms, eq. 3.5): below it F_i is rounding noise. */
-double TwinSolver::residual(const std::vector<double>& x, std::vector<double>& F, int m, double* excess) {
+double TwinSolver::residual(const std::vector<double>& x, std::vector<double>& F, int m) {
   const size_t M = static_cast<size_t>(m);
   for (size_t i = 0; i < M; ++i) lam_[i] = (kind_[i] == 2) ? -B_[i] * std::tanh(x[i]) : (kind_[i] == 1 ? x[i] : 0.0);
   const double u = 0.5 * DBL_EPSILON, gamma = (m + 2) * u / (1.0 - (m + 2) * u);
-  double worst = 0.0, over = 0.0;
+  double over = 0.0;
   for (size_t i = 0; i < M; ++i) {
     if (kind_[i] == 0) {
       F[i] = 0.0;
@@ -338,11 +337,9 @@ double TwinSolver::residual(const std::vector<double>& x, std::vector<double>& F
         active_[i] = 0;
       }
     }
-    worst = std::fmax(worst, std::fabs(F[i]));
     over = std::fmax(over, std::fabs(F[i]) / std::fmax(kTol, gamma * terms));
   }
-  if (excess) *excess = over;
-  return worst;
+  return over;
 }
 
 bool TwinSolver::solve_direct() {
@@ -418,8 +415,7 @@ bool TwinSolver::solve_direct() {
       z_[i] = std::fmin(std::fmax(warm0, lo_[i]), hi_[i]);
     }
   }
-  double over = 0.0;
-  residual(z_, F_, m, &over);
+  double over = residual(z_, F_, m);
   bool ok = over <= 1.0;
   for (int it = 0; it < 60 && !ok; ++it) {
     newton++;
@@ -451,7 +447,7 @@ bool TwinSolver::solve_direct() {
     bool accepted = false;
     for (int ls = 0; ls < 40; ++ls) {
       for (size_t r = 0; r < M; ++r) z_[r] = x0_[r] + t * dx_[r];
-      residual(z_, Fn_, m, &on);
+      on = residual(z_, Fn_, m);
       double f1 = 0.0;
       for (size_t r = 0; r < M; ++r) f1 += Fn_[r] * Fn_[r];
       if (std::isfinite(f1) && f1 <= (1.0 - 1e-4 * t) * f0) {

@@ -130,7 +130,7 @@ class TwinSolver : public btMultiBodyConstraintSolver {
 
  private:
   bool solve_direct();
-  double residual(const std::vector<double>& x, std::vector<double>& F, int m, double* excess = nullptr);
+  double residual(const std::vector<double>& x, std::vector<double>& F, int m);
   void warm();
   btScalar resolve_tanh(btMultiBodySolverConstraint& c);
   void apply(btMultiBodySolverConstraint& c, double dl, int nd);

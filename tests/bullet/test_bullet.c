@@ -354,6 +354,23 @@ static void test_dt_shrinks(void) {
 
 /* ---- energy balance -------------------------------------------------------------- */
 
+/* One world of p and o run over [0, p->t_end] in a single advance, with its metrics in
+ * m; the world for the caller's checks (free it), or NULL after a failed check. */
+static ulbWorld* world_span(const ulParams* p, const ulbOptions* o, ulMetrics* m) {
+  char err[512] = "";
+  ulbWorld* w = ulb_world_make(p, o, err, sizeof err);
+  UL_CHECK(w != NULL);
+  if (!w) return NULL;
+  ulSample a, b;
+  ulb_get_sample(w, &a);
+  const ulStatus st = ulb_world_advance(w, p->t_end, err, sizeof err);
+  if (st != UL_OK) printf("    %s\n", err);
+  UL_CHECK(st == UL_OK);
+  ulb_get_sample(w, &b);
+  UL_CHECK(ul_metrics_compute(p, &a, &b, m, err, sizeof err) == UL_OK);
+  return w;
+}
+
 /* The ledger closes: W - Ed - dU over the run, relative to W. Every impulse of a step
  * is multiplied by the midpoint of the generalised velocities before and after it,
  * which is exact for the kinetic energy of one step with a frozen mass matrix; what
@@ -373,16 +390,9 @@ static void test_energy_balance(void) {
       if (mode == ULB_FRICTION_CONTACT && p.env == UL_ENV_VISCOUS) continue;
       ulbOptions o = scene_options(&r->sc);
       o.friction = (ulbFriction)mode;
-      char err[512] = "";
-      ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
-      UL_CHECK(w != NULL);
-      if (!w) continue;
-      ulSample a, b;
-      ulb_get_sample(w, &a);
-      UL_CHECK(ulb_world_advance(w, p.t_end, err, sizeof err) == UL_OK);
-      ulb_get_sample(w, &b);
       ulMetrics m;
-      UL_CHECK(ul_metrics_compute(&p, &a, &b, &m, err, sizeof err) == UL_OK);
+      ulbWorld* w = world_span(&p, &o, &m);
+      if (!w) continue;
       const double jc = ulb_testing_jacobian_check(w);
       printf("    %-14s %-8s residual %.2e (W %.6g J, Ed %.6g J, dU %.3g J), jacobian check %.1e\n",
              names[s], ulb_friction_name(o.friction), m.residual, m.work, m.dissipated, m.delta_u, jc);
@@ -878,20 +888,11 @@ static void test_light_filament_solve(void) {
   for (int lv = 0; lv < 3; ++lv) {
     ulbOptions o = scene_options(&sc);
     o.dt = h * (double)(1 << lv);
-    char err[512] = "";
-    ulbWorld* w = ulb_world_make(&p, &o, err, sizeof err);
-    UL_CHECK(w != NULL);
+    ulMetrics m;
+    ulbWorld* w = world_span(&p, &o, &m);
     if (!w) continue;
-    ulSample a, b;
-    ulb_get_sample(w, &a);
-    const ulStatus st = ulb_world_advance(w, p.t_end, err, sizeof err);
-    if (st != UL_OK) printf("    %s\n", err);
-    UL_CHECK(st == UL_OK);
-    ulb_get_sample(w, &b);
     ulbInfo info;
     ulb_world_info(w, &info);
-    ulMetrics m;
-    UL_CHECK(ul_metrics_compute(&p, &a, &b, &m, err, sizeof err) == UL_OK);
     printf("    dt %.4g s: %ld steps, %ld fallbacks, springs %s, residual %.2e\n", o.dt, info.steps,
            info.fallbacks, info.spring_implicit ? "implicit" : "explicit", m.residual);
     UL_CHECK(info.spring_implicit == 1);

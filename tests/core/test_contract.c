@@ -154,16 +154,21 @@ static void check_point(const char* label, const ulParams* p, double residual_ma
   }
 }
 
+/* scenes/NAME.ini, loaded and finished (a failure is a failed check) */
+static void load_scene(const char* name, ulsScene* sc) {
+  char path[512], err[512];
+  snprintf(path, sizeof path, "%s/%s.ini", UL_SCENES_DIR, name);
+  UL_CHECK(uls_scene_load(path, sc, err, sizeof err) == UL_OK);
+  UL_CHECK(uls_scene_finish(sc, err, sizeof err) == UL_OK);
+}
+
 static void test_shipped_scenes(void) {
   static const char* const kScenes[] = {"base_dry", "base_viscous", "corn_snake", "celegans_a",
                                         "celegans_b", "celegans_c", "celegans_d", "celegans_e",
                                         "celegans_f"};
   for (size_t i = 0; i < sizeof kScenes / sizeof kScenes[0]; ++i) {
-    char path[512], err[512];
-    snprintf(path, sizeof path, "%s/%s.ini", UL_SCENES_DIR, kScenes[i]);
     ulsScene sc;
-    UL_CHECK(uls_scene_load(path, &sc, err, sizeof err) == UL_OK);
-    UL_CHECK(uls_scene_finish(&sc, err, sizeof err) == UL_OK);
+    load_scene(kScenes[i], &sc);
     const int dry = sc.params.env != UL_ENV_VISCOUS;
     check_point(kScenes[i], &sc.params, dry ? 1e-8 : 1e-6, 0.0);
   }
@@ -230,11 +235,9 @@ static void test_box_sample(void) {
 static void test_tanh_points(void) {
   static const char* const kScenes[] = {"base_dry", "corn_snake"};
   for (size_t i = 0; i < sizeof kScenes / sizeof kScenes[0]; ++i) {
-    char path[512], err[512], label[96];
-    snprintf(path, sizeof path, "%s/%s.ini", UL_SCENES_DIR, kScenes[i]);
+    char label[96];
     ulsScene sc;
-    UL_CHECK(uls_scene_load(path, &sc, err, sizeof err) == UL_OK);
-    UL_CHECK(uls_scene_finish(&sc, err, sizeof err) == UL_OK);
+    load_scene(kScenes[i], &sc);
     sc.params.friction_law = UL_FRICTION_TANH;
     snprintf(label, sizeof label, "%s tanh", kScenes[i]);
     check_point(label, &sc.params, 1e-6, 0.0);
