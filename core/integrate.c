@@ -170,11 +170,15 @@ static double ledger_flow(int n, int n_int, const double* y0, const double* y1) 
   return flow;
 }
 
+/* The RMS of the components' errors against their tolerances; with ledger_free the ledger's
+ * count as 0 (the mean is still over all n, so that the state's components are held to the
+ * same tolerance as with the ledger in the norm). */
 static double err_norm(const ulIntegratorState* w, int n, int n_int, const double* y0,
                        const double* y1, const double* e) {
   const double flow = ledger_flow(n, n_int, y0, y1);
+  const int m = w->ledger_free ? n - n_int : n;
   double sum = 0.0;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < m; ++i) {
     const double r = e[i] / comp_tol(w, n, n_int, i, y0, y1, flow);
     sum += r * r;
   }

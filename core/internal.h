@@ -174,6 +174,10 @@ typedef struct ulIntegratorState {
                                  against rtol max(|y|, scale); a negative scale: against rtol
                                  |scale| alone (a position that only matters relative to others) */
   int rate_of[UL_MAX_Y];      /* j + 1 if component i is the rate of component j (0: none) */
+  int ledger_free;            /* 1: the ledger (the last n_int components) is integrated with
+                                 the step's stages but left out of the error norm, so that the
+                                 state alone sets the step (auto's rodas4 under the tanh law:
+                                 sim.c, method_tolerances) */
   double rate_tau;            /* s, > 0: every rate relaxes within rate_tau (a viscous medium);
                                  a rate's error then counts by the displacement e_i rate_tau
                                  it causes before it has died out, against j's tolerance,

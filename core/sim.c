@@ -932,6 +932,22 @@ static ulIntegrator trial_method(const ulParams* p) {
   return pick;
 }
 
+/* auto's RODAS4 under the tanh law: the ledger is left out of the error norm and the state
+ * alone sets the step. There the ledger's embedded estimate held 88% of base_dry's steps
+ * (an error norm instrumented to count the component that limits each step, not kept),
+ * while its actual error follows the state's: with the ledger left out base_dry takes
+ * 11,699 steps instead of 19,456 at the same residual (3.3e-7) and the corn snake 8,218
+ * instead of 15,711; the contract's tanh points stay within it (worst 3.2e-5, corn snake,
+ * against 1.6e-5: `build/test_contract 8 1 0 test_tanh_points`). The ledger's integrands (actuator, friction and
+ * damper power) are functions of the state whose sharp features (a velocity through the
+ * width friction_eps) are the state's own, which the state's error control resolves.
+ * The explicit methods and the exact law are not held by the ledger (the same
+ * instrumented count): their norm keeps it. */
+static int method_ledger_free(const ulParams* p, ulIntegrator method) {
+  return p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 &&
+         p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH;
+}
+
 ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   return sim_make(p, UL_INTEGRATOR_AUTO, err, err_sz);
 }
@@ -1085,6 +1101,7 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
                      !(p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH);
   w->stats.method = w->method;
   w->rtol = ul_method_rtol(p, w->method);
+  w->ledger_free = method_ledger_free(p, w->method);
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {
     s->rc_valid = 0;
@@ -1131,6 +1148,7 @@ ulStatus ul_sim_advance(ulSim* s, double t_target, char* err, size_t err_sz) {
     if (pick != UL_INTEGRATOR_RODAS4) {
       s->w.method = s->w.stats.method = pick;
       s->w.rtol = ul_method_rtol(&s->p, pick); /* RODAS4's scaling does not apply */
+      s->w.ledger_free = method_ledger_free(&s->p, pick);
     }
   }
   double t = s->t;
@@ -1212,8 +1230,10 @@ ulStatus ul_sim_decide_mode(ulSim* s, char* err, size_t err_sz) {
    run.rtol its error is ~1e-7 of the metrics where the other methods' is ~1e-5, and at
    100 run.rtol (1e-6 by default) it is at most 1.6e-5 (corn snake) and the residual
    3.3e-7 (base_dry) on the contract's tanh points (`build/test_contract 8 1 0
-   test_tanh_points`; with 1e-10 instead of 0, RODAS4 runs at 1e-8 as before), so run.rtol asks every method for about the same accuracy;
-   base_dry with the tanh law takes 19,456 steps instead of 44,003. */
+   test_tanh_points` at commit 8a6f99a; with 1e-10 instead of 0, RODAS4 runs at 1e-8 as
+   before), so run.rtol asks every method for about the same accuracy; base_dry with the
+   tanh law takes 19,456 steps instead of 44,003 (11,699 since the ledger left the norm
+   there, method_ledger_free: at most 3.2e-5). */
 double ul_method_rtol(const ulParams* p, ulIntegrator method) {
   double rtol = p->rtol;
   if (p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4) {
