@@ -177,7 +177,7 @@ typedef struct ulIntegratorState {
   int ledger_free;            /* 1: the ledger (the last n_int components) is integrated with
                                  the step's stages but left out of the error norm, so that the
                                  state alone sets the step (auto's rodas4 under the tanh law:
-                                 sim.c, method_tolerances) */
+                                 sim.c, method_ledger_free) */
   double rate_tau;            /* s, > 0: every rate relaxes within rate_tau (a viscous medium);
                                  a rate's error then counts by the displacement e_i rate_tau
                                  it causes before it has died out, against j's tolerance,

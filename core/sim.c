@@ -938,9 +938,10 @@ static ulIntegrator trial_method(const ulParams* p) {
  * while its actual error follows the state's: with the ledger left out base_dry takes
  * 11,699 steps instead of 19,456 at the same residual (3.3e-7) and the corn snake 8,218
  * instead of 15,711; the contract's tanh points stay within it (worst 3.2e-5, corn snake,
- * against 1.6e-5: `build/test_contract 8 1 0 test_tanh_points`). The ledger's integrands (actuator, friction and
- * damper power) are functions of the state whose sharp features (a velocity through the
- * width friction_eps) are the state's own, which the state's error control resolves.
+ * against 1.6e-5: `build/test_contract 8 1 0 test_tanh_points`). The ledger's integrands
+ * (actuator, friction and damper power) are functions of the state whose sharp features (a
+ * velocity through the width friction_eps) are the state's own, which the state's error
+ * control resolves.
  * The explicit methods and the exact law are not held by the ledger (the same
  * instrumented count): their norm keeps it. */
 static int method_ledger_free(const ulParams* p, ulIntegrator method) {
