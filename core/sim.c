@@ -942,8 +942,10 @@ static ulIntegrator trial_method(const ulParams* p) {
  * (actuator, friction and damper power) are functions of the state whose sharp features (a
  * velocity through the width friction_eps) are the state's own, which the state's error
  * control resolves.
- * The explicit methods and the exact law are not held by the ledger (the same
- * instrumented count): their norm keeps it. */
+ * The explicit methods are held by the state (the same count). With the exact law the
+ * ledger holds some RODAS4 runs too (a figure-4 short dry body, L 0.05 m, k 0.5, b 1: 53%),
+ * but leaving it out there saves little (10,269 -> 8,791 steps at rtol 1e-6) and raises the
+ * residual (1.9e-8 -> 3.1e-7): their norm keeps it. */
 static int method_ledger_free(const ulParams* p, ulIntegrator method) {
   return p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 &&
          p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH;
