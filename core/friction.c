@@ -97,6 +97,10 @@ int ul_env_coulomb(const ulParams* p) {
   return p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_COULOMB;
 }
 
+int ul_env_tanh(const ulParams* p) {
+  return p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH;
+}
+
 void ul_link_smooth_force(const ulParams* p, double m, double l, const double v[3], double f[3]) {
   const ulLaw* laws[2];
   const int k = ul_env_laws(p, laws);

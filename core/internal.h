@@ -102,6 +102,8 @@ void ul_link_smooth_jacobian(const ulParams* p, double m, double l, const double
                              double j[3][3]);
 /* 1 if p's dry friction uses the exact (set-valued) Coulomb law. */
 int ul_env_coulomb(const ulParams* p);
+/* 1 if p's dry friction uses the regularised tanh law. */
+int ul_env_tanh(const ulParams* p);
 /* Energy to tow the straight body along its axis at speed v for dt, summed over the laws (J). */
 double ul_tow_energy(const ulParams* p, double v, double dt);
 /* Smallest velocity scale of the environment's smooth laws (m/s); 0 if none varies. */

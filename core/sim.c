@@ -887,7 +887,7 @@ static ulIntegrator choose_method(ulSim* s) {
   if (!s->inertia) return implicit;
   /* the tanh law's force turns with the link on the scale friction_eps: a W without the
      position derivatives (ROS34PW2's) cuts its steps to microseconds on a 3-link body */
-  if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) return UL_INTEGRATOR_RODAS4;
+  if (ul_env_tanh(p)) return UL_INTEGRATOR_RODAS4;
   double lam_c, lam_k;
   stiffness(s, &lam_c, &lam_k);
   const double period = 2.0 * UL_PI / p->omega;
@@ -947,8 +947,14 @@ static ulIntegrator trial_method(const ulParams* p) {
  * but leaving it out there saves little (10,269 -> 8,791 steps at rtol 1e-6) and raises the
  * residual (1.9e-8 -> 3.1e-7): their norm keeps it. */
 static int method_ledger_free(const ulParams* p, ulIntegrator method) {
-  return p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 &&
-         p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH;
+  return p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 && ul_env_tanh(p);
+}
+
+/* The integrator runs method with the settings that go with it under p. */
+static void method_set(ulIntegratorState* w, const ulParams* p, ulIntegrator method) {
+  w->method = w->stats.method = method;
+  w->rtol = ul_method_rtol(p, method);
+  w->ledger_free = method_ledger_free(p, method);
 }
 
 ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
@@ -1095,16 +1101,13 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
       return NULL;
     }
   }
-  w->method = (forced != UL_INTEGRATOR_AUTO) ? forced : choose_method(s);
+  const ulIntegrator method = (forced != UL_INTEGRATOR_AUTO) ? forced : choose_method(s);
   /* the trial: auto's RODAS4 for a body with a fast decaying mode (not the tanh law, which
      is always stiff, nor the inertialess model) */
   /* (decided by the first ul_sim_advance, so that making a simulation stays cheap) */
   s->trial_pending = forced == UL_INTEGRATOR_AUTO && p->integrator == UL_INTEGRATOR_AUTO &&
-                     w->method == UL_INTEGRATOR_RODAS4 && s->inertia &&
-                     !(p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH);
-  w->stats.method = w->method;
-  w->rtol = ul_method_rtol(p, w->method);
-  w->ledger_free = method_ledger_free(p, w->method);
+                     method == UL_INTEGRATOR_RODAS4 && s->inertia && !ul_env_tanh(p);
+  method_set(w, p, method);
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {
     s->rc_valid = 0;
@@ -1148,11 +1151,7 @@ ulStatus ul_sim_advance(ulSim* s, double t_target, char* err, size_t err_sz) {
   if (s->trial_pending) {
     s->trial_pending = 0;
     const ulIntegrator pick = s->t == 0.0 ? trial_method(&s->p) : UL_INTEGRATOR_RODAS4;
-    if (pick != UL_INTEGRATOR_RODAS4) {
-      s->w.method = s->w.stats.method = pick;
-      s->w.rtol = ul_method_rtol(&s->p, pick); /* RODAS4's scaling does not apply */
-      s->w.ledger_free = method_ledger_free(&s->p, pick);
-    }
+    if (pick != UL_INTEGRATOR_RODAS4) method_set(&s->w, &s->p, pick); /* RODAS4's settings do not apply */
   }
   double t = s->t;
   ulStatus st = ul_integrate(&s->w, &s->ode, &t, s->y, t_target, err, err_sz);
@@ -1235,13 +1234,13 @@ ulStatus ul_sim_decide_mode(ulSim* s, char* err, size_t err_sz) {
    3.3e-7 (base_dry) on the contract's tanh points (`build/test_contract 8 1 0
    test_tanh_points` at commit 8a6f99a; with 1e-10 instead of 0, RODAS4 runs at 1e-8 as
    before), so run.rtol asks every method for about the same accuracy; base_dry with the
-   tanh law takes 19,456 steps instead of 44,003 (11,699 since the ledger left the norm
-   there, method_ledger_free: at most 3.2e-5). */
+   tanh law takes 19,456 steps instead of 44,003 (and fewer since the ledger left the
+   norm there: method_ledger_free). */
 double ul_method_rtol(const ulParams* p, ulIntegrator method) {
   double rtol = p->rtol;
   if (p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4) {
     if (p->env != UL_ENV_DRY) rtol *= 0.1;
-    if (p->env != UL_ENV_VISCOUS && p->friction_law == UL_FRICTION_TANH) rtol *= 100.0;
+    if (ul_env_tanh(p)) rtol *= 100.0;
   }
   return rtol;
 }

@@ -306,12 +306,13 @@ double joint_rate(const ulParams& p) {
 /* The automatic finest step: period / ULB_STEPS_PER_CYCLE (bullet.h). Dry friction (tanh
  * or Coulomb rows), the dampers and viscous drag are implicit rows, stable at any step,
  * and the joint springs become rows wherever explicit springs would come within a factor
- * 2 of their stability limit at the run's coarsest level (springs_implicit), so no joint mode, however fast (the
- * light filament's are bounded by 2 joint_rate = 2.4e5 rad/s), limits the step: accuracy
- * does, through the step doubling (one level of the light filament stays stable over
- * [0, 2] s at period / 16, the largest bullet.dt allowed). Following the fastest mode instead (h < 2 / omega_max) would cost the light
- * filament about 240 times the steps (h omega_max / 2 at period / 512) and gain nothing a
- * metric sees. */
+ * 2 of their stability limit at the run's coarsest level (springs_implicit), so no joint
+ * mode, however fast (the light filament's are bounded by 2 joint_rate = 2.4e5 rad/s),
+ * limits the step: accuracy does, through the step doubling (one level of the light
+ * filament stays stable over [0, 2] s at period / 16, the largest bullet.dt allowed).
+ * Following the fastest mode instead (h < 2 / omega_max) would cost the light filament
+ * about 240 times the steps (h omega_max / 2 at period / 512) and gain nothing a metric
+ * sees. */
 double default_dt(const ulParams& p) { return 2.0 * UL_PI / p.omega / ULB_STEPS_PER_CYCLE; }
 
 /* The joint springs are rows too (backward Euler) in a run whose coarsest step h has
@@ -320,8 +321,8 @@ double default_dt(const ulParams& p) { return 2.0 * UL_PI / p.omega / ULB_STEPS_
  * stability limit h omega < 2 of the explicit spring (symplectic Euler; the dampers are
  * rows). Explicit springs are the more accurate where they are safe: base_dry at
  * period/512, one level, is 0.86% off in speed with them (`test_bullet dt_study`) and was
- * 2.5% with rows (that build's dt_study, rows forced, not kept); with the margin of 4 the base cases' coarsest level (4h =
- * period/128) took rows and every level followed. */
+ * 2.5% with rows (that build's dt_study, rows forced, not kept); with the margin of 4 the
+ * base cases' coarsest level (4h = period/128) took rows and every level followed. */
 bool springs_implicit(const ulParams& p, double h_coarsest) { return 2.0 * h_coarsest * joint_rate(p) > 1.0; }
 
 ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t err_sz) {

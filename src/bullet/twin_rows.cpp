@@ -295,10 +295,11 @@ btScalar TwinSolver::resolve_tanh(btMultiBodySolverConstraint& c) {
  * rows), in velocity units; fills lam_ (every row's impulse) and active_ (linear rows at
  * a bound). A linear row with bounds [lo, hi] is written as F = A_ii (lambda - mid(lo,
  * lambda - w / A_ii, hi)), w = (A lambda)_i + s_i lambda_i - e_i, which is w inside the
- * bounds. Returns max_i |F_i| / tol_i, the test of convergence (<= 1), with tol_i = max(kTol, gamma_n sum_i) where sum_i is the sum of the
- * magnitudes of the n = m + 2 terms that make up F_i and gamma_n = n u / (1 - n u) (u the
- * unit roundoff) bounds the rounding error of such a sum (Higham, Accuracy and Stability
- * of Numerical Algorithms, eq. 3.5): below it F_i is rounding noise. */
+ * bounds. Returns max_i |F_i| / tol_i, the test of convergence (<= 1), with tol_i =
+ * max(kTol, gamma_n sum_i), where sum_i is the sum of the magnitudes of the n = m + 2
+ * terms that make up F_i and gamma_n = n u / (1 - n u) (u the unit roundoff) bounds the
+ * rounding error of such a sum (Higham, Accuracy and Stability of Numerical Algorithms,
+ * eq. 3.5): below it F_i is rounding noise. */
 double TwinSolver::residual(const std::vector<double>& x, std::vector<double>& F, int m) {
   const size_t M = static_cast<size_t>(m);
   for (size_t i = 0; i < M; ++i) lam_[i] = (kind_[i] == 2) ? -B_[i] * std::tanh(x[i]) : (kind_[i] == 1 ? x[i] : 0.0);
