@@ -686,8 +686,10 @@ ulcReport* ulc_compare(const ulsScene* sc_in, const ulcEngine* const* engines, i
       d->levels = o.dt_levels;
       const double dt0 = r->engine[i].info.dt;
       if (!(dt0 > 0.0)) {
-        st = ul_fail(UL_ERR_BACKEND, err, err_sz, "%s: reports no fixed step for the dt study",
-                  engines[i]->name);
+        st = ul_fail(UL_ERR_BACKEND, err, err_sz,
+                     "%s: ran without a fixed step (an adaptive stepper), which a dt study cannot "
+                     "halve; for the Bullet twin add --set bullet.stepper=bullet",
+                     engines[i]->name);
         goto done;
       }
       /* the rows studied: scalar metrics and joint amplitudes */

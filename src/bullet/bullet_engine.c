@@ -12,6 +12,7 @@
 static const char* const kFriction[ULB_FRICTION_COUNT + 1] = {"applied", "contact", NULL};
 static const char* const kLoad[ULB_LOAD_COUNT + 1] = {"weight", "ground", NULL};
 static const char* const kYesNo[3] = {"no", "yes", NULL};
+static const char* const kStepper[ULB_STEPPER_COUNT + 1] = {"auto", "bullet", "core", NULL};
 
 /* [bullet] keys, in the order uls_scene_write writes them. */
 static const uleKey kKeys[] = {
@@ -26,6 +27,10 @@ static const uleKey kKeys[] = {
      "step doubling h, 2h, 4h with Richardson extrapolation and an error estimate (default yes)"},
     {"tol", ULE_KEY_NUMBER, 0.0, NULL, "must be > 0", NULL, "",
      "automatic step: target of the relative error estimate (default 5e-4)"},
+    {"stepper", ULE_KEY_ENUM, 0.0, kStepper, "must be one of auto, bullet, core", "auto", "",
+     "core: Bullet's articulated-body dynamics integrated by the native model's methods "
+     "(applied friction); bullet: Bullet's own step; auto (default): core for applied "
+     "friction in dry or hybrid media on up to 10 links with bullet.dt = 0, else bullet"},
 };
 
 /* What `undulab run --engine bullet --json` adds to the native keys. */
@@ -36,10 +41,14 @@ static const uleKey kExtras[] = {
      "largest |theta_N - drive| at the end of a step"},
     {"precision", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "Bullet's scalar type (double)"},
     {"friction", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "applied or contact ([bullet] friction)"},
+    {"stepper", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "",
+     "bullet or core: the stepper that ran ([bullet] stepper, auto resolved)"},
+    {"stepper_method", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "",
+     "stepper core: the integrator that ran (dopri5, dop853, rodas4); bullet: none"},
 };
 
 /* no padding in the options block (it is compared bytewise): ulbOptions in ul/bullet.h */
-_Static_assert(sizeof(ulbOptions) == 3 * sizeof(double) + 6 * sizeof(int),
+_Static_assert(sizeof(ulbOptions) == 3 * sizeof(double) + 8 * sizeof(int),
                "ulbOptions has padding");
 
 static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out, char* err,
@@ -50,6 +59,12 @@ static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out,
   b.normal_load = (ulbNormalLoad)ule_option_choice(&kKeys[2], o, n, ULB_LOAD_WEIGHT);
   b.extrapolate = ule_option_choice(&kKeys[3], o, n, 1);
   b.tol = ule_option_number(o, n, "tol", ULB_TOL_DEFAULT);
+  b.stepper = (ulbStepper)ule_option_choice(&kKeys[5], o, n, ULB_STEPPER_AUTO);
+  if (b.stepper == ULB_STEPPER_CORE && b.friction == ULB_FRICTION_CONTACT) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "bullet.stepper = core: integrates applied friction only (bullet.friction = "
+                   "applied); contact's Coulomb rows need Bullet's step");
+  }
   if (!(b.tol < 1.0)) {
     return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.tol must be in (0, 1) (got %g)", b.tol);
   }

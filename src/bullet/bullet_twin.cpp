@@ -54,6 +54,7 @@
 #include "bullet_testing.h"
 #include "twin_rows.h"
 #include "ul/bullet.h"
+#include "ul/ode.h"
 
 #ifndef BT_USE_DOUBLE_PRECISION
 #error "the Bullet twin needs the float64 build of Bullet (pkg-config bullet-float64)"
@@ -359,6 +360,14 @@ ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t
   if (!(std::isfinite(o.test_scale_mu_n) && o.test_scale_mu_n >= 0.0)) {
     return ul_fail(UL_ERR_RANGE, err, err_sz, "test_scale_mu_n must be finite and >= 0 (got %g)",
                 o.test_scale_mu_n);
+  }
+  if (o.stepper < 0 || o.stepper >= ULB_STEPPER_COUNT) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.stepper must be auto, bullet or core");
+  }
+  if (o.stepper == ULB_STEPPER_CORE && o.friction == ULB_FRICTION_CONTACT) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz,
+                   "bullet.stepper = core: integrates applied friction only (bullet.friction = "
+                   "applied); contact's Coulomb rows need Bullet's step");
   }
   return UL_OK;
 }
@@ -955,6 +964,381 @@ void stepper_stats(const void* self, ulRunStats* out) {
   out->h_max = w->h_max;
 }
 
+/* ---- bullet.stepper = core: Bullet's dynamics, core's integrators ------------------- */
+
+/* The twin's body integrated as an ODE by the native model's own integrators (ul/ode.h):
+ * the accelerations come from Bullet's articulated-body algorithm
+ * (computeAccelerationsArticulatedBodyAlgorithmMultiDof at dt = 0, which leaves the
+ * velocities alone and returns the accelerations in its scratch array) at the state the
+ * integrator asks for, with the environment forces of ul_link_force (the tanh law with the
+ * native width in dry and hybrid media, RFT drag) on each link, the joint springs and
+ * dampers as joint torques, and the drive as the root joint's torque that gives it the
+ * prescribed acceleration: tau = (theta_N'' - a0_N) / r_N with a0 the accelerations
+ * without it and r Bullet's response to a unit torque there (calcAccelerationDeltasMultiDof,
+ * the inverse mass matrix's column). No Bullet step, row, solver or collision runs.
+ *
+ * State (SI): the carriers' coordinates (the root joint P_{N-1}, m), the free links'
+ * absolute angles theta_1 .. theta_{N-1} (rad; Bullet's joint angles are their
+ * differences), their rates, and the ledger (actuator work, friction and damper
+ * dissipation, J) as integrals of their powers. The drive's angle and rate are not state:
+ * ul_drive gives them at every t. Absolute angles, as the native model's, not Bullet's
+ * relative ones: with those the drive turns every link at fixed state, so the tanh law's
+ * stiff forces depend on t through every link (base_dry, RODAS4 at rtol 1e-8: 73,350 steps
+ * against 50,554; DOP853 on base_viscous, where nothing is stiff, took 3,225 against 7,901
+ * steps with relative angles, but a viscous medium runs Bullet's step by default). */
+struct OdeTwin {
+  ulbWorld* w = nullptr;      /* owns nothing: the world of the run */
+  int nf = 0;                 /* free coordinates: N + 1 */
+  int ny = 0;
+  double t = 0.0;
+  double y[UL_MAX_Y] = {0};
+  ulOde ode{};
+  ulIntegratorState is{};
+  std::vector<double> acc, unit, force;
+  bool unit_valid = false;    /* unit: Bullet's response to a unit drive torque at (unit_t, unit_q) */
+  double unit_t = 0.0, unit_q[UL_MAX_Q] = {0};
+  btAlignedObjectArray<btScalar> r2;
+  btAlignedObjectArray<btVector3> v2;
+  ~OdeTwin() { ul_integrator_destroy(&is); }
+};
+
+/* Bullet's state from (t, y): the carriers, the drive, and each joint's angle and rate as
+ * the difference of its two links' absolute ones. */
+void ode_set(OdeTwin* o, double t, const double* y, double* thdd) {
+  ulbWorld* w = o->w;
+  btMultiBody* mb = w->mb.get();
+  const auto& un = w->un;
+  const int n = w->s.n, nf = o->nf;
+  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS];
+  ul_drive(&w->p, t, &th[n - 1], &thd[n - 1], thdd);
+  for (int i = 0; i < n - 1; ++i) {
+    th[i] = y[2 + i];
+    thd[i] = y[nf + 2 + i];
+  }
+  for (int c = 0; c < 2; ++c) {
+    mb->setJointPos(c, y[c] / un.len);
+    mb->setJointVel(c, y[nf + c] / un.vel);
+  }
+  mb->setJointPos(w->yaw_link(0), th[n - 1]);
+  mb->setJointVel(w->yaw_link(0), thd[n - 1] * un.time);
+  for (int k = 1; k < n; ++k) {
+    mb->setJointPos(w->yaw_link(k), th[n - 1 - k] - th[n - k]);
+    mb->setJointVel(w->yaw_link(k), (thd[n - 1 - k] - thd[n - k]) * un.time);
+  }
+}
+
+ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
+  OdeTwin* o = static_cast<OdeTwin*>(ctx);
+  ulbWorld* w = o->w;
+  btMultiBody* mb = w->mb.get();
+  const Spec& s = w->s;
+  const auto& un = w->un;
+  const int n = s.n, nf = o->nf;
+  double thdd = 0.0;
+  ode_set(o, t, y, &thdd);
+  const double thd = mb->getJointVel(w->yaw_link(0)) / un.time;
+  mb->clearForcesAndTorques();
+  mb->compTreeLinkVelocities(w->omega.data(), w->vel.data());
+  double p_env = 0.0, p_damp = 0.0; /* W */
+  for (int k = 0; k < n && w->apply_env; ++k) {
+    const int L = w->mass_link(k);
+    const btVector3& vl = w->vel[static_cast<size_t>(L) + 1];
+    const double wz = w->omega[static_cast<size_t>(L) + 1].z();
+    const double v[3] = {vl.x() * un.vel, vl.y() * un.vel, wz / un.time};
+    double ft, fn, tau;
+    ul_link_force(&w->pf, s.m, s.l, v[0], v[1], v[2], &ft, &fn, &tau);
+    p_env += ft * v[0] + fn * v[1] + tau * v[2];
+    mb->addLinkForce(L, mb->localDirToWorld(L, btVector3(ft / un.force, fn / un.force, 0)));
+    mb->addLinkTorque(L, btVector3(0, 0, tau / un.energy));
+  }
+  for (int k = 1; k < n; ++k) {
+    const int L = w->yaw_link(k), j = w->native_joint(k);
+    const double q = mb->getJointPos(L), qd = mb->getJointVel(L) / un.time;
+    p_damp += w->p.damping[j] * qd * qd;
+    mb->addJointTorque(L, (-w->p.stiffness[j] * q - w->p.damping[j] * qd) / un.energy);
+  }
+  const int nd = w->ndof(), ndofs = mb->getNumDofs();
+  mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, w->scratch_r, w->scratch_v, w->scratch_m, false,
+                                                            false, false);
+  for (int i = 0; i < nd; ++i) o->acc[static_cast<size_t>(i)] = w->scratch_r[ndofs + i];
+  const int dr = ulbWorld::dof(w->yaw_link(0));
+  /* the response to the drive's unit torque depends on the configuration alone: kept while
+     t and the positions stay (the Jacobian's velocity columns) */
+  if (!(o->unit_valid && t == o->unit_t && std::equal(y, y + nf, o->unit_q))) {
+    std::fill(o->force.begin(), o->force.end(), 0.0);
+    o->force[static_cast<size_t>(dr)] = 1.0;
+    mb->calcAccelerationDeltasMultiDof(o->force.data(), o->unit.data(), o->r2, o->v2);
+    o->unit_valid = true;
+    o->unit_t = t;
+    std::copy(y, y + nf, o->unit_q);
+  }
+  const double r = o->unit[static_cast<size_t>(dr)];
+  if (!(r > 0.0) || !std::isfinite(r)) {
+    return UL_ERR_NUMERIC;
+  }
+  const double tau = (thdd * un.time * un.time - o->acc[static_cast<size_t>(dr)]) / r; /* body units */
+  /* joint accelerations (body units) with the drive's torque, then absolute ones (SI) */
+  const double t2 = un.time * un.time;
+  auto qdd = [&](int L) {
+    const size_t d = static_cast<size_t>(ulbWorld::dof(L));
+    return o->acc[d] + tau * o->unit[d];
+  };
+  for (int i = 0; i < nf; ++i) yd[i] = y[nf + i];
+  yd[nf] = qdd(0) * un.len / t2;
+  yd[nf + 1] = qdd(1) * un.len / t2;
+  double abs_dd = thdd; /* theta_N'' */
+  for (int k = 1; k < n; ++k) {
+    abs_dd += qdd(w->yaw_link(k)) / t2;
+    yd[nf + 2 + (n - 1 - k)] = abs_dd;
+  }
+  yd[2 * nf] = tau * un.energy * thd;
+  yd[2 * nf + 1] = -p_env;
+  yd[2 * nf + 2] = p_damp;
+  for (int i = 0; i < o->ny; ++i) {
+    if (!std::isfinite(yd[i])) return UL_ERR_NUMERIC;
+  }
+  return UL_OK;
+}
+
+/* The sample at the integrator's state: Bullet's body is put there (its state is the
+ * integrator's scratch, not the twin's state) and read as Bullet-stepped runs read it. */
+void ode_sample(const void* self, ulSample* out) {
+  const OdeTwin* o = static_cast<const OdeTwin*>(self);
+  ulbWorld* w = o->w;
+  ode_set(const_cast<OdeTwin*>(o), o->t, o->y, nullptr);
+  w->t = o->t;
+  w->work = o->y[2 * o->nf];
+  w->diss_f = o->y[2 * o->nf + 1];
+  w->diss_d = o->y[2 * o->nf + 2];
+  sample(w, out);
+}
+
+ulStatus ode_advance(void* self, double t_target, char* err, size_t err_sz) {
+  try {
+    OdeTwin* o = static_cast<OdeTwin*>(self);
+    const ulStatus st = ul_integrate(&o->is, &o->ode, &o->t, o->y, t_target, err, err_sz);
+    if (st == UL_ERR_NUMERIC && err && err_sz > 0 && std::strncmp(err, "bullet twin", 11) != 0) {
+      char tmp[512];
+      std::snprintf(tmp, sizeof tmp, "bullet twin (stepper = core): %s", err);
+      std::snprintf(err, err_sz, "%s", tmp);
+    }
+    return st;
+  } catch (...) {
+    return backend_error(err, err_sz);
+  }
+}
+
+void ode_stats(const void* self, ulRunStats* out) { *out = static_cast<const OdeTwin*>(self)->is.stats; }
+
+/* The integrator's method and tolerances for the twin's state, as the native model sets
+ * them for its own (core/sim.c, sim_make): positions against L (the carriers: only how far
+ * the body went matters) and 1 rad, rates against L omega a and omega a, the ledger against
+ * the energy of a cycle; RODAS4 where friction is the tanh law (dry, hybrid: always stiff),
+ * DOP853 in a viscous medium, or run.integrator when it names a method. */
+void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_factor) {
+  ulbWorld* w = o->w;
+  const int n = p.nlink;
+  const double l = p.length / n;
+  o->nf = n + 1; /* carriers x, y; theta_1 .. theta_{N-1} */
+  const int nf = o->nf;
+  o->ny = 2 * nf + 3;
+  btMultiBody* mb = w->mb.get();
+  const auto& un = w->un;
+  for (int c = 0; c < 2; ++c) {
+    o->y[c] = mb->getJointPos(c) * un.len;
+    o->y[nf + c] = mb->getJointVel(c) * un.vel;
+  }
+  double th = mb->getJointPos(w->yaw_link(0)), thd = mb->getJointVel(w->yaw_link(0)) / un.time;
+  for (int k = 1; k < n; ++k) {
+    th += mb->getJointPos(w->yaw_link(k));
+    thd += mb->getJointVel(w->yaw_link(k)) / un.time;
+    o->y[2 + (n - 1 - k)] = th;
+    o->y[nf + 2 + (n - 1 - k)] = thd;
+  }
+  const size_t nd = static_cast<size_t>(w->ndof());
+  o->acc.assign(nd, 0.0);
+  o->unit.assign(nd, 0.0);
+  o->force.assign(nd, 0.0);
+
+  ulIntegratorState* is = &o->is;
+  ul_integrator_init(is);
+  is->method = is->stats.method = method;
+  is->rtol = rtol_factor * ul_method_rtol(&w->pf, method); /* pf: the law the twin applies (tanh) */
+  is->ledger_free = (p.integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 && p.env != UL_ENV_VISCOUS);
+  const double a = std::fabs(p.amplitude);
+  const double v_scale = p.length * p.omega * a;
+  const double eps_v = (p.env != UL_ENV_VISCOUS) ? p.friction_eps : 0.0;
+  for (int i = 0; i < nf; ++i) {
+    const bool lin = i < 2;
+    const double pos = lin ? l : 1.0, vel = lin ? l * p.omega : p.omega;
+    is->atol[i] = p.atol * pos;
+    is->scale[i] = lin ? -p.length : 1.0;
+    is->fd_scale[i] = pos;
+    if (!lin && eps_v > 0.0 && v_scale > 0.0) is->fd_scale[i] = std::fmin(pos, eps_v / v_scale);
+    is->atol[nf + i] = p.atol * vel;
+    is->scale[nf + i] = (lin ? p.length : 1.0) * p.omega * a;
+    is->rate_of[nf + i] = i + 1;
+    const double ev = lin ? eps_v : eps_v / l;
+    is->fd_scale[nf + i] = (eps_v > 0.0) ? std::fmin(vel, ev) : vel;
+  }
+  if (p.env != UL_ENV_DRY) {
+    const double c_min = std::fmin(p.c_t, p.c_n);
+    if (c_min > 0.0) is->rate_tau = p.mass / (p.length * c_min);
+  }
+  is->fd_skip[0] = is->fd_skip[1] = 1; /* translation invariant */
+  const double es = ul_energy_scale(&p);
+  for (int i = 2 * nf; i < o->ny; ++i) {
+    is->atol[i] = p.atol * es;
+    is->fd_scale[i] = es;
+    is->fd_skip[i] = 1;
+  }
+  const double period = 2.0 * UL_PI / p.omega;
+  is->fd_time_scale = period;
+  if (eps_v > 0.0) is->fd_time_scale = std::fmin(period, eps_v / (l * a * p.omega * p.omega));
+  is->h = 1e-3 * period;
+  is->h_max = period / 8.0;
+  is->h_min = 1e-14 * period;
+  is->max_steps = p.max_steps;
+  o->ode.n = o->ny;
+  o->ode.n_int = 3;
+  o->ode.ctx = o;
+  o->ode.f = ode_rhs;
+}
+
+/* stepper = core: the check run's tolerance factor; the energy-balance gap beyond which a
+ * run is lost (its ledger is the integrator's: the residual is ~1e-7, so 5% only comes
+ * from a failed integration, as for the other engines) */
+constexpr double kOdeCheck = 10.0;
+constexpr double kOdeBalanceTol = 0.05;
+
+/* p with the law the twin applies in applied mode: the tanh law of the same width. */
+ulParams tanh_partner(const ulParams* p) {
+  ulParams q = *p;
+  q.friction_law = UL_FRICTION_TANH;
+  return q;
+}
+
+/* The method the native model runs for the twin's partner p_tanh (run.integrator, or
+ * auto's choice with its trial: core/sim.c), with inertia, as the twin has; ROS34PW2's
+ * structured W is the native model's own, so RODAS4 (finite-difference Jacobian) stands in
+ * for it. */
+ulIntegrator ode_method(const ulParams& p_tanh) {
+  ulIntegrator m = p_tanh.integrator;
+  if (m == UL_INTEGRATOR_AUTO) {
+    ulParams q = p_tanh;
+    q.inertia = 1;
+    char err[8];
+    ulSim* sim = ul_sim_make(&q, err, sizeof err);
+    if (sim && ul_sim_advance(sim, 0.0, err, sizeof err) == UL_OK) m = ul_sim_stats(sim)->method;
+    ul_sim_free(sim);
+    if (m == UL_INTEGRATOR_AUTO) m = UL_INTEGRATOR_RODAS4;
+  }
+  return m == UL_INTEGRATOR_ROS34PW2 ? UL_INTEGRATOR_RODAS4 : m;
+}
+
+/* One integration of p's protocol (or the window [t0, t1] when t1 > t0) at rtol_factor
+ * times the method's tolerance. */
+ulStatus ode_once(const ulParams* p, const ulbOptions& o, ulIntegrator method, double rtol_factor, double t0,
+                  double t1, ulTrajectory* traj, ulProgressFn progress, void* user, ulResult* out,
+                  ulbInfo* info, char* err, size_t err_sz) {
+  ulParams pl = *p;
+  if (t1 > t0) {
+    pl.protocol = UL_PROTOCOL_WINDOW;
+    pl.t_start = t0;
+    pl.t_end = t1;
+  }
+  ulbWorld* made = nullptr;
+  ulStatus st = world_make(&pl, &o, 0, 0.0, &made, err, err_sz);
+  std::unique_ptr<ulbWorld> w(made);
+  if (st != UL_OK) return st;
+  std::unique_ptr<OdeTwin> od(new OdeTwin());
+  od->w = w.get();
+  ode_setup(od.get(), pl, method, rtol_factor);
+  const ulStepper stepper = {od.get(), "bullet twin", kOdeBalanceTol, ode_advance, ode_sample, ode_stats};
+  st = ul_run_stepper(&pl, &stepper, traj, progress, user, out, err, err_sz);
+  for (double& e : out->error_estimate) e = NAN;
+  if (info) info_of(w.get(), info);
+  return st;
+}
+
+/* The run with bullet.stepper = core (applied friction; see OdeTwin): the run at the
+ * method's tolerance and, for the error estimate, a check over the same window at
+ * kOdeCheck times it; the estimate of speed, COT and power is their difference (on the
+ * near-zero scale, bullet_levels.h): the looser run's error, an upper estimate of the
+ * run's own. While it exceeds bullet.tol the tolerance is divided by kOdeCheck, up to
+ * max_refine times (the looser run is then the last one). bullet.extrapolate = no: the
+ * run alone, no estimate. */
+ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulProgressFn progress, void* user,
+                 ulResult* out, ulbInfo* info, char* err, size_t err_sz) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const ulIntegrator method = ode_method(tanh_partner(p));
+  ulbInfo inf;
+  std::memset(&inf, 0, sizeof inf);
+  ulResult fine, check;
+  std::memset(&fine, 0, sizeof fine);
+  std::memset(&check, 0, sizeof check);
+  double factor = 1.0, est[ULB_EST_COUNT] = {NAN, NAN, NAN};
+  long steps = 0;
+  int runs = 0;
+  ulStatus st = UL_OK;
+  bool have_check = false;
+  /* the trajectory of the run reported (the finest) */
+  ulTrajectory tr;
+  ul_trajectory_init(&tr, p->nlink);
+  for (int refine = 0;; ++refine) {
+    ul_trajectory_destroy(&tr);
+    ul_trajectory_init(&tr, p->nlink);
+    st = ode_once(p, o, method, factor, 0.0, 0.0, traj ? &tr : nullptr, progress, user, &fine, &inf, err,
+                  err_sz);
+    runs++;
+    steps += fine.stats.steps;
+    if (st != UL_OK || !o.extrapolate) break;
+    if (have_check && (check.start.t != fine.start.t || check.end.t != fine.end.t)) have_check = false;
+    if (!have_check) {
+      st = ode_once(p, o, method, factor * kOdeCheck, fine.start.t, fine.end.t, nullptr, nullptr, nullptr, &check,
+                    nullptr, err, err_sz);
+      runs++;
+      steps += check.stats.steps;
+      if (st != UL_OK) break;
+    }
+    double worst = 0.0;
+    for (int k = 0; k < ULB_EST_COUNT; ++k) {
+      const double mf = k == ULB_EST_SPEED ? fine.metrics.speed : k == ULB_EST_COT ? fine.metrics.cot : fine.metrics.power;
+      const double mc = k == ULB_EST_SPEED ? check.metrics.speed : k == ULB_EST_COT ? check.metrics.cot : check.metrics.power;
+      est[k] = ulb_rel_size(p, &fine.metrics, k, mf - mc);
+      worst = std::isnan(est[k]) ? INFINITY : std::fmax(worst, est[k]);
+    }
+    if (worst <= o.tol || refine >= o.max_refine) break;
+    /* finer: this run becomes the check of the next one (if that measures the same window) */
+    check = fine;
+    have_check = true;
+    factor /= kOdeCheck;
+  }
+  if (st == UL_OK) {
+    *out = fine;
+    for (int k = 0; k < ULB_EST_COUNT; ++k) out->error_estimate[k] = o.extrapolate ? est[k] : NAN;
+    out->stats.steps = steps;
+    if (traj) {
+      *traj = tr; /* handed over */
+      ul_trajectory_init(&tr, p->nlink);
+    }
+  }
+  ul_trajectory_destroy(&tr);
+  if (info) {
+    *info = inf;
+    info->dt = 0.0;
+    info->steps = steps;
+    info->runs = runs;
+    info->extrapolated = 0;
+    info->stepper = ULB_STEPPER_CORE;
+    info->method = method;
+    info->tracking_error = 0.0; /* the drive is exact: its angle is not state */
+    for (int k = 0; k < ULB_EST_COUNT; ++k) info->error_estimate[k] = (o.extrapolate && st == UL_OK) ? est[k] : NAN;
+    info->wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  }
+  return st;
+}
+
 /* Solver counters summed over the levels of a run. */
 struct SolveCounts {
   long solves = 0, fallbacks = 0;
@@ -1005,6 +1389,7 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
   if (st != UL_OK) return st;
   const ulbOptions o = o_in ? *o_in : ulb_options_default();
   if ((st = check_options(*p, o, err, err_sz)) != UL_OK) return st;
+  if (ulb_stepper_resolve(p, &o) == ULB_STEPPER_CORE) return run_ode(p, o, traj, progress, user, out, info, err, err_sz);
   const double period = 2.0 * UL_PI / p->omega;
   if (o.extrapolate && o.dt > period / 64.0) {
     /* the coarsest level, 4 dt, must itself be a step the twin takes (<= period/16) */
@@ -1135,6 +1520,8 @@ ulStatus run(const ulParams* p, const ulbOptions* o_in, ulTrajectory* traj, ulPr
   }
   if (info) {
     *info = inf;
+    info->stepper = ULB_STEPPER_BULLET;
+    info->method = UL_INTEGRATOR_AUTO;
     info->dt = h;
     info->steps = steps;
     info->runs = runs;

@@ -58,7 +58,21 @@ if(UL_BULLET_FOUND)
   add_test(NAME bullet.cli.dt_doubling
            COMMAND ${UL_BULLET_EXPECT} -n 2 "bullet\.dt must be .* period/64 = 0\.015625\] s with step doubling.*\(got 0\.05\)"
                    -- $<TARGET_FILE:undulab> run --engine bullet --set bullet.dt=0.05)
+  # the default stepper on a dry scene is core (Bullet's dynamics, core's RODAS4), and says so
+  add_test(NAME bullet.cli.stepper_core
+           COMMAND ${UL_BULLET_EXPECT} -o "\"stepper\": \"core\"" -o "\"stepper_method\": \"rodas4\""
+                   -o "\"error_estimate\": \\{\"speed\": [0-9.e+-]+, \"cot\": [0-9.e+-]+, \"power\": [0-9.e+-]+\\}"
+                   0 "" -- $<TARGET_FILE:undulab> run ${UL_BULLET_SCENES}/base_dry.ini --engine bullet
+                   --json --set run.end=0.5)
+  add_test(NAME bullet.cli.stepper_contact
+           COMMAND ${UL_BULLET_EXPECT} -n 2 "bullet\.stepper = core: integrates applied friction only"
+                   -- $<TARGET_FILE:undulab> run --engine bullet --set bullet.friction=contact
+                   --set bullet.stepper=core)
+  add_test(NAME bullet.cli.stepper_unknown
+           COMMAND ${UL_BULLET_EXPECT} -n 2 "bullet\.stepper.*must be one of auto, bullet, core"
+                   -- $<TARGET_FILE:undulab> run --engine bullet --set bullet.stepper=rk4)
   set_tests_properties(bullet.cli.json_values bullet.cli.table bullet.cli.blowup bullet.cli.dt_doubling
+                       bullet.cli.stepper_core bullet.cli.stepper_contact bullet.cli.stepper_unknown
                        PROPERTIES LABELS "bullet;cli" TIMEOUT 120)
 else()
   add_test(NAME bullet.cli.unavailable

@@ -590,6 +590,119 @@ static void test_sensitivity(void) {
   UL_CHECK(d > 0.01);
 }
 
+/* ---- bullet.stepper = core ------------------------------------------------------------ */
+
+/* auto picks core for applied friction in dry and hybrid media on up to 10 links with the
+ * automatic step, Bullet's own step otherwise; an explicit choice stands. */
+static void test_stepper_auto(void) {
+  ulParams p = ul_params_default();
+  ulbOptions o = ulb_options_default();
+  UL_CHECK(o.stepper == ULB_STEPPER_AUTO);
+  p.env = UL_ENV_DRY;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  p.env = UL_ENV_HYBRID;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  p.env = UL_ENV_VISCOUS;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
+  p.env = UL_ENV_DRY;
+  o.friction = ULB_FRICTION_CONTACT;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
+  o.friction = ULB_FRICTION_APPLIED;
+  o.dt = 1e-4;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
+  o.dt = 0.0;
+  p.nlink = ULB_CORE_MAX_LINKS + 1;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
+  o.stepper = ULB_STEPPER_CORE;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  p.nlink = 3;
+  p.env = UL_ENV_DRY;
+  o.stepper = ULB_STEPPER_BULLET;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
+}
+
+/* The core stepper integrates Bullet's articulated-body dynamics with the native model's
+ * own methods, so at a tight tolerance the two agree to the integration error: what is
+ * left is any difference between Bullet's equations of motion (Featherstone, in the
+ * multibody's coordinates: carriers, relative joint angles) and the native model's
+ * (eqs 2.1-2.13, core/physics.c). On base_dry (tanh law) and base_viscous over [0, 2] s,
+ * both with RODAS4 at rtol 1e-10, the metrics agree within 1e-8 and every sampled angle
+ * within 1e-8 rad (measured: 1.3e-10 and 2.6e-11 rad). */
+static void core_dynamics(const char* name) {
+  Ref* r = ref(name);
+  ulParams p = r->sc.params;
+  p.t_end = 2.0;
+  p.rtol = 1e-10;
+  p.atol = 1e-12;
+  p.integrator = UL_INTEGRATOR_RODAS4; /* at rtol itself (auto's RODAS4 scales it: ul_method_rtol) */
+  p.friction_law = UL_FRICTION_TANH;
+  ulTrajectory tn, tb;
+  ulResult rn, rb;
+  ulbInfo info;
+  char err[512] = "";
+  UL_CHECK(ul_run(&p, &tn, NULL, NULL, &rn, err, sizeof err) == UL_OK);
+  ulbOptions o = scene_options(&r->sc);
+  o.stepper = ULB_STEPPER_CORE;
+  o.extrapolate = 0;
+  UL_CHECK(ulb_run(&p, &o, &tb, NULL, NULL, &rb, &info, err, sizeof err) == UL_OK);
+  UL_CHECK(info.stepper == ULB_STEPPER_CORE && info.runs == 1);
+  const double d[3] = {fabs(rel(rb.metrics.speed, rn.metrics.speed)), fabs(rel(rb.metrics.cot, rn.metrics.cot)),
+                       fabs(rel(rb.metrics.power, rn.metrics.power))};
+  double dth = 0.0;
+  UL_CHECK(tn.count == tb.count && tn.count > 10);
+  for (size_t i = 0; i < tn.count && i < tb.count; ++i) {
+    UL_CHECK(tn.samples[i].t == tb.samples[i].t);
+    for (int k = 0; k < p.nlink; ++k) dth = fmax(dth, fabs(tn.samples[i].theta[k] - tb.samples[i].theta[k]));
+  }
+  printf("    %-12s core vs native at rtol 1e-10: speed %.1e  cot %.1e  power %.1e  angles %.1e rad (%s)\n",
+         name, d[0], d[1], d[2], dth, ul_integrator_name(info.method));
+  for (int k = 0; k < 3; ++k) UL_CHECK(d[k] < 1e-8);
+  UL_CHECK(dth < 1e-8);
+  ul_trajectory_destroy(&tn);
+  ul_trajectory_destroy(&tb);
+}
+static void test_core_dynamics(void) {
+  core_dynamics("base_dry");
+  core_dynamics("base_viscous");
+}
+
+/* The core stepper's error estimate (a check run at 10 times its tolerance) is finite,
+ * within bullet.tol at the defaults, and not below the run's actual error against a
+ * converged native tanh run (rtol 1e-11) on base_dry and the corn snake where that error is
+ * above 1e-5 (measured: at most 1.7x below it on power's 9e-7); bullet.extrapolate
+ * = no runs once and reports none. */
+static void test_core_estimate(void) {
+  const char* names[2] = {"base_dry", "corn_snake"};
+  for (int s = 0; s < 2; ++s) {
+    Ref* r = ref(names[s]);
+    ulParams p = r->sc.params;
+    p.friction_law = UL_FRICTION_TANH;
+    ulParams q = p;
+    q.rtol = 1e-11;
+    q.atol = 1e-13;
+    q.integrator = UL_INTEGRATOR_RODAS4;
+    const ulResult conv = native_run(&q);
+    ulbOptions o = scene_options(&r->sc);
+    ulbInfo info;
+    const ulResult b = twin_run(&p, &o, &info);
+    UL_CHECK(info.stepper == ULB_STEPPER_CORE && info.runs == 2);
+    const double got[3] = {b.metrics.speed, b.metrics.cot, b.metrics.power};
+    const double want[3] = {conv.metrics.speed, conv.metrics.cot, conv.metrics.power};
+    for (int k = 0; k < 3; ++k) {
+      const double actual = ulb_rel_size(&p, &conv.metrics, k, got[k] - want[k]);
+      printf("    %-10s metric %d: actual %.1e, estimate %.1e\n", names[s], k, actual, b.error_estimate[k]);
+      UL_CHECK(isfinite(b.error_estimate[k]) && b.error_estimate[k] <= o.tol);
+      /* an upper estimate where it matters: errors below 1e-5 (a tenth of compare's
+         "agree") need no bound */
+      UL_CHECK(actual <= fmax(b.error_estimate[k], 1e-5));
+    }
+    o.extrapolate = 0;
+    const ulResult one = twin_run(&p, &o, &info);
+    UL_CHECK(info.runs == 1 && isnan(one.error_estimate[0]));
+    UL_CHECK(one.metrics.speed == b.metrics.speed); /* the same run */
+  }
+}
+
 /* ---- failures ------------------------------------------------------------------------ */
 
 /* A blow-up is UL_ERR_NUMERIC with a message naming bullet.dt: a stiff joint with a
@@ -629,6 +742,13 @@ static void test_errors(void) {
   o.friction = ULB_FRICTION_CONTACT;
   UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
   UL_CHECK(strstr(err, "contact") != NULL);
+  /* the core stepper integrates applied friction only */
+  p = ul_params_default();
+  o = ulb_options_default();
+  o.friction = ULB_FRICTION_CONTACT;
+  o.stepper = ULB_STEPPER_CORE;
+  UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
+  UL_CHECK(strstr(err, "bullet.stepper = core") != NULL);
   /* bad step */
   p = ul_params_default();
   o = ulb_options_default();
@@ -751,6 +871,10 @@ static void box_check(const char* name, const ulParams* p0, double tol, BoxWorst
     o.friction = (ulbFriction)mode;
     /* UL_BULLET_TOL=x: the sample at another bullet.tol (studies only) */
     if (getenv("UL_BULLET_TOL")) o.tol = atof(getenv("UL_BULLET_TOL"));
+    /* UL_BULLET_STEPPER=bullet|core: applied mode with that stepper (studies only) */
+    if (getenv("UL_BULLET_STEPPER") && mode == ULB_FRICTION_APPLIED) {
+      o.stepper = strcmp(getenv("UL_BULLET_STEPPER"), "core") == 0 ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
+    }
     ulbInfo info;
     const double t1 = now_s();
     const ulResult b = twin_run(p0, &o, &info);
@@ -1050,6 +1174,9 @@ int main(int argc, char** argv) {
   UL_RUN(test_issue_long_stiff);
   UL_RUN(test_issue_low_aniso);
   UL_RUN(test_box_small);
+  UL_RUN(test_stepper_auto);
+  UL_RUN(test_core_dynamics);
+  UL_RUN(test_core_estimate);
   UL_RUN(test_light_filament_solve);
   UL_RUN(test_light_filament);
   UL_RUN_EXPLICIT(test_box_sample);

@@ -605,8 +605,9 @@ static void test_metric_names(void) {
   UL_CHECK(!uls_metric_known("path_rms", 0) && uls_metric_known("path_rms", 1));
   UL_CHECK(!uls_metric_known("sped", 1) && !uls_metric_known(NULL, 1));
   const uleEngine* b = ule_engine_find("bullet");
-  UL_CHECK(b && b->n_keys == 5 && strcmp(b->keys[1].name, "friction") == 0);
+  UL_CHECK(b && b->n_keys == 6 && strcmp(b->keys[1].name, "friction") == 0);
   UL_CHECK(b && strcmp(b->keys[2].name, "normal_load") == 0 && strcmp(b->keys[4].name, "tol") == 0);
+  UL_CHECK(b && strcmp(b->keys[5].name, "stepper") == 0 && strcmp(b->keys[5].choices[0], "auto") == 0);
   UL_CHECK(b && strcmp(b->keys[1].choices[1], "contact") == 0 && b->keys[1].choices[2] == NULL);
 }
 

@@ -85,6 +85,26 @@ typedef enum ulbNormalLoad {
   ULB_LOAD_COUNT
 } ulbNormalLoad;
 
+/* How the twin advances in time. auto (default): core for applied friction in a dry or
+ * hybrid medium on up to ULB_CORE_MAX_LINKS links with the automatic step (bullet.dt = 0),
+ * Bullet's own step otherwise (README, "The Bullet twin": why). */
+typedef enum ulbStepper {
+  ULB_STEPPER_AUTO = 0,
+  ULB_STEPPER_BULLET,     /* Bullet's own step (stepSimulation), levels h, 2h, 4h */
+  ULB_STEPPER_CORE,       /* Bullet's articulated-body dynamics integrated by core's methods
+                             (ul/ode.h); applied friction only */
+  ULB_STEPPER_COUNT
+} ulbStepper;
+
+/* auto's core stepper up to this many links: its RODAS4 differences a dense Jacobian of
+ * 2 N + 2 columns, each a pass of Bullet's articulated-body algorithm (O(N)) */
+#define ULB_CORE_MAX_LINKS 10
+
+/* "auto" / "bullet" / "core" ("?" if out of range). */
+static inline const char* ulb_stepper_name(ulbStepper s) {
+  return s == ULB_STEPPER_AUTO ? "auto" : s == ULB_STEPPER_BULLET ? "bullet" : s == ULB_STEPPER_CORE ? "core" : "?";
+}
+
 typedef struct ulbOptions {
   /* doubles first, then the ints: no padding, so that options blocks compare with memcmp
      (the scene round trip, the fuzzers) */
@@ -98,6 +118,8 @@ typedef struct ulbOptions {
   int max_refine;          /* automatic step: halvings allowed */
   ulbNormalLoad normal_load;
   int test_explicit_springs; /* test-only: 1 keeps the joint springs explicit at any step (0) */
+  ulbStepper stepper;
+  int pad_;                /* always 0: keeps the block free of padding (compared bytewise) */
 } ulbOptions;
 
 /* dt = 0 (automatic), applied friction, 100 solver iterations, no perturbation, step
@@ -115,6 +137,8 @@ static inline ulbOptions ulb_options_default(void) {
   o.max_refine = ULB_MAX_REFINE;
   o.normal_load = ULB_LOAD_WEIGHT;
   o.test_explicit_springs = 0;
+  o.stepper = ULB_STEPPER_AUTO;
+  o.pad_ = 0;
   return o;
 }
 
@@ -144,7 +168,21 @@ typedef struct ulbInfo {
   int spring_implicit;     /* the joint springs were rows (stiff, overdamped body) */
   int drag_implicit;       /* viscous drag as rows */
   long fallbacks;          /* steps whose rows Bullet's sweeps solved (exact solve failed) */
+  ulbStepper stepper;      /* the stepper that ran (auto resolved) */
+  ulIntegrator method;     /* stepper core: the integrator that ran */
 } ulbInfo;
+
+/* The stepper that runs p with o: o's own, or auto's choice. auto takes core where
+ * Bullet's first-order step converges irregularly (the tanh law's stick-slip crossings:
+ * README, "The Bullet twin") and the dense finite-difference Jacobian is cheap; Bullet's
+ * own step in a viscous medium (as cheap there, no crossings), in contact mode (Coulomb
+ * rows), on long chains and with an explicit bullet.dt. */
+static inline ulbStepper ulb_stepper_resolve(const ulParams* p, const ulbOptions* o) {
+  if (o->stepper != ULB_STEPPER_AUTO) return o->stepper;
+  const int core = o->friction == ULB_FRICTION_APPLIED && p->env != UL_ENV_VISCOUS &&
+                   p->nlink <= ULB_CORE_MAX_LINKS && o->dt == 0.0;
+  return core ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
+}
 
 /* 1 if the twin was built with Bullet; otherwise 0 and the reason in why. Nullable: why. */
 int ulb_available(char* why, size_t why_sz);
