@@ -17,8 +17,9 @@ static const char* const kStepper[ULB_STEPPER_COUNT + 1] = {"auto", "bullet", "c
 /* [bullet] keys, in the order uls_scene_write writes them. */
 static const uleKey kKeys[] = {
     {"dt", ULE_KEY_NUMBER, 0.0, NULL, "must be > 0 s", NULL, "s",
-     "step of the finest level (default 0: period / 512, halved while the error estimate "
-     "exceeds tol); at most period / 64 with step doubling, period / 16 without"},
+     "Bullet's step of the finest level (default 0: period / 512, halved while the error "
+     "estimate exceeds tol); at most period / 64 with step doubling, period / 16 without; "
+     "> 0 makes stepper auto take Bullet's step"},
     {"friction", ULE_KEY_ENUM, 0.0, kFriction, "must be one of applied, contact", "applied", "",
      "friction: applied (the tanh law as implicit rows) or contact (Coulomb rows, dry media)"},
     {"normal_load", ULE_KEY_ENUM, 0.0, kLoad, "must be one of weight, ground", NULL, "",
@@ -36,7 +37,7 @@ static const uleKey kKeys[] = {
 /* What `undulab run --engine bullet --json` adds to the native keys. */
 static const uleKey kExtras[] = {
     {"dt", ULE_KEY_NUMBER, 0.0, NULL, NULL, NULL, "s",
-     "time step of the twin ([bullet] dt; 0 = its default)"},
+     "Bullet's step, finest level ([bullet] dt); 0 with stepper core (adaptive)"},
     {"tracking_error", ULE_KEY_NUMBER, 0.0, NULL, NULL, NULL, "rad",
      "largest |theta_N - drive| at the end of a step"},
     {"precision", ULE_KEY_TEXT, 0.0, NULL, NULL, NULL, "", "Bullet's scalar type (double)"},
@@ -106,7 +107,7 @@ const uleEngine ulb_engine = {
     .step_key = "dt",
     .extras = kExtras,
     .n_extras = (int)(sizeof kExtras / sizeof kExtras[0]),
-    .extras_note = "steps, h_min, h_max: the twin's fixed steps",
+    .extras_note = "steps, h_min, h_max: the twin's steps, every run of it",
     .stick_slip = 0,
     .error_estimate = 1,
     .native_law = native_law,

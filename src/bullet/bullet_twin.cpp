@@ -1278,7 +1278,7 @@ ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulP
   std::memset(&fine, 0, sizeof fine);
   std::memset(&check, 0, sizeof check);
   double factor = 1.0, est[ULB_EST_COUNT] = {NAN, NAN, NAN};
-  long steps = 0;
+  long steps = 0, fevals = 0;
   int runs = 0;
   ulStatus st = UL_OK;
   bool have_check = false;
@@ -1292,6 +1292,7 @@ ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulP
                   err_sz);
     runs++;
     steps += fine.stats.steps;
+    fevals += fine.stats.fevals;
     if (st != UL_OK || !o.extrapolate) break;
     if (have_check && (check.start.t != fine.start.t || check.end.t != fine.end.t)) have_check = false;
     if (!have_check) {
@@ -1299,6 +1300,7 @@ ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulP
                     nullptr, err, err_sz);
       runs++;
       steps += check.stats.steps;
+      fevals += check.stats.fevals;
       if (st != UL_OK) break;
     }
     double worst = 0.0;
@@ -1318,6 +1320,7 @@ ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulP
     *out = fine;
     for (int k = 0; k < ULB_EST_COUNT; ++k) out->error_estimate[k] = o.extrapolate ? est[k] : NAN;
     out->stats.steps = steps;
+    out->stats.fevals = fevals;
     if (traj) {
       *traj = tr; /* handed over */
       ul_trajectory_init(&tr, p->nlink);

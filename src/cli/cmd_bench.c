@@ -148,12 +148,13 @@ static int timings(const char* dir, int repeat) {
   /* every engine resolved before anything is printed: the static front end hands over
      to the full program here as soon as one needs a module */
   for (int e = 0; e < ule_engine_count(); ++e) (void)ule_engine_available(ule_engine_at(e), NULL, 0);
-  printf("%-26s %-8s %-9s %11s %11s %9s %10s %10s %10s\n", "case", "engine", "method",
-         "process[ms]", "in-proc[ms]", "sim [s]", "steps", "f-evals", "jacobians");
+  printf("%-26s %-8s %-9s %11s %11s %9s %10s %10s %10s %9s\n", "case", "engine", "method",
+         "process[ms]", "in-proc[ms]", "sim [s]", "steps", "f-evals", "jacobians", "x native");
   for (int i = 0; i < NCASES; ++i) {
     ulsScene sc;
     int code = load_case(dir, &kCases[i], &sc);
     if (code) return code;
+    double native_best = NAN; /* in process: the ratios of the twins' column "x native" */
     for (int e = 0; e < ule_engine_count(); ++e) {
       const uleEngine* eng = ule_engine_at(e);
       if (!ule_engine_available(eng, NULL, 0)) continue;
@@ -173,10 +174,14 @@ static int timings(const char* dir, int repeat) {
         best = fmin(best, ul_cli_wall() - t0);
       }
       const double proc = process_wall(dir, &kCases[i], e ? eng->name : NULL, repeat);
-      printf("%-26s %-8s %-9s %11.2f %11.2f %9.3g %10ld %10ld %10ld\n", kCases[i].label,
-             eng->name, e ? "fixed dt" : ul_integrator_name(r.stats.method), 1e3 * proc,
-             1e3 * best, sc.params.t_end - 0.0, info.steps, e ? info.steps : r.stats.fevals,
-             e ? 0L : r.stats.jacobians);
+      if (e == 0) native_best = best;
+      /* a twin's method: its fixed step, or an adaptive integrator (the Bullet twin's core
+         stepper reports dt 0) */
+      const char* method = e ? (info.dt > 0.0 ? "fixed dt" : "adaptive") : ul_integrator_name(r.stats.method);
+      printf("%-26s %-8s %-9s %11.2f %11.2f %9.3g %10ld %10ld %10ld %9.3g\n", kCases[i].label,
+             eng->name, method, 1e3 * proc, 1e3 * best, sc.params.t_end - 0.0, info.steps,
+             e ? (r.stats.fevals > 0 ? r.stats.fevals : info.steps) : r.stats.fevals,
+             e ? 0L : r.stats.jacobians, best / native_best);
       fflush(stdout);
     }
   }
@@ -491,7 +496,8 @@ static void usage(FILE* f) {
           "\n"
           "Without a study: wall time per run (best of N, default 3) as a whole process\n"
           "(`undulab run SCENE --quiet`, start-up included) and in this process, the method\n"
-          "that ran, steps, f-evaluations and Jacobians, of every engine that is available\n"
+          "that ran, steps, f-evaluations and Jacobians, and a twin's in-process time over the\n"
+          "native model's on the same case (x native), of every engine that is available\n"
           "(native and the others of `undulab run --help`; the twins on the base cases), on\n"
           "base_dry and corn_snake with both friction laws, base_viscous, and celegans_d with\n"
           "inertia on and off.\n"
