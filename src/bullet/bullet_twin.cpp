@@ -970,12 +970,15 @@ void stepper_stats(const void* self, ulRunStats* out) {
  * the accelerations come from Bullet's articulated-body algorithm
  * (computeAccelerationsArticulatedBodyAlgorithmMultiDof at dt = 0, which leaves the
  * velocities alone and returns the accelerations in its scratch array) at the state the
- * integrator asks for, with the environment forces of ul_link_force (the tanh law with the
- * native width in dry and hybrid media, RFT drag) on each link, the joint springs and
- * dampers as joint torques, and the drive as the root joint's torque that gives it the
- * prescribed acceleration: tau = (theta_N'' - a0_N) / r_N with a0 the accelerations
- * without it and r Bullet's response to a unit torque there (calcAccelerationDeltasMultiDof,
- * the inverse mass matrix's column). No Bullet step, row, solver or collision runs.
+ * integrator asks for, on a copy of the chain with link N as a floating base (ode_body:
+ * the world's body adds two massless carriers, which nearly double the pass), with the
+ * environment forces of ul_link_force (the tanh law with the native width in dry and
+ * hybrid media, RFT drag) on each link, the joint springs and dampers as joint torques,
+ * and the drive as the base's torque about z that gives link N the prescribed angular
+ * acceleration: tau = (theta_N'' - a0_N) / r_N with a0 the accelerations without it and r
+ * Bullet's response to a unit torque there (calcAccelerationDeltasMultiDof, the inverse
+ * mass matrix's column). No Bullet step, row, solver or collision runs; the world's body
+ * only carries the samples (ode_sample).
  *
  * State (SI): the carriers' coordinates (the root joint P_{N-1}, m), the free links'
  * absolute angles theta_1 .. theta_{N-1} (rad; Bullet's joint angles are their
@@ -999,18 +1002,47 @@ struct OdeTwin {
   double unit_t = 0.0, unit_q[UL_MAX_Q] = {0};
   btAlignedObjectArray<btScalar> r2;
   btAlignedObjectArray<btVector3> v2;
+  /* the body the dynamics are evaluated on: link N as a floating base, links N-1 .. 1 on
+     revolute joints (Bullet's articulated-body pass over N bodies instead of the world's
+     N + 2: 0.62 against 1.19 us per call on a 3-link body) */
+  std::unique_ptr<btMultiBody> fb;
+  std::vector<btVector3> fb_omega, fb_vel;
   ~OdeTwin() { ul_integrator_destroy(&is); }
 };
 
-/* Bullet's state from (t, y): the carriers, the drive, and each joint's angle and rate as
- * the difference of its two links' absolute ones. */
-void ode_set(OdeTwin* o, double t, const double* y, double* thdd) {
+/* The floating-base body of w's chain (body units, w's link masses and inertias): link N
+ * is the base, its frame at its centre with x along it; fb link j (0-based) is chain link
+ * j + 1, on a revolute joint about z at its parent's tail, its centre half a link further
+ * (as in build()). */
+std::unique_ptr<btMultiBody> ode_body(const ulbWorld* w) {
+  const Spec& s = w->s;
+  const auto& un = w->un;
+  const int n = s.n;
+  const double l = s.l / un.len, m = s.m / un.mass, jz = w->inertia / (un.mass * un.len * un.len);
+  const double r = kSphereFraction * l;
+  const btVector3 in_link(0.5 * m * r * r, jz, jz), half(-0.5 * l, 0, 0);
+  const btQuaternion id = btQuaternion::getIdentity();
+  std::unique_ptr<btMultiBody> fb(new btMultiBody(n - 1, m, in_link, false, false));
+  for (int j = 0; j < n - 1; ++j) {
+    fb->setupRevolute(j, m, in_link, j - 1, id, btVector3(0, 0, 1), half, half, true);
+  }
+  fb->finalizeMultiDof();
+  fb->setLinearDamping(0.0);
+  fb->setAngularDamping(0.0);
+  fb->setMaxCoordinateVelocity(kHuge);
+  fb->setCanSleep(false);
+  return fb;
+}
+
+/* The world's body at (t, y), for the samples: the carriers, the drive, and each joint's
+ * angle and rate as the difference of its two links' absolute ones. */
+void ode_set(OdeTwin* o, double t, const double* y) {
   ulbWorld* w = o->w;
   btMultiBody* mb = w->mb.get();
   const auto& un = w->un;
   const int n = w->s.n, nf = o->nf;
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS];
-  ul_drive(&w->p, t, &th[n - 1], &thd[n - 1], thdd);
+  ul_drive(&w->p, t, &th[n - 1], &thd[n - 1], nullptr);
   for (int i = 0; i < n - 1; ++i) {
     th[i] = y[2 + i];
     thd[i] = y[nf + 2 + i];
@@ -1030,68 +1062,84 @@ void ode_set(OdeTwin* o, double t, const double* y, double* thdd) {
 ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
   OdeTwin* o = static_cast<OdeTwin*>(ctx);
   ulbWorld* w = o->w;
-  btMultiBody* mb = w->mb.get();
+  btMultiBody* fb = o->fb.get();
   const Spec& s = w->s;
   const auto& un = w->un;
   const int n = s.n, nf = o->nf;
-  double thdd = 0.0;
-  ode_set(o, t, y, &thdd);
-  const double thd = mb->getJointVel(w->yaw_link(0)) / un.time;
-  mb->clearForcesAndTorques();
-  mb->compTreeLinkVelocities(w->omega.data(), w->vel.data());
+  const double hl = 0.5 * s.l; /* m */
+  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0;
+  ul_drive(&w->p, t, &th[n - 1], &thd[n - 1], &thdd);
+  for (int i = 0; i < n - 1; ++i) {
+    th[i] = y[2 + i];
+    thd[i] = y[nf + 2 + i];
+  }
+  /* the base (link N) from the root joint P_{N-1} (state) and the drive */
+  const double c = std::cos(th[n - 1]), sn = std::sin(th[n - 1]);
+  fb->setBasePos(btVector3((y[0] + hl * c) / un.len, (y[1] + hl * sn) / un.len, 0));
+  fb->setWorldToBaseRot(btQuaternion(btVector3(0, 0, 1), -th[n - 1]));
+  fb->setBaseVel(btVector3((y[nf] - hl * thd[n - 1] * sn) / un.vel, (y[nf + 1] + hl * thd[n - 1] * c) / un.vel, 0));
+  fb->setBaseOmega(btVector3(0, 0, thd[n - 1] * un.time));
+  for (int j = 0; j < n - 1; ++j) { /* fb link j = chain link j + 1 = native link n - 2 - j */
+    fb->setJointPos(j, th[n - 2 - j] - th[n - 1 - j]);
+    fb->setJointVel(j, (thd[n - 2 - j] - thd[n - 1 - j]) * un.time);
+  }
+  fb->clearForcesAndTorques();
+  fb->compTreeLinkVelocities(o->fb_omega.data(), o->fb_vel.data());
   double p_env = 0.0, p_damp = 0.0; /* W */
-  for (int k = 0; k < n && w->apply_env; ++k) {
-    const int L = w->mass_link(k);
-    const btVector3& vl = w->vel[static_cast<size_t>(L) + 1];
-    const double wz = w->omega[static_cast<size_t>(L) + 1].z();
+  for (int k = 0; k < n && w->apply_env; ++k) { /* chain link k: the base (k = 0) or fb link k - 1 */
+    const btVector3& vl = o->fb_vel[static_cast<size_t>(k)];
+    const double wz = o->fb_omega[static_cast<size_t>(k)].z();
     const double v[3] = {vl.x() * un.vel, vl.y() * un.vel, wz / un.time};
     double ft, fn, tau;
     ul_link_force(&w->pf, s.m, s.l, v[0], v[1], v[2], &ft, &fn, &tau);
     p_env += ft * v[0] + fn * v[1] + tau * v[2];
-    mb->addLinkForce(L, mb->localDirToWorld(L, btVector3(ft / un.force, fn / un.force, 0)));
-    mb->addLinkTorque(L, btVector3(0, 0, tau / un.energy));
+    const btVector3 f = fb->localDirToWorld(k - 1, btVector3(ft / un.force, fn / un.force, 0));
+    const btVector3 tq(0, 0, tau / un.energy);
+    if (k == 0) {
+      fb->addBaseForce(f);
+      fb->addBaseTorque(tq);
+    } else {
+      fb->addLinkForce(k - 1, f);
+      fb->addLinkTorque(k - 1, tq);
+    }
   }
   for (int k = 1; k < n; ++k) {
-    const int L = w->yaw_link(k), j = w->native_joint(k);
-    const double q = mb->getJointPos(L), qd = mb->getJointVel(L) / un.time;
+    const int j = w->native_joint(k);
+    const double q = fb->getJointPos(k - 1), qd = fb->getJointVel(k - 1) / un.time;
     p_damp += w->p.damping[j] * qd * qd;
-    mb->addJointTorque(L, (-w->p.stiffness[j] * q - w->p.damping[j] * qd) / un.energy);
+    fb->addJointTorque(k - 1, (-w->p.stiffness[j] * q - w->p.damping[j] * qd) / un.energy);
   }
-  const int nd = w->ndof(), ndofs = mb->getNumDofs();
-  mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, w->scratch_r, w->scratch_v, w->scratch_m, false,
+  const int ndofs = fb->getNumDofs(), nd = 6 + ndofs;
+  fb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, w->scratch_r, w->scratch_v, w->scratch_m, false,
                                                             false, false);
   for (int i = 0; i < nd; ++i) o->acc[static_cast<size_t>(i)] = w->scratch_r[ndofs + i];
-  const int dr = ulbWorld::dof(w->yaw_link(0));
-  /* the response to the drive's unit torque depends on the configuration alone: kept while
-     t and the positions stay (the Jacobian's velocity columns) */
+  /* the response to a unit torque about z on the base (world frame; entry 2 of Bullet's
+     force vector) depends on the configuration alone: kept while t and the positions stay
+     (the Jacobian's velocity columns) */
   if (!(o->unit_valid && t == o->unit_t && std::equal(y, y + nf, o->unit_q))) {
     std::fill(o->force.begin(), o->force.end(), 0.0);
-    o->force[static_cast<size_t>(dr)] = 1.0;
-    mb->calcAccelerationDeltasMultiDof(o->force.data(), o->unit.data(), o->r2, o->v2);
+    o->force[2] = 1.0;
+    fb->calcAccelerationDeltasMultiDof(o->force.data(), o->unit.data(), o->r2, o->v2);
     o->unit_valid = true;
     o->unit_t = t;
     std::copy(y, y + nf, o->unit_q);
   }
-  const double r = o->unit[static_cast<size_t>(dr)];
-  if (!(r > 0.0) || !std::isfinite(r)) {
-    return UL_ERR_NUMERIC;
-  }
-  const double tau = (thdd * un.time * un.time - o->acc[static_cast<size_t>(dr)]) / r; /* body units */
-  /* joint accelerations (body units) with the drive's torque, then absolute ones (SI) */
+  const double r = o->unit[2];
+  if (!(r > 0.0) || !std::isfinite(r)) return UL_ERR_NUMERIC;
   const double t2 = un.time * un.time;
-  auto qdd = [&](int L) {
-    const size_t d = static_cast<size_t>(ulbWorld::dof(L));
-    return o->acc[d] + tau * o->unit[d];
-  };
+  const double tau = (thdd * t2 - o->acc[2]) / r; /* the drive's torque, body units */
+  auto a = [&](int i) { return o->acc[static_cast<size_t>(i)] + tau * o->unit[static_cast<size_t>(i)]; };
   for (int i = 0; i < nf; ++i) yd[i] = y[nf + i];
-  yd[nf] = qdd(0) * un.len / t2;
-  yd[nf + 1] = qdd(1) * un.len / t2;
+  /* P_{N-1} = base centre - (l / 2) e(theta_N): its acceleration from the base's */
+  const double w2 = thd[n - 1] * thd[n - 1];
+  yd[nf] = a(3) * un.len / t2 - hl * (-thdd * sn - w2 * c);
+  yd[nf + 1] = a(4) * un.len / t2 - hl * (thdd * c - w2 * sn);
   double abs_dd = thdd; /* theta_N'' */
   for (int k = 1; k < n; ++k) {
-    abs_dd += qdd(w->yaw_link(k)) / t2;
+    abs_dd += a(6 + k - 1) / t2;
     yd[nf + 2 + (n - 1 - k)] = abs_dd;
   }
-  yd[2 * nf] = tau * un.energy * thd;
+  yd[2 * nf] = tau * un.energy * thd[n - 1];
   yd[2 * nf + 1] = -p_env;
   yd[2 * nf + 2] = p_damp;
   for (int i = 0; i < o->ny; ++i) {
@@ -1105,7 +1153,7 @@ ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
 void ode_sample(const void* self, ulSample* out) {
   const OdeTwin* o = static_cast<const OdeTwin*>(self);
   ulbWorld* w = o->w;
-  ode_set(const_cast<OdeTwin*>(o), o->t, o->y, nullptr);
+  ode_set(const_cast<OdeTwin*>(o), o->t, o->y);
   w->t = o->t;
   w->work = o->y[2 * o->nf];
   w->diss_f = o->y[2 * o->nf + 1];
@@ -1155,10 +1203,13 @@ void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_f
     o->y[2 + (n - 1 - k)] = th;
     o->y[nf + 2 + (n - 1 - k)] = thd;
   }
-  const size_t nd = static_cast<size_t>(w->ndof());
+  o->fb = ode_body(w);
+  const size_t nd = static_cast<size_t>(6 + o->fb->getNumDofs());
   o->acc.assign(nd, 0.0);
   o->unit.assign(nd, 0.0);
   o->force.assign(nd, 0.0);
+  o->fb_omega.assign(static_cast<size_t>(n) + 1, btVector3(0, 0, 0));
+  o->fb_vel.assign(static_cast<size_t>(n) + 1, btVector3(0, 0, 0));
 
   ulIntegratorState* is = &o->is;
   ul_integrator_init(is);

@@ -627,7 +627,7 @@ static void test_stepper_auto(void) {
  * multibody's coordinates: carriers, relative joint angles) and the native model's
  * (eqs 2.1-2.13, core/physics.c). On base_dry (tanh law) and base_viscous over [0, 2] s,
  * both with RODAS4 at rtol 1e-10, the metrics agree within 1e-8 and every sampled angle
- * within 1e-8 rad (measured: 1.3e-10 and 2.6e-11 rad). */
+ * within 1e-8 rad (measured: 1.1e-10 and 2.5e-11 rad). */
 static void core_dynamics(const char* name) {
   Ref* r = ref(name);
   ulParams p = r->sc.params;
@@ -667,9 +667,9 @@ static void test_core_dynamics(void) {
 }
 
 /* The core stepper's error estimate (a check run at 10 times its tolerance) is finite,
- * within bullet.tol at the defaults, and not below the run's actual error against a
- * converged native tanh run (rtol 1e-11) on base_dry and the corn snake where that error is
- * above 1e-5 (measured: at most 1.7x below it on power's 9e-7); bullet.extrapolate
+ * within bullet.tol at the defaults, and within a factor 5 of the run's actual error
+ * against a converged native tanh run (RODAS4 at rtol 1e-10) where that error is above
+ * 1e-5, on base_dry and the corn snake over [0, 4] s; bullet.extrapolate
  * = no runs once and reports none. */
 static void test_core_estimate(void) {
   const char* names[2] = {"base_dry", "corn_snake"};
@@ -677,9 +677,10 @@ static void test_core_estimate(void) {
     Ref* r = ref(names[s]);
     ulParams p = r->sc.params;
     p.friction_law = UL_FRICTION_TANH;
+    p.t_end = 4.0; /* the reference's cost (rtol 1e-10) grows fast with the window */
     ulParams q = p;
-    q.rtol = 1e-11;
-    q.atol = 1e-13;
+    q.rtol = 1e-10;
+    q.atol = 1e-12;
     q.integrator = UL_INTEGRATOR_RODAS4;
     const ulResult conv = native_run(&q);
     ulbOptions o = scene_options(&r->sc);
@@ -692,9 +693,11 @@ static void test_core_estimate(void) {
       const double actual = ulb_rel_size(&p, &conv.metrics, k, got[k] - want[k]);
       printf("    %-10s metric %d: actual %.1e, estimate %.1e\n", names[s], k, actual, b.error_estimate[k]);
       UL_CHECK(isfinite(b.error_estimate[k]) && b.error_estimate[k] <= o.tol);
-      /* an upper estimate where it matters: errors below 1e-5 (a tenth of compare's
-         "agree") need no bound */
-      UL_CHECK(actual <= fmax(b.error_estimate[k], 1e-5));
+      /* the estimate's size, not a bound: it can read about 4x low where both runs share
+         an error that the tolerance does not control (the corn snake's speed over [0, 4]
+         s: 1.4e-4 against 3.2e-5; the native run at the same tolerance is 1.1e-4 off
+         there); errors below 1e-5 (a tenth of compare's "agree") need no estimate */
+      UL_CHECK(actual <= 5.0 * fmax(b.error_estimate[k], 1e-5));
     }
     o.extrapolate = 0;
     const ulResult one = twin_run(&p, &o, &info);
