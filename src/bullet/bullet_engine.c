@@ -62,9 +62,7 @@ static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out,
   b.tol = ule_option_number(o, n, "tol", ULB_TOL_DEFAULT);
   b.stepper = (ulbStepper)ule_option_choice(&kKeys[5], o, n, ULB_STEPPER_AUTO);
   if (b.stepper == ULB_STEPPER_CORE && b.friction == ULB_FRICTION_CONTACT) {
-    return ul_fail(UL_ERR_RANGE, err, err_sz,
-                   "bullet.stepper = core: integrates applied friction only (bullet.friction = "
-                   "applied); contact's Coulomb rows need Bullet's step");
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "%s", ULB_MSG_CORE_CONTACT);
   }
   if (!(b.tol < 1.0)) {
     return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.tol must be in (0, 1) (got %g)", b.tol);

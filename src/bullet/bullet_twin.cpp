@@ -365,9 +365,7 @@ ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t
     return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.stepper must be auto, bullet or core");
   }
   if (o.stepper == ULB_STEPPER_CORE && o.friction == ULB_FRICTION_CONTACT) {
-    return ul_fail(UL_ERR_RANGE, err, err_sz,
-                   "bullet.stepper = core: integrates applied friction only (bullet.friction = "
-                   "applied); contact's Coulomb rows need Bullet's step");
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "%s", ULB_MSG_CORE_CONTACT);
   }
   return UL_OK;
 }

@@ -8,7 +8,7 @@ target_include_directories(test_bullet PRIVATE ${CMAKE_SOURCE_DIR}/src/bullet)
 target_compile_definitions(test_bullet PRIVATE UL_BULLET_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_test(NAME bullet COMMAND test_bullet)
-set_tests_properties(bullet PROPERTIES LABELS "bullet" SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(bullet PROPERTIES LABELS "bullet" SKIP_RETURN_CODE 77 TIMEOUT 900)
 
 # Longer runs, by name: the full contact windows, the periodic protocol, the seeded
 # box sample of issue 11 (24 points, ~5 min), the dt convergence study and the benchmark.

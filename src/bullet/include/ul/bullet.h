@@ -96,6 +96,12 @@ typedef enum ulbStepper {
   ULB_STEPPER_COUNT
 } ulbStepper;
 
+/* Why stepper core and friction contact do not go together (the engine's parser and
+ * ulb_run say it alike). */
+#define ULB_MSG_CORE_CONTACT                                                              \
+  "bullet.stepper = core: integrates applied friction only (bullet.friction = applied); " \
+  "contact's Coulomb rows need Bullet's step"
+
 /* auto's core stepper up to this many links: its RODAS4 differences a dense Jacobian of
  * 2 N + 2 columns, each a pass of Bullet's articulated-body algorithm (O(N)) */
 #define ULB_CORE_MAX_LINKS 10
