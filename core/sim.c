@@ -957,6 +957,73 @@ static void method_set(ulIntegratorState* w, const ulParams* p, ulIntegrator met
   w->ledger_free = method_ledger_free(p, method);
 }
 
+/* The integrator's settings for a body of p in the native model's state layout (ul/ode.h,
+ * ul_integrator_setup_body). */
+void ul_integrator_setup_body(ulIntegratorState* w, const ulParams* p, int inertia) {
+  const int n = p->nlink, nq = n + 1, ny = (inertia ? 2 * nq : nq) + 3;
+  const double l = p->length / n;
+  const double e_scale = ul_energy_scale(p);
+  const double period = 2.0 * UL_PI / p->omega;
+  const double v_scale = p->length * p->omega * fabs(p->amplitude);
+  /* integrator: absolute tolerances in natural scales (link length, 1 rad, l omega, omega,
+     the energy of one cycle); relative ones against the body's own scales: positions u
+     against L (where the body is does not matter, only how far it went), angles against
+     1 rad, velocities against L omega a and omega a (so that a velocity passing through 0
+     is not held to a relative accuracy it does not need) */
+  ul_integrator_init(w);
+  w->rtol = p->rtol;
+  const double eps_v = ul_env_velocity_scale(p);
+  for (int i = 0; i < nq; ++i) {
+    const double pos = (i < 2) ? l : 1.0, vel = (i < 2) ? l * p->omega : p->omega;
+    w->atol[i] = p->atol * pos;
+    w->scale[i] = (i < 2) ? -p->length : 1.0;
+    w->scale[nq + i] = ((i < 2) ? p->length : 1.0) * p->omega * fabs(p->amplitude);
+    w->fd_scale[i] = pos;
+    /* regularised friction turns with a link's angle too: the link's velocity components
+       in its own frame rotate with it, d(vt, vn)/d theta = (vn, -vt), so the force varies
+       over an angle of friction_eps / v for link points moving at v ~ L omega a. A
+       difference over the 1 rad scale there leaves the angles' Jacobian columns wrong by
+       about their own relative size, which RODAS4 (not a W-method) pays for with steps:
+       base_dry with the tanh law took 2.4 times as many (README, "Speed") */
+    if (i >= 2 && eps_v > 0.0 && v_scale > 0.0) w->fd_scale[i] = fmin(pos, eps_v / v_scale);
+    if (inertia) {
+      w->atol[nq + i] = p->atol * vel;
+      w->rate_of[nq + i] = i + 1; /* qd_i = d q_i / dt */
+      /* regularised friction varies on the scale friction_eps (m/s; per unit link length
+         for angular rates): finite differences must resolve it */
+      const double ev = (i < 2) ? eps_v : eps_v / l;
+      w->fd_scale[nq + i] = (eps_v > 0.0) ? fmin(vel, ev) : vel;
+    }
+  }
+  /* In a viscous medium every velocity relaxes: RFT drag with the smaller coefficient c_min
+     per unit length on a body of mass M / L per unit length takes the kinetic energy down at
+     the rate 2 c_min L / M at least (the joint dampers only add to that). An error in a rate
+     then moves its coordinate by about the error times M / (c_min L) before it has died
+     out, and it is measured by that (integrate.c, comp_tol): on micro-scale bodies
+     (C. elegans: 8e-5 s) the stiff joint modes' rates no longer hold the step to their own
+     relative accuracy, which they do not need; on the paper's box (>= 1.4 s) nothing
+     changes. Dry friction does not relax a sliding velocity: no such measure there. */
+  if (inertia && p->env != UL_ENV_DRY) {
+    const double c_min = fmin(p->c_t, p->c_n);
+    if (c_min > 0.0) w->rate_tau = p->mass / (p->length * c_min);
+  }
+  /* the model is translation invariant: nothing depends on (u1, u2) themselves */
+  w->fd_skip[0] = w->fd_skip[1] = 1;
+  for (int i = ny - 3; i < ny; ++i) {
+    w->atol[i] = p->atol * e_scale;
+    w->fd_scale[i] = e_scale;
+  }
+  w->fd_time_scale = period;
+  if (eps_v > 0.0) {
+    w->fd_time_scale = fmin(period, eps_v / (l * fabs(p->amplitude) * p->omega * p->omega));
+  }
+  w->fd_central = !inertia;
+  w->h = 1e-3 * period;
+  w->h_max = period / 8.0;
+  w->h_min = 1e-14 * period;
+  w->max_steps = p->max_steps;
+}
+
 ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   return sim_make(p, UL_INTEGRATOR_AUTO, err, err_sz);
 }
@@ -1017,68 +1084,10 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
   for (int i = 0; i < n - 1; ++i) s->y[2 + i] = th[i];
   s->t = 0.0;
   s->e_scale = ul_energy_scale(p);
-  const double period = 2.0 * UL_PI / p->omega;
   const double v_scale = p->length * p->omega * fabs(p->amplitude);
   s->v_tol = 2.0 * (p->rtol * v_scale + p->atol * l * p->omega);
 
-  /* integrator: absolute tolerances in natural scales (link length, 1 rad, l omega, omega,
-     the energy of one cycle); relative ones against the body's own scales: positions u
-     against L (where the body is does not matter, only how far it went), angles against
-     1 rad, velocities against L omega a and omega a (so that a velocity passing through 0
-     is not held to a relative accuracy it does not need) */
-  ulIntegratorState* w = &s->w;
-  ul_integrator_init(w);
-  w->rtol = p->rtol;
-  const double eps_v = ul_env_velocity_scale(p);
-  for (int i = 0; i < nq; ++i) {
-    const double pos = (i < 2) ? l : 1.0, vel = (i < 2) ? l * p->omega : p->omega;
-    w->atol[i] = p->atol * pos;
-    w->scale[i] = (i < 2) ? -p->length : 1.0;
-    w->scale[nq + i] = ((i < 2) ? p->length : 1.0) * p->omega * fabs(p->amplitude);
-    w->fd_scale[i] = pos;
-    /* regularised friction turns with a link's angle too: the link's velocity components
-       in its own frame rotate with it, d(vt, vn)/d theta = (vn, -vt), so the force varies
-       over an angle of friction_eps / v for link points moving at v ~ L omega a. A
-       difference over the 1 rad scale there leaves the angles' Jacobian columns wrong by
-       about their own relative size, which RODAS4 (not a W-method) pays for with steps:
-       base_dry with the tanh law took 2.4 times as many (README, "Speed") */
-    if (i >= 2 && eps_v > 0.0 && v_scale > 0.0) w->fd_scale[i] = fmin(pos, eps_v / v_scale);
-    if (s->inertia) {
-      w->atol[nq + i] = p->atol * vel;
-      w->rate_of[nq + i] = i + 1; /* qd_i = d q_i / dt */
-      /* regularised friction varies on the scale friction_eps (m/s; per unit link length
-         for angular rates): finite differences must resolve it */
-      const double ev = (i < 2) ? eps_v : eps_v / l;
-      w->fd_scale[nq + i] = (eps_v > 0.0) ? fmin(vel, ev) : vel;
-    }
-  }
-  /* In a viscous medium every velocity relaxes: RFT drag with the smaller coefficient c_min
-     per unit length on a body of mass M / L per unit length takes the kinetic energy down at
-     the rate 2 c_min L / M at least (the joint dampers only add to that). An error in a rate
-     then moves its coordinate by about the error times M / (c_min L) before it has died
-     out, and it is measured by that (integrate.c, comp_tol): on micro-scale bodies
-     (C. elegans: 8e-5 s) the stiff joint modes' rates no longer hold the step to their own
-     relative accuracy, which they do not need; on the paper's box (>= 1.4 s) nothing
-     changes. Dry friction does not relax a sliding velocity: no such measure there. */
-  if (s->inertia && p->env != UL_ENV_DRY) {
-    const double c_min = fmin(p->c_t, p->c_n);
-    if (c_min > 0.0) w->rate_tau = p->mass / (p->length * c_min);
-  }
-  /* the model is translation invariant: nothing depends on (u1, u2) themselves */
-  w->fd_skip[0] = w->fd_skip[1] = 1;
-  for (int i = s->ny - 3; i < s->ny; ++i) {
-    w->atol[i] = p->atol * s->e_scale;
-    w->fd_scale[i] = s->e_scale;
-  }
-  w->fd_time_scale = period;
-  if (eps_v > 0.0) {
-    w->fd_time_scale = fmin(period, eps_v / (l * fabs(p->amplitude) * p->omega * p->omega));
-  }
-  w->fd_central = !s->inertia;
-  w->h = 1e-3 * period;
-  w->h_max = period / 8.0;
-  w->h_min = 1e-14 * period;
-  w->max_steps = p->max_steps;
+  ul_integrator_setup_body(&s->w, p, s->inertia);
 
   ulOde* o = &s->ode;
   o->n = s->ny;
@@ -1107,7 +1116,7 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
   /* (decided by the first ul_sim_advance, so that making a simulation stays cheap) */
   s->trial_pending = forced == UL_INTEGRATOR_AUTO && p->integrator == UL_INTEGRATOR_AUTO &&
                      method == UL_INTEGRATOR_RODAS4 && s->inertia && !ul_env_tanh(p);
-  method_set(w, p, method);
+  method_set(&s->w, p, method);
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {
     s->rc_valid = 0;

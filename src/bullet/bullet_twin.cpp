@@ -1184,7 +1184,6 @@ void ode_stats(const void* self, ulRunStats* out) { *out = static_cast<const Ode
 void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_factor) {
   ulbWorld* w = o->w;
   const int n = p.nlink;
-  const double l = p.length / n;
   o->nf = n + 1; /* carriers x, y; theta_1 .. theta_{N-1} */
   const int nf = o->nf;
   o->ny = 2 * nf + 3;
@@ -1209,45 +1208,13 @@ void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_f
   o->fb_omega.assign(static_cast<size_t>(n) + 1, btVector3(0, 0, 0));
   o->fb_vel.assign(static_cast<size_t>(n) + 1, btVector3(0, 0, 0));
 
+  /* the native model's settings for its own state, which has the twin's layout (the
+     translation coordinates are P_{N-1} here, u = P_0 there: both against L) */
   ulIntegratorState* is = &o->is;
-  ul_integrator_init(is);
+  ul_integrator_setup_body(is, &w->pf, 1);
   is->method = is->stats.method = method;
   is->rtol = rtol_factor * ul_method_rtol(&w->pf, method); /* pf: the law the twin applies (tanh) */
   is->ledger_free = (p.integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 && p.env != UL_ENV_VISCOUS);
-  const double a = std::fabs(p.amplitude);
-  const double v_scale = p.length * p.omega * a;
-  const double eps_v = (p.env != UL_ENV_VISCOUS) ? p.friction_eps : 0.0;
-  for (int i = 0; i < nf; ++i) {
-    const bool lin = i < 2;
-    const double pos = lin ? l : 1.0, vel = lin ? l * p.omega : p.omega;
-    is->atol[i] = p.atol * pos;
-    is->scale[i] = lin ? -p.length : 1.0;
-    is->fd_scale[i] = pos;
-    if (!lin && eps_v > 0.0 && v_scale > 0.0) is->fd_scale[i] = std::fmin(pos, eps_v / v_scale);
-    is->atol[nf + i] = p.atol * vel;
-    is->scale[nf + i] = (lin ? p.length : 1.0) * p.omega * a;
-    is->rate_of[nf + i] = i + 1;
-    const double ev = lin ? eps_v : eps_v / l;
-    is->fd_scale[nf + i] = (eps_v > 0.0) ? std::fmin(vel, ev) : vel;
-  }
-  if (p.env != UL_ENV_DRY) {
-    const double c_min = std::fmin(p.c_t, p.c_n);
-    if (c_min > 0.0) is->rate_tau = p.mass / (p.length * c_min);
-  }
-  is->fd_skip[0] = is->fd_skip[1] = 1; /* translation invariant */
-  const double es = ul_energy_scale(&p);
-  for (int i = 2 * nf; i < o->ny; ++i) {
-    is->atol[i] = p.atol * es;
-    is->fd_scale[i] = es;
-    is->fd_skip[i] = 1;
-  }
-  const double period = 2.0 * UL_PI / p.omega;
-  is->fd_time_scale = period;
-  if (eps_v > 0.0) is->fd_time_scale = std::fmin(period, eps_v / (l * a * p.omega * p.omega));
-  is->h = 1e-3 * period;
-  is->h_max = period / 8.0;
-  is->h_min = 1e-14 * period;
-  is->max_steps = p.max_steps;
   o->ode.n = o->ny;
   o->ode.n_int = 3;
   o->ode.ctx = o;

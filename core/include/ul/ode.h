@@ -88,6 +88,14 @@ void ul_integrator_destroy(ulIntegratorState* w);
 ulStatus ul_integrate(ulIntegratorState* w, const ulOde* ode, double* t, double* y, double t_end,
                       char* err, size_t err_sz);
 
+/* The settings the native model integrates a body of p with (core/sim.c): absolute
+ * tolerances in natural scales, relative ones against the body's own, finite-difference
+ * scales that resolve the tanh law's width, the viscous rate relaxation, the first and
+ * largest steps and the step budget, for the state (u1, u2, theta_1 .. theta_{N-1}), their
+ * rates if inertia, then the ledger (work, friction and damper dissipation). rtol is
+ * p->rtol and the method is left as ul_integrator_init makes it: set both after. */
+void ul_integrator_setup_body(ulIntegratorState* w, const ulParams* p, int inertia);
+
 #ifdef __cplusplus
 }
 #endif
