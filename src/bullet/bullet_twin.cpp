@@ -962,6 +962,18 @@ void stepper_stats(const void* self, ulRunStats* out) {
   out->h_max = w->h_max;
 }
 
+/* p, or p over the window [t0, t1] when t1 > t0 (the coarser levels and the check runs
+ * measure over the window of the run they check). */
+ulParams window_params(const ulParams* p, double t0, double t1) {
+  ulParams pl = *p;
+  if (t1 > t0) {
+    pl.protocol = UL_PROTOCOL_WINDOW;
+    pl.t_start = t0;
+    pl.t_end = t1;
+  }
+  return pl;
+}
+
 /* ---- bullet.stepper = core: Bullet's dynamics, core's integrators ------------------- */
 
 /* The twin's body integrated as an ODE by the native model's own integrators (ul/ode.h):
@@ -1257,12 +1269,7 @@ ulIntegrator ode_method(const ulParams& p_tanh) {
 ulStatus ode_once(const ulParams* p, const ulbOptions& o, ulIntegrator method, double rtol_factor, double t0,
                   double t1, ulTrajectory* traj, ulProgressFn progress, void* user, ulResult* out,
                   ulbInfo* info, char* err, size_t err_sz) {
-  ulParams pl = *p;
-  if (t1 > t0) {
-    pl.protocol = UL_PROTOCOL_WINDOW;
-    pl.t_start = t0;
-    pl.t_end = t1;
-  }
+  const ulParams pl = window_params(p, t0, t1);
   ulbWorld* made = nullptr;
   ulStatus st = world_make(&pl, &o, 0, 0.0, &made, err, err_sz);
   std::unique_ptr<ulbWorld> w(made);
@@ -1367,12 +1374,7 @@ struct SolveCounts {
 ulStatus run_level(const ulParams* p, const ulbOptions& o, double h, double spring_h, double t0, double t1,
                    ulTrajectory* traj, ulProgressFn progress, void* user, ulResult* out, ulbInfo* info,
                    SolveCounts* counts, char* err, size_t err_sz) {
-  ulParams pl = *p;
-  if (t1 > t0) {
-    pl.protocol = UL_PROTOCOL_WINDOW;
-    pl.t_start = t0;
-    pl.t_end = t1;
-  }
+  const ulParams pl = window_params(p, t0, t1);
   ulbOptions ol = o;
   ol.dt = h;
   ulbWorld* made = nullptr;
