@@ -154,10 +154,16 @@ ul_compare_test(dt_study_short "compare;bullet" 300 0 ""
                 -o "^dt study: bullet against native" -o "^  speed .* numerical$"
                 ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --dt-study
                 --min-checks ${UL_GATE_CHECKS})
+# (Bullet's step: on a dry scene the twin's default stepper is core, which has no step to halve)
 foreach(s base_dry base_viscous)
   ul_compare_test(dt_study.${s} "compare;bullet;slow" 1800 0 "" -o "^  speed .* numerical$"
-                  ${UL_SCENES}/${s}.ini --engines native,bullet --dt-study --min-checks ${UL_GATE_CHECKS})
+                  ${UL_SCENES}/${s}.ini --engines native,bullet --dt-study --set bullet.stepper=bullet
+                  --min-checks ${UL_GATE_CHECKS})
 endforeach()
+# a core run has no fixed step: the dt study says so and what to set, and exits 3
+ul_compare_test(dt_study_core "compare;bullet" 120 3
+                "ran without a fixed step .* --set bullet.stepper=bullet"
+                ${UL_SCENES}/base_dry.ini --engines native,bullet --set run.end=0.5 --dt-study)
 # the contact twin (true Coulomb stiction) on the dry scenes holds the same tolerances
 # (compare/REPORT_contact.md)
 foreach(s base_dry corn_snake)
