@@ -950,8 +950,8 @@ static int method_ledger_free(const ulParams* p, ulIntegrator method) {
   return p->integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 && ul_env_tanh(p);
 }
 
-/* The integrator runs method with the settings that go with it under p. */
-static void method_set(ulIntegratorState* w, const ulParams* p, ulIntegrator method) {
+/* The integrator runs method with the settings that go with it under p (ul/ode.h). */
+void ul_integrator_set_method(ulIntegratorState* w, const ulParams* p, ulIntegrator method) {
   w->method = w->stats.method = method;
   w->rtol = ul_method_rtol(p, method);
   w->ledger_free = method_ledger_free(p, method);
@@ -1116,7 +1116,7 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
   /* (decided by the first ul_sim_advance, so that making a simulation stays cheap) */
   s->trial_pending = forced == UL_INTEGRATOR_AUTO && p->integrator == UL_INTEGRATOR_AUTO &&
                      method == UL_INTEGRATOR_RODAS4 && s->inertia && !ul_env_tanh(p);
-  method_set(&s->w, p, method);
+  ul_integrator_set_method(&s->w, p, method);
   /* the initial mode: every component at rest is decided by the box QP */
   if (o->event_find) {
     s->rc_valid = 0;
@@ -1160,7 +1160,7 @@ ulStatus ul_sim_advance(ulSim* s, double t_target, char* err, size_t err_sz) {
   if (s->trial_pending) {
     s->trial_pending = 0;
     const ulIntegrator pick = s->t == 0.0 ? trial_method(&s->p) : UL_INTEGRATOR_RODAS4;
-    if (pick != UL_INTEGRATOR_RODAS4) method_set(&s->w, &s->p, pick); /* RODAS4's settings do not apply */
+    if (pick != UL_INTEGRATOR_RODAS4) ul_integrator_set_method(&s->w, &s->p, pick); /* RODAS4's settings do not apply */
   }
   double t = s->t;
   ulStatus st = ul_integrate(&s->w, &s->ode, &t, s->y, t_target, err, err_sz);

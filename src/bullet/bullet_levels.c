@@ -10,7 +10,7 @@
    first-order correction |m(h) - m(2h)| (relative). */
 static const double kFloor = 0.01;
 
-static double key(const ulMetrics* m, int k) {
+double ulb_key_metric(const ulMetrics* m, int k) {
   return k == ULB_EST_SPEED ? m->speed : k == ULB_EST_COT ? m->cot : m->power;
 }
 
@@ -62,7 +62,8 @@ ulStatus ulb_levels_combine(const ulParams* p, const ulResult* r0, const ulResul
   int asymptotic = 1;
   double raw[ULB_EST_COUNT];
   for (int k = 0; k < ULB_EST_COUNT; ++k) {
-    const double m0 = key(&r0->metrics, k), m1 = key(&r1->metrics, k), m2 = key(&r2->metrics, k);
+    const double m0 = ulb_key_metric(&r0->metrics, k), m1 = ulb_key_metric(&r1->metrics, k);
+    const double m2 = ulb_key_metric(&r2->metrics, k);
     const double d1 = m0 - m1, d2 = m1 - m2;
     const double e1 = ulb_rel_size(p, &r0->metrics, k, d1), e2 = ulb_rel_size(p, &r0->metrics, k, d2);
     cc.ratio[k] = (d1 != 0.0) ? d2 / d1 : NAN;
@@ -75,7 +76,7 @@ ulStatus ulb_levels_combine(const ulParams* p, const ulResult* r0, const ulResul
     /* the next term of the expansion, but no less than 1% of the first-order correction:
        with coarse levels outside the asymptotic range R(h) and R(2h) can agree by chance
        (seen in the box sample: 0.4% off with |R(h) - R(2h)| / 3 = 1e-4) */
-    cc.est[k] = fmax(ulb_rel_size(p, &R1, k, key(&R1, k) - key(&R2, k)) / 3.0, kFloor * e1);
+    cc.est[k] = fmax(ulb_rel_size(p, &R1, k, ulb_key_metric(&R1, k) - ulb_key_metric(&R2, k)) / 3.0, kFloor * e1);
   }
   *out = *r0;
   if (asymptotic) {

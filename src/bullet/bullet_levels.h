@@ -36,6 +36,9 @@ enum { ULB_EST_SPEED = 0, ULB_EST_COT, ULB_EST_POWER, ULB_EST_COUNT };
  * params p, on the near-zero scale. */
 double ulb_rel_size(const ulParams* p, const ulMetrics* m, int k, double d);
 
+/* Key metric k (ULB_EST_*) of m: its speed, COT or power. */
+double ulb_key_metric(const ulMetrics* m, int k);
+
 /* out = 2 a - b for every quantity of a sample that a ledger adds up or a pose holds
  * (positions, angles, work, dissipation, energy); t and the stick/slip counters are a's. */
 void ulb_sample_extrapolate(const ulSample* a, const ulSample* b, int nlink, ulSample* out);

@@ -371,6 +371,14 @@ ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t
 }
 
 /* Builds the Bullet side of w from w->s (w->p, w->o, w->contact, w->un already set). */
+/* A chain link's inertia in its own frame (x along the link, z up), body units: m l^2/12
+ * in the plane, a slender rod's (radius kSphereFraction l) about its axis. */
+btVector3 link_inertia(const ulbWorld* w) {
+  const double l = w->s.l / w->un.len, m = w->s.m / w->un.mass;
+  const double jz = w->inertia / (w->un.mass * w->un.len * w->un.len), r = kSphereFraction * l;
+  return btVector3(0.5 * m * r * r, jz, jz);
+}
+
 void build(ulbWorld* w) {
   const Spec& s = w->s;
   const auto& un = w->un;
@@ -394,12 +402,11 @@ void build(ulbWorld* w) {
      below (1e-9 L omega)^2 (L omega = 1 in body units): far below what any metric sees. */
   si.m_leastSquaresResidualThreshold = 1e-18;
 
-  /* Links: x and y carriers (massless), then the chain. Inertia in each link's frame
-     (x along the link, z up): m l^2/12 in the plane, a slender rod's about its axis. */
-  const double l = s.l / un.len, m = s.m / un.mass, jz = w->inertia / (un.mass * un.len * un.len);
+  /* Links: x and y carriers (massless), then the chain (link_inertia). */
+  const double l = s.l / un.len, m = s.m / un.mass;
   const double r = kSphereFraction * l;
   const double z0 = w->contact ? r : 0.0;
-  const btVector3 in_link(0.5 * m * r * r, jz, jz);
+  const btVector3 in_link = link_inertia(w);
   const btVector3 zero(0, 0, 0);
   const btQuaternion id = btQuaternion::getIdentity();
   const int nl = 2 + (w->contact ? 2 : 1) * n;
@@ -1028,9 +1035,8 @@ std::unique_ptr<btMultiBody> ode_body(const ulbWorld* w) {
   const Spec& s = w->s;
   const auto& un = w->un;
   const int n = s.n;
-  const double l = s.l / un.len, m = s.m / un.mass, jz = w->inertia / (un.mass * un.len * un.len);
-  const double r = kSphereFraction * l;
-  const btVector3 in_link(0.5 * m * r * r, jz, jz), half(-0.5 * l, 0, 0);
+  const double l = s.l / un.len, m = s.m / un.mass;
+  const btVector3 in_link = link_inertia(w), half(-0.5 * l, 0, 0);
   const btQuaternion id = btQuaternion::getIdentity();
   std::unique_ptr<btMultiBody> fb(new btMultiBody(n - 1, m, in_link, false, false));
   for (int j = 0; j < n - 1; ++j) {
@@ -1044,6 +1050,17 @@ std::unique_ptr<btMultiBody> ode_body(const ulbWorld* w) {
   return fb;
 }
 
+/* Every link's absolute angle and rate at (t, y), native order: theta_1 .. theta_{N-1}
+ * from the state, theta_N from the drive (and its acceleration into thdd, if not NULL). */
+void ode_angles(const OdeTwin* o, double t, const double* y, double* th, double* thd, double* thdd) {
+  const int n = o->w->s.n, nf = o->nf;
+  ul_drive(&o->w->p, t, &th[n - 1], &thd[n - 1], thdd);
+  for (int i = 0; i < n - 1; ++i) {
+    th[i] = y[2 + i];
+    thd[i] = y[nf + 2 + i];
+  }
+}
+
 /* The world's body at (t, y), for the samples: the carriers, the drive, and each joint's
  * angle and rate as the difference of its two links' absolute ones. */
 void ode_set(OdeTwin* o, double t, const double* y) {
@@ -1052,11 +1069,7 @@ void ode_set(OdeTwin* o, double t, const double* y) {
   const auto& un = w->un;
   const int n = w->s.n, nf = o->nf;
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS];
-  ul_drive(&w->p, t, &th[n - 1], &thd[n - 1], nullptr);
-  for (int i = 0; i < n - 1; ++i) {
-    th[i] = y[2 + i];
-    thd[i] = y[nf + 2 + i];
-  }
+  ode_angles(o, t, y, th, thd, nullptr);
   for (int c = 0; c < 2; ++c) {
     mb->setJointPos(c, y[c] / un.len);
     mb->setJointVel(c, y[nf + c] / un.vel);
@@ -1078,11 +1091,7 @@ ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
   const int n = s.n, nf = o->nf;
   const double hl = 0.5 * s.l; /* m */
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0;
-  ul_drive(&w->p, t, &th[n - 1], &thd[n - 1], &thdd);
-  for (int i = 0; i < n - 1; ++i) {
-    th[i] = y[2 + i];
-    thd[i] = y[nf + 2 + i];
-  }
+  ode_angles(o, t, y, th, thd, &thdd);
   /* the base (link N) from the root joint P_{N-1} (state) and the drive */
   const double c = std::cos(th[n - 1]), sn = std::sin(th[n - 1]);
   fb->setBasePos(btVector3((y[0] + hl * c) / un.len, (y[1] + hl * sn) / un.len, 0));
@@ -1175,7 +1184,7 @@ ulStatus ode_advance(void* self, double t_target, char* err, size_t err_sz) {
   try {
     OdeTwin* o = static_cast<OdeTwin*>(self);
     const ulStatus st = ul_integrate(&o->is, &o->ode, &o->t, o->y, t_target, err, err_sz);
-    if (st == UL_ERR_NUMERIC && err && err_sz > 0 && std::strncmp(err, "bullet twin", 11) != 0) {
+    if (st != UL_OK && err && err_sz > 0) {
       char tmp[512];
       std::snprintf(tmp, sizeof tmp, "bullet twin (stepper = core): %s", err);
       std::snprintf(err, err_sz, "%s", tmp);
@@ -1188,11 +1197,10 @@ ulStatus ode_advance(void* self, double t_target, char* err, size_t err_sz) {
 
 void ode_stats(const void* self, ulRunStats* out) { *out = static_cast<const OdeTwin*>(self)->is.stats; }
 
-/* The integrator's method and tolerances for the twin's state, as the native model sets
- * them for its own (core/sim.c, sim_make): positions against L (the carriers: only how far
- * the body went matters) and 1 rad, rates against L omega a and omega a, the ledger against
- * the energy of a cycle; RODAS4 where friction is the tanh law (dry, hybrid: always stiff),
- * DOP853 in a viscous medium, or run.integrator when it names a method. */
+/* The twin's state at t = 0 (read off the world's body, built in the native initial
+ * state), its floating-base body, and the integrator as the native model sets it up for
+ * its own state (ul_integrator_setup_body, ul_integrator_set_method: the layouts match)
+ * with method (ode_method) at rtol_factor times its tolerance. */
 void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_factor) {
   ulbWorld* w = o->w;
   const int n = p.nlink;
@@ -1224,9 +1232,8 @@ void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_f
      translation coordinates are P_{N-1} here, u = P_0 there: both against L) */
   ulIntegratorState* is = &o->is;
   ul_integrator_setup_body(is, &w->pf, 1);
-  is->method = is->stats.method = method;
-  is->rtol = rtol_factor * ul_method_rtol(&w->pf, method); /* pf: the law the twin applies (tanh) */
-  is->ledger_free = (p.integrator == UL_INTEGRATOR_AUTO && method == UL_INTEGRATOR_RODAS4 && p.env != UL_ENV_VISCOUS);
+  ul_integrator_set_method(is, &w->pf, method); /* pf: the law the twin applies (tanh) */
+  is->rtol *= rtol_factor;
   o->ode.n = o->ny;
   o->ode.n_int = 3;
   o->ode.ctx = o;
@@ -1287,8 +1294,9 @@ ulStatus ode_once(const ulParams* p, const ulbOptions& o, ulIntegrator method, d
 /* The run with bullet.stepper = core (applied friction; see OdeTwin): the run at the
  * method's tolerance and, for the error estimate, a check over the same window at
  * kOdeCheck times it; the estimate of speed, COT and power is their difference (on the
- * near-zero scale, bullet_levels.h): the looser run's error, an upper estimate of the
- * run's own. While it exceeds bullet.tol the tolerance is divided by kOdeCheck, up to
+ * near-zero scale, bullet_levels.h): about the looser run's error where the error shrinks
+ * with the tolerance, low where both runs share an error it does not control (README,
+ * "The Bullet twin"). While it exceeds bullet.tol the tolerance is divided by kOdeCheck, up to
  * max_refine times (the looser run is then the last one). bullet.extrapolate = no: the
  * run alone, no estimate. */
 ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulProgressFn progress, void* user,
@@ -1328,9 +1336,8 @@ ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulP
     }
     double worst = 0.0;
     for (int k = 0; k < ULB_EST_COUNT; ++k) {
-      const double mf = k == ULB_EST_SPEED ? fine.metrics.speed : k == ULB_EST_COT ? fine.metrics.cot : fine.metrics.power;
-      const double mc = k == ULB_EST_SPEED ? check.metrics.speed : k == ULB_EST_COT ? check.metrics.cot : check.metrics.power;
-      est[k] = ulb_rel_size(p, &fine.metrics, k, mf - mc);
+      const double d = ulb_key_metric(&fine.metrics, k) - ulb_key_metric(&check.metrics, k);
+      est[k] = ulb_rel_size(p, &fine.metrics, k, d);
       worst = std::isnan(est[k]) ? INFINITY : std::fmax(worst, est[k]);
     }
     if (worst <= o.tol || refine >= o.max_refine) break;

@@ -96,6 +96,10 @@ ulStatus ul_integrate(ulIntegratorState* w, const ulOde* ode, double* t, double*
  * p->rtol and the method is left as ul_integrator_init makes it: set both after. */
 void ul_integrator_setup_body(ulIntegratorState* w, const ulParams* p, int inertia);
 
+/* Sets method and the settings that go with it under p: the tolerance (ul_method_rtol)
+ * and whether the ledger leaves the error norm (auto's RODAS4 under the tanh law). */
+void ul_integrator_set_method(ulIntegratorState* w, const ulParams* p, ulIntegrator method);
+
 #ifdef __cplusplus
 }
 #endif
