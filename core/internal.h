@@ -123,30 +123,8 @@ void ul_joint_torques(const ulParams* p, const ulChain* ch, double* tau);
 /* Power dissipated by the dampers, W. */
 double ul_damping_power(const ulParams* p, const ulChain* ch);
 
-/* ---- dense helpers of the exact Coulomb law (contact.c) ------------------------------- */
-
-int ul_chol(int n, double* a);                       /* in place, lower; 0 if not SPD */
-void ul_chol_solve(int n, const double* a, double* b);
-void ul_regularise(int n, double* a);                /* a += 1e-12 max(diag) I */
-/* Cholesky of a in place, exact if it is well conditioned (pivot ratio above 1e-5):
- * returns 1; else of the regularised a: returns 2; 0 if even that fails. work (n*n) keeps
- * the original matrix for ul_chol_safe_solve. */
-int ul_chol_safe(int n, double* a, double* work);
-/* Solves with the factor l of ul_chol_safe (how = its return value; a = the original
- * matrix): regularised systems are refined to the least-norm exact solution. */
-void ul_chol_safe_solve(int n, const double* l, const double* a, int how, double* b);
-/* min 1/2 z^T A z + b^T z over |z_i| <= bound_i (A n x n SPD, row-major); state[i] = -1, 0,
- * +1 for z at -bound, inside, at +bound. work: n*n doubles. 1 on success, 0 if A is not
- * positive definite or the iteration did not end (an undecidable mode). */
-int ul_boxqp(int n, const double* a, const double* b, const double* bound, double* z, int* state,
-             double* work);
-
-/* ---- integrators (integrate.c): ulOde, ulIntegratorState, ul_integrate are public, in
- * ul/ode.h ---------------------------------------------------------------------------- */
-
-/* Cubic Hermite interpolation of the step y0 -> y1 (f0, f1 the derivatives) at theta. */
-void ul_hermite(int n, double h, const double* y0, const double* f0, const double* y1,
-                const double* f1, double theta, double* out);
+/* ---- integrators (integrate.c) and the dense helpers of the exact Coulomb law
+ * (contact.c): public, in ul/ode.h ----------------------------------------------------- */
 
 /* Test hooks (sim.c): a constant force at each link centre (world frame, N; its work counts
  * as actuator work; NULL clears it), and a new stick/slip decision for the current state

@@ -61,8 +61,8 @@ static ulStatus options(const ulParams* p, const uleOption* o, int n, void* out,
   b.extrapolate = ule_option_choice(&kKeys[3], o, n, 1);
   b.tol = ule_option_number(o, n, "tol", ULB_TOL_DEFAULT);
   b.stepper = (ulbStepper)ule_option_choice(&kKeys[5], o, n, ULB_STEPPER_AUTO);
-  if (b.stepper == ULB_STEPPER_CORE && b.friction == ULB_FRICTION_CONTACT) {
-    return ul_fail(UL_ERR_RANGE, err, err_sz, "%s", ULB_MSG_CORE_CONTACT);
+  if (b.stepper == ULB_STEPPER_CORE && b.friction == ULB_FRICTION_CONTACT && b.normal_load == ULB_LOAD_GROUND) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "%s", ULB_MSG_CORE_GROUND);
   }
   if (!(b.tol < 1.0)) {
     return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.tol must be in (0, 1) (got %g)", b.tol);

@@ -364,8 +364,8 @@ ulStatus check_options(const ulParams& p, const ulbOptions& o, char* err, size_t
   if (o.stepper < 0 || o.stepper >= ULB_STEPPER_COUNT) {
     return ul_fail(UL_ERR_RANGE, err, err_sz, "bullet.stepper must be auto, bullet or core");
   }
-  if (o.stepper == ULB_STEPPER_CORE && o.friction == ULB_FRICTION_CONTACT) {
-    return ul_fail(UL_ERR_RANGE, err, err_sz, "%s", ULB_MSG_CORE_CONTACT);
+  if (o.stepper == ULB_STEPPER_CORE && o.friction == ULB_FRICTION_CONTACT && o.normal_load == ULB_LOAD_GROUND) {
+    return ul_fail(UL_ERR_RANGE, err, err_sz, "%s", ULB_MSG_CORE_GROUND);
   }
   return UL_OK;
 }
@@ -990,7 +990,8 @@ ulParams window_params(const ulParams* p, double t0, double t1) {
  * integrator asks for, on a copy of the chain with link N as a floating base (ode_body:
  * the world's body adds two massless carriers, which nearly double the pass), with the
  * environment forces of ul_link_force (the tanh law with the native width in dry and
- * hybrid media, RFT drag) on each link, the joint springs and dampers as joint torques,
+ * hybrid media, RFT drag; in contact mode the exact Coulomb law instead of the tanh law,
+ * coulomb_rhs below) on each link, the joint springs and dampers as joint torques,
  * and the drive as the base's torque about z that gives link N the prescribed angular
  * acceleration: tau = (theta_N'' - a0_N) / r_N with a0 the accelerations without it and r
  * Bullet's response to a unit torque there (calcAccelerationDeltasMultiDof, the inverse
@@ -1006,6 +1007,12 @@ ulParams window_params(const ulParams* p, double t0, double t1) {
  * stiff forces depend on t through every link (base_dry, RODAS4 at rtol 1e-8: 73,350 steps
  * against 50,554; DOP853 on base_viscous, where nothing is stiff, took 3,225 against 7,901
  * steps with relative angles, but a viscous medium runs Bullet's step by default). */
+/* The exact Coulomb law's constants, core/sim.c's: ZENO_N events within ZENO_SPAN periods
+ * end a run; a sticking force within BOUND_TOL of its bound is at it. */
+constexpr int kZenoN = 32;
+constexpr double kZenoSpan = 1e-7;
+constexpr double kBoundTol = 1e-6;
+
 struct OdeTwin {
   ulbWorld* w = nullptr;      /* owns nothing: the world of the run */
   int nf = 0;                 /* free coordinates: N + 1 */
@@ -1024,6 +1031,26 @@ struct OdeTwin {
      N + 2: 0.62 against 1.19 us per call on a 3-link body) */
   std::unique_ptr<btMultiBody> fb;
   std::vector<btVector3> fb_omega, fb_vel;
+  btAlignedObjectArray<btMatrix3x3> m2;
+
+  /* friction = contact: the exact Coulomb law (coulomb_rhs and below). Components c
+     (those with mu > 0) of native link cl[c], direction ck[c] (0 tangential, 1 normal);
+     comp_at[2 i + d]: link i's component d (-1: none) */
+  bool coulomb = false;
+  int nc = 0, ns = 0;                      /* components, sticking ones */
+  std::vector<int> comp_at, cl, ck, sidx;  /* sidx: the sticking components */
+  std::vector<double> cbound, zs, stick_time; /* mu m g (N), sticking forces (N), s */
+  std::vector<signed char> stuck, sigma;   /* sigma: a slipping component's direction */
+  double v_tol = 0.0;                      /* slower than this: at rest, m/s */
+  long events = 0;
+  double zeno_t[kZenoN] = {0};
+  int zeno_k = 0;
+  std::vector<double> jac, resp, amat, work; /* constraint rows (rows_make) */
+  /* the event functions at the end of the last accepted step, and the state of the last
+     complete coulomb_rhs (zs holds its forces), as core/sim.c keeps them */
+  bool ev_valid = false, rc_valid = false;
+  double ev_t = 0.0, rc_t = 0.0, ev_y[UL_MAX_Y] = {0}, rc_y[UL_MAX_Y] = {0};
+  std::vector<double> ev_g;
   ~OdeTwin() { ul_integrator_destroy(&is); }
 };
 
@@ -1082,16 +1109,15 @@ void ode_set(OdeTwin* o, double t, const double* y) {
   }
 }
 
-ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
-  OdeTwin* o = static_cast<OdeTwin*>(ctx);
-  ulbWorld* w = o->w;
+/* Puts the floating-base body at (t, y) and computes its links' velocities (fb_omega,
+ * fb_vel); th, thd, thdd: every link's absolute angle and rate and the drive's
+ * acceleration (ode_angles). */
+void ode_pose(OdeTwin* o, double t, const double* y, double* th, double* thd, double* thdd) {
   btMultiBody* fb = o->fb.get();
-  const Spec& s = w->s;
-  const auto& un = w->un;
-  const int n = s.n, nf = o->nf;
-  const double hl = 0.5 * s.l; /* m */
-  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0;
-  ode_angles(o, t, y, th, thd, &thdd);
+  const auto& un = o->w->un;
+  const int n = o->w->s.n, nf = o->nf;
+  const double hl = 0.5 * o->w->s.l; /* m */
+  ode_angles(o, t, y, th, thd, thdd);
   /* the base (link N) from the root joint P_{N-1} (state) and the drive */
   const double c = std::cos(th[n - 1]), sn = std::sin(th[n - 1]);
   fb->setBasePos(btVector3((y[0] + hl * c) / un.len, (y[1] + hl * sn) / un.len, 0));
@@ -1104,13 +1130,31 @@ ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
   }
   fb->clearForcesAndTorques();
   fb->compTreeLinkVelocities(o->fb_omega.data(), o->fb_vel.data());
+}
+
+/* The loads on the posed body (ode_pose): the environment's smooth laws (ul_link_force
+ * with w->pf: the tanh law and RFT drag in applied mode, the drag of a hybrid medium in
+ * contact mode), the slipping Coulomb components' -sigma mu m g (but those skip marks),
+ * the joint springs and dampers; then Bullet's accelerations without the drive into
+ * o->acc. p_env: the power of the link forces (W, <= 0), p_damp: the dampers' (W). */
+void ode_loads(OdeTwin* o, const signed char* skip, double* p_env_out, double* p_damp_out) {
+  ulbWorld* w = o->w;
+  btMultiBody* fb = o->fb.get();
+  const Spec& s = w->s;
+  const auto& un = w->un;
+  const int n = s.n;
   double p_env = 0.0, p_damp = 0.0; /* W */
-  for (int k = 0; k < n && w->apply_env; ++k) { /* chain link k: the base (k = 0) or fb link k - 1 */
+  for (int k = 0; k < n && (w->apply_env || o->coulomb); ++k) { /* chain link k: the base (k = 0) or fb link k - 1 */
     const btVector3& vl = o->fb_vel[static_cast<size_t>(k)];
     const double wz = o->fb_omega[static_cast<size_t>(k)].z();
     const double v[3] = {vl.x() * un.vel, vl.y() * un.vel, wz / un.time};
-    double ft, fn, tau;
-    ul_link_force(&w->pf, s.m, s.l, v[0], v[1], v[2], &ft, &fn, &tau);
+    double ft = 0.0, fn = 0.0, tau = 0.0;
+    if (w->apply_env) ul_link_force(&w->pf, s.m, s.l, v[0], v[1], v[2], &ft, &fn, &tau);
+    for (int d = 0; d < 2 && o->coulomb; ++d) { /* native link n - 1 - k's components */
+      const int c = o->comp_at[static_cast<size_t>(2 * (n - 1 - k) + d)];
+      if (c < 0 || o->stuck[static_cast<size_t>(c)] || (skip && skip[c])) continue;
+      (d ? fn : ft) -= o->sigma[static_cast<size_t>(c)] * o->cbound[static_cast<size_t>(c)];
+    }
     p_env += ft * v[0] + fn * v[1] + tau * v[2];
     const btVector3 f = fb->localDirToWorld(k - 1, btVector3(ft / un.force, fn / un.force, 0));
     const btVector3 tq(0, 0, tau / un.energy);
@@ -1132,32 +1176,62 @@ ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
   fb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, w->scratch_r, w->scratch_v, w->scratch_m, false,
                                                             false, false);
   for (int i = 0; i < nd; ++i) o->acc[static_cast<size_t>(i)] = w->scratch_r[ndofs + i];
-  /* the response to a unit torque about z on the base (world frame; entry 2 of Bullet's
-     force vector) depends on the configuration alone: kept while t and the positions stay
-     (the Jacobian's velocity columns) */
+  *p_env_out = p_env;
+  *p_damp_out = p_damp;
+}
+
+/* Bullet's response to a unit torque about z on the base (world frame; entry 2 of its
+ * force vector): it depends on the configuration alone, and is kept while t and the
+ * positions stay (the Jacobian's velocity columns). Returns its drive entry r (> 0). */
+double ode_unit(OdeTwin* o, double t, const double* y) {
+  const int nf = o->nf;
   if (!(o->unit_valid && t == o->unit_t && std::equal(y, y + nf, o->unit_q))) {
     std::fill(o->force.begin(), o->force.end(), 0.0);
     o->force[2] = 1.0;
-    fb->calcAccelerationDeltasMultiDof(o->force.data(), o->unit.data(), o->r2, o->v2);
+    o->fb->calcAccelerationDeltasMultiDof(o->force.data(), o->unit.data(), o->r2, o->v2);
     o->unit_valid = true;
     o->unit_t = t;
     std::copy(y, y + nf, o->unit_q);
   }
-  const double r = o->unit[2];
+  return o->unit[2];
+}
+
+/* The state's accelerations (yd[nf .. 2 nf - 1], SI) of Bullet's accelerations a (its
+ * layout, body units) with the driven link's angular acceleration thdd_n. */
+void ode_accel(const OdeTwin* o, const double* th, const double* thd, double thdd_n, const double* a, double* yd) {
+  const auto& un = o->w->un;
+  const int n = o->w->s.n, nf = o->nf;
+  const double hl = 0.5 * o->w->s.l, t2 = un.time * un.time;
+  const double c = std::cos(th[n - 1]), sn = std::sin(th[n - 1]);
+  /* P_{N-1} = base centre - (l / 2) e(theta_N): its acceleration from the base's */
+  const double w2 = thd[n - 1] * thd[n - 1];
+  yd[nf] = a[3] * un.len / t2 - hl * (-thdd_n * sn - w2 * c);
+  yd[nf + 1] = a[4] * un.len / t2 - hl * (thdd_n * c - w2 * sn);
+  double abs_dd = thdd_n; /* theta_N'' */
+  for (int k = 1; k < n; ++k) {
+    abs_dd += a[6 + k - 1] / t2;
+    yd[nf + 2 + (n - 1 - k)] = abs_dd;
+  }
+}
+
+ulStatus coulomb_rhs(OdeTwin* o, double t, const double* y, double* yd);
+
+ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
+  OdeTwin* o = static_cast<OdeTwin*>(ctx);
+  if (o->coulomb) return coulomb_rhs(o, t, y, yd);
+  const auto& un = o->w->un;
+  const int nf = o->nf, n = o->w->s.n;
+  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0, p_env = 0.0, p_damp = 0.0;
+  ode_pose(o, t, y, th, thd, &thdd);
+  ode_loads(o, nullptr, &p_env, &p_damp);
+  const double r = ode_unit(o, t, y);
   if (!(r > 0.0) || !std::isfinite(r)) return UL_ERR_NUMERIC;
   const double t2 = un.time * un.time;
   const double tau = (thdd * t2 - o->acc[2]) / r; /* the drive's torque, body units */
-  auto a = [&](int i) { return o->acc[static_cast<size_t>(i)] + tau * o->unit[static_cast<size_t>(i)]; };
+  double a[6 + UL_MAX_LINKS];
+  for (size_t i = 0; i < o->acc.size(); ++i) a[i] = o->acc[i] + tau * o->unit[i];
   for (int i = 0; i < nf; ++i) yd[i] = y[nf + i];
-  /* P_{N-1} = base centre - (l / 2) e(theta_N): its acceleration from the base's */
-  const double w2 = thd[n - 1] * thd[n - 1];
-  yd[nf] = a(3) * un.len / t2 - hl * (-thdd * sn - w2 * c);
-  yd[nf + 1] = a(4) * un.len / t2 - hl * (thdd * c - w2 * sn);
-  double abs_dd = thdd; /* theta_N'' */
-  for (int k = 1; k < n; ++k) {
-    abs_dd += a(6 + k - 1) / t2;
-    yd[nf + 2 + (n - 1 - k)] = abs_dd;
-  }
+  ode_accel(o, th, thd, thdd, a, yd);
   yd[2 * nf] = tau * un.energy * thd[n - 1];
   yd[2 * nf + 1] = -p_env;
   yd[2 * nf + 2] = p_damp;
@@ -1165,6 +1239,502 @@ ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
     if (!std::isfinite(yd[i])) return UL_ERR_NUMERIC;
   }
   return UL_OK;
+}
+
+/* ---- contact mode with bullet.stepper = core: the exact Coulomb law over Bullet's
+ * dynamics -------------------------------------------------------------------------------
+ *
+ * The law the native model integrates (core/sim.c: eq 2.8 with the set-valued sign), on
+ * the floating-base body. Each link has two friction components, tangential and normal,
+ * each with its bound mu m g: a component slips, with the full force against its motion
+ * (a load in ode_loads), or sticks, its velocity held at zero by a force inside the bound.
+ * The sticking components and the drive are constraint rows: a component's row is
+ * Bullet's contact Jacobian at the link's centre along its direction
+ * (fillContactJacobianMultiDof), the drive's the base's rotation about z; Bullet gives
+ * each row's response M^-1 J^T (calcAccelerationDeltasMultiDof), their mutual responses
+ * are the Delassus matrix A, and the row forces solve A z = -rate, the rates being those
+ * of the accelerations without them (the component rates from the links' kinematics,
+ * comp_motion). Between events the mode is fixed and the motion smooth. Events are
+ * located on the step's interpolant, as the native model's: a slipping component's
+ * velocity reaching zero, a sticking one's force its bound; there the box QP (ul_boxqp)
+ * with the drive's row eliminated decides the mode of every component at rest, and the
+ * velocities are projected onto the new sticking set along M^-1 G^T (the drive held).
+ * What is the native model's here is the law, the box QP and the integrator; the
+ * dynamics, the Jacobians and the responses are Bullet's. */
+
+/* Velocities v (SI) of the Coulomb components at (t, y) and, with yd (the state's
+ * accelerations, SI) and the drive's angular acceleration thdd_n, their rates: the link
+ * centres' motion from the chain's geometry (as ode_body builds it: the base's centre
+ * half a link ahead of P_{N-1}, every other link's half a link behind its joint),
+ * projected on each link's tangent and normal. */
+void comp_motion(const OdeTwin* o, double t, const double* y, const double* yd, double thdd_n, double* v,
+                 double* rate) {
+  const int n = o->w->s.n, nf = o->nf;
+  const double l = o->w->s.l, hl = 0.5 * l;
+  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS];
+  ode_angles(o, t, y, th, thd, nullptr);
+  double jv[2] = {y[nf], y[nf + 1]}, ja[2] = {yd ? yd[nf] : 0.0, yd ? yd[nf + 1] : 0.0}; /* the joint ahead */
+  for (int i = n - 1; i >= 0; --i) {
+    const double u[2] = {std::cos(th[i]), std::sin(th[i])}, up[2] = {-u[1], u[0]};
+    const double w = thd[i], wd = yd ? (i == n - 1 ? thdd_n : yd[nf + 2 + i]) : 0.0;
+    const double off = (i == n - 1) ? hl : -hl;
+    double vc[2], ac[2];
+    for (int d = 0; d < 2; ++d) {
+      vc[d] = jv[d] + off * w * up[d];
+      ac[d] = ja[d] + off * (wd * up[d] - w * w * u[d]);
+    }
+    for (int d = 0; d < 2; ++d) {
+      const int c = o->comp_at[static_cast<size_t>(2 * i + d)];
+      if (c < 0) continue;
+      const double* e = d ? up : u;
+      v[c] = e[0] * vc[0] + e[1] * vc[1];
+      if (rate) { /* t' = w n, n' = -w t */
+        const double ed = d ? -(u[0] * vc[0] + u[1] * vc[1]) : (up[0] * vc[0] + up[1] * vc[1]);
+        rate[c] = e[0] * ac[0] + e[1] * ac[1] + w * ed;
+      }
+    }
+    if (i < n - 1) { /* on to this link's tail, the next link's joint */
+      for (int d = 0; d < 2; ++d) {
+        jv[d] -= l * w * up[d];
+        ja[d] -= l * (wd * up[d] - w * w * u[d]);
+      }
+    }
+  }
+}
+
+/* The constraint rows of the posed body (ode_pose, ode_loads and ode_unit done): row 0 the
+ * drive, rows 1 .. m the components of list; Bullet's Jacobians (jac) and responses (resp)
+ * of the components, and the symmetric (m + 1) x (m + 1) matrix of mutual responses
+ * (amat, body units). */
+void rows_make(OdeTwin* o, const int* list, int m) {
+  btMultiBody* fb = o->fb.get();
+  const int n = o->w->s.n;
+  const size_t nd = o->acc.size(), mm = static_cast<size_t>(m + 1);
+  for (int k = 0; k < m; ++k) {
+    const int c = list[k], i = o->cl[static_cast<size_t>(c)];
+    const int link = (i == n - 1) ? -1 : n - 2 - i;
+    const btVector3 at = fb->localPosToWorld(link, btVector3(0, 0, 0));
+    const btVector3 dir = fb->localDirToWorld(link, o->ck[static_cast<size_t>(c)] ? btVector3(0, 1, 0) : btVector3(1, 0, 0));
+    double* jk = &o->jac[static_cast<size_t>(k) * nd];
+    fb->fillContactJacobianMultiDof(link, at, dir, jk, o->r2, o->v2, o->m2);
+    fb->calcAccelerationDeltasMultiDof(jk, &o->resp[static_cast<size_t>(k) * nd], o->r2, o->v2);
+  }
+  auto dot = [nd](const double* a, const double* b) {
+    double s = 0.0;
+    for (size_t i = 0; i < nd; ++i) s += a[i] * b[i];
+    return s;
+  };
+  double* A = o->amat.data();
+  A[0] = o->unit[2];
+  for (int k = 0; k < m; ++k) {
+    const double* jk = &o->jac[static_cast<size_t>(k) * nd];
+    const double* rk = &o->resp[static_cast<size_t>(k) * nd];
+    A[k + 1] = A[static_cast<size_t>(k + 1) * mm] = 0.5 * (rk[2] + dot(jk, o->unit.data()));
+    for (int j = 0; j <= k; ++j) {
+      const double* jj = &o->jac[static_cast<size_t>(j) * nd];
+      const double* rj = &o->resp[static_cast<size_t>(j) * nd];
+      A[static_cast<size_t>(k + 1) * mm + j + 1] = A[static_cast<size_t>(j + 1) * mm + k + 1] =
+          0.5 * (dot(jk, rj) + dot(jj, rk));
+    }
+  }
+}
+
+/* The rates (body units) of row 0 (the drive: theta_N'' minus its prescribed value) and of
+ * the components of list, in Bullet's accelerations o->acc. */
+void rows_rates(const OdeTwin* o, double t, const double* y, const double* th, const double* thd, double thdd,
+                const int* list, int m, double* b) {
+  const auto& un = o->w->un;
+  const double t2 = un.time * un.time;
+  double yd[UL_MAX_Y], v[2 * UL_MAX_LINKS], rate[2 * UL_MAX_LINKS];
+  const double thdd_free = o->acc[2] / t2;
+  ode_accel(o, th, thd, thdd_free, o->acc.data(), yd);
+  comp_motion(o, t, y, yd, thdd_free, v, rate);
+  b[0] = o->acc[2] - thdd * t2;
+  for (int k = 0; k < m; ++k) b[k + 1] = rate[list[k]] * t2 / un.len;
+}
+
+/* The (m + 1) rows' matrix with row 0 (the drive) eliminated, into a (m x m), and, with b,
+ * the rates likewise (the drive's row held at its value). */
+void drive_eliminate(const OdeTwin* o, int m, double* a, double* b) {
+  const size_t mm = static_cast<size_t>(m + 1);
+  const double* A = o->amat.data();
+  for (int k = 0; k < m; ++k) {
+    for (int j = 0; j < m; ++j) {
+      a[k * m + j] = A[(k + 1) * mm + j + 1] - A[(k + 1) * mm] * A[j + 1] / A[0];
+    }
+    if (b) b[k + 1] -= A[(k + 1) * mm] * b[0] / A[0];
+  }
+}
+
+ulStatus coulomb_rhs(OdeTwin* o, double t, const double* y, double* yd) {
+  const auto& un = o->w->un;
+  const int nf = o->nf, n = o->w->s.n, m = o->ns;
+  const size_t nd = o->acc.size();
+  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0, p_env = 0.0, p_damp = 0.0;
+  o->rc_valid = false;
+  ode_pose(o, t, y, th, thd, &thdd);
+  ode_loads(o, nullptr, &p_env, &p_damp);
+  const double r = ode_unit(o, t, y);
+  if (!(r > 0.0) || !std::isfinite(r)) return UL_ERR_NUMERIC;
+  /* the row forces: the drive's torque and the sticking components' forces (body units) */
+  double z[1 + 2 * UL_MAX_LINKS];
+  rows_make(o, o->sidx.data(), m);
+  rows_rates(o, t, y, th, thd, thdd, o->sidx.data(), m, z);
+  for (int k = 0; k <= m; ++k) z[k] = -z[k];
+  const int how = ul_chol_safe(m + 1, o->amat.data(), o->work.data());
+  if (!how) return UL_ERR_NUMERIC;
+  ul_chol_safe_solve(m + 1, o->amat.data(), o->work.data(), how, z);
+  double a[6 + UL_MAX_LINKS];
+  for (size_t i = 0; i < nd; ++i) a[i] = o->acc[i] + z[0] * o->unit[i];
+  for (int k = 0; k < m; ++k) {
+    const double* rk = &o->resp[static_cast<size_t>(k) * nd];
+    for (size_t i = 0; i < nd; ++i) a[i] += z[k + 1] * rk[i];
+  }
+  for (int i = 0; i < nf; ++i) yd[i] = y[nf + i];
+  ode_accel(o, th, thd, thdd, a, yd);
+  double v[2 * UL_MAX_LINKS];
+  if (m > 0) comp_motion(o, t, y, nullptr, 0.0, v, nullptr);
+  for (int k = 0; k < m; ++k) {
+    o->zs[static_cast<size_t>(k)] = z[k + 1] * un.force;
+    p_env += o->zs[static_cast<size_t>(k)] * v[o->sidx[static_cast<size_t>(k)]];
+  }
+  yd[2 * nf] = z[0] * un.energy * thd[n - 1];
+  yd[2 * nf + 1] = -p_env;
+  yd[2 * nf + 2] = p_damp;
+  for (int i = 0; i < o->ny; ++i) {
+    if (!std::isfinite(yd[i])) return UL_ERR_NUMERIC;
+  }
+  o->rc_valid = true;
+  o->rc_t = t;
+  std::copy(y, y + o->ny, o->rc_y);
+  return UL_OK;
+}
+
+void rebuild_sidx(OdeTwin* o) {
+  o->rc_valid = false;
+  o->ns = 0;
+  for (int c = 0; c < o->nc; ++c) {
+    if (o->stuck[static_cast<size_t>(c)]) o->sidx[static_cast<size_t>(o->ns++)] = c;
+  }
+}
+
+/* Event functions at (t, y) (as core/sim.c's): a slipping component's sigma v, a sticking
+ * one's bound - |z| (which needs the equations of motion: with_stuck). */
+ulStatus coulomb_events(OdeTwin* o, double t, const double* y, bool with_stuck, double* g) {
+  const bool cached = o->rc_valid && o->rc_t == t && std::equal(y, y + o->ny, o->rc_y);
+  if (!cached && with_stuck && o->ns > 0) {
+    double yd[UL_MAX_Y];
+    const ulStatus st = coulomb_rhs(o, t, y, yd);
+    if (st != UL_OK) return st;
+  }
+  if (cached || (with_stuck && o->ns > 0)) {
+    for (int k = 0; k < o->ns; ++k) {
+      const int c = o->sidx[static_cast<size_t>(k)];
+      g[c] = o->cbound[static_cast<size_t>(c)] - std::fabs(o->zs[static_cast<size_t>(k)]);
+    }
+  }
+  double v[2 * UL_MAX_LINKS];
+  comp_motion(o, t, y, nullptr, 0.0, v, nullptr);
+  for (int c = 0; c < o->nc; ++c) {
+    if (!o->stuck[static_cast<size_t>(c)]) g[c] = o->sigma[static_cast<size_t>(c)] * v[c];
+  }
+  return UL_OK;
+}
+
+/* Illinois iteration for the root of component c's event function plus off on the step's
+ * interpolant in [a, b] (g(a) > 0 >= g(b)); the end b of the final bracket. */
+ulStatus coulomb_root(OdeTwin* o, int c, double off, double t0, double h, const double* y0, const double* f0,
+                      const double* y1, const double* f1, double a, double ga, double b, double gb, double* root) {
+  double yt[UL_MAX_Y], gv[2 * UL_MAX_LINKS];
+  int side = 0;
+  for (int it = 0; it < 60 && b - a > 1e-13; ++it) {
+    double mid = b - gb * (b - a) / (gb - ga);
+    if (!(mid > a && mid < b)) mid = 0.5 * (a + b);
+    ul_hermite(o->ny, h, y0, f0, y1, f1, mid, yt);
+    const ulStatus st = coulomb_events(o, t0 + mid * h, yt, o->stuck[static_cast<size_t>(c)] != 0, gv);
+    if (st != UL_OK) return st;
+    const double gm = gv[c] + off;
+    if (gm > 0.0) {
+      a = mid;
+      ga = gm;
+      if (side == -1) gb *= 0.5;
+      side = -1;
+    } else {
+      b = mid;
+      gb = gm;
+      if (side == 1) ga *= 0.5;
+      side = 1;
+    }
+  }
+  *root = b;
+  return UL_OK;
+}
+
+/* ul/ode.h's event_find: the event functions at the quarters of the step (the sticking
+ * forces at the ends and the middle, linear in between), as core/sim.c samples them. */
+ulStatus coulomb_find(void* ctx, double t0, double h, const double* y0, const double* f0, const double* y1,
+                      const double* f1, double* theta) {
+  OdeTwin* o = static_cast<OdeTwin*>(ctx);
+  constexpr int K = 4;
+  const int ny = o->ny, nc = o->nc;
+  double g[K + 1][2 * UL_MAX_LINKS], yt[UL_MAX_Y];
+  ulStatus st;
+  *theta = 2.0;
+  if (o->ev_valid && o->ev_t == t0 && std::equal(y0, y0 + ny, o->ev_y)) {
+    std::copy(o->ev_g.begin(), o->ev_g.begin() + nc, g[0]);
+  } else if ((st = coulomb_events(o, t0, y0, true, g[0])) != UL_OK) {
+    return st;
+  }
+  for (int kk = 0; kk < K; ++kk) { /* the end first: the integrator's last evaluation */
+    const int k = kk ? kk : K;
+    const double th = static_cast<double>(k) / K;
+    const double* yk = y1;
+    if (k < K) {
+      ul_hermite(ny, h, y0, f0, y1, f1, th, yt);
+      yk = yt;
+    }
+    if ((st = coulomb_events(o, t0 + th * h, yk, k == K / 2 || k == K, g[k])) != UL_OK) return st;
+  }
+  for (int j = 0; j < o->ns; ++j) {
+    const int c = o->sidx[static_cast<size_t>(j)];
+    for (int k = 1; k < K; ++k) {
+      if (k == K / 2) continue;
+      const int k0 = (k < K / 2) ? 0 : K / 2, k1 = k0 + K / 2;
+      const double wgt = static_cast<double>(k - k0) / (k1 - k0);
+      g[k][c] = (1.0 - wgt) * g[k0][c] + wgt * g[k1][c];
+    }
+  }
+  o->ev_valid = true;
+  o->ev_t = t0 + h;
+  std::copy(y1, y1 + ny, o->ev_y);
+  std::copy(g[K], g[K] + nc, o->ev_g.begin());
+  for (int j = 0; j < o->ns; ++j) { /* a sticking force past its bound at the start */
+    const int c = o->sidx[static_cast<size_t>(j)];
+    if (g[0][c] < -kBoundTol * o->cbound[static_cast<size_t>(c)]) {
+      *theta = 0.0;
+      return UL_OK;
+    }
+  }
+  for (int k = 0; k < K; ++k) {
+    double best = 2.0;
+    for (int c = 0; c < nc; ++c) {
+      for (int pass = 0; pass < (o->stuck[static_cast<size_t>(c)] ? 1 : 2); ++pass) {
+        const double off = pass ? o->v_tol : 0.0;
+        if (!(g[k][c] + off > 0.0 && g[k + 1][c] + off <= 0.0)) continue;
+        double root;
+        if ((st = coulomb_root(o, c, off, t0, h, y0, f0, y1, f1, static_cast<double>(k) / K, g[k][c] + off,
+                               static_cast<double>(k + 1) / K, g[k + 1][c] + off, &root)) != UL_OK) {
+          return st;
+        }
+        best = std::fmin(best, root);
+      }
+    }
+    if (best <= 1.0) {
+      *theta = best;
+      return UL_OK;
+    }
+  }
+  return UL_OK;
+}
+
+/* Decides the mode of the components in[c] at (t, y) by the box QP over their Delassus
+ * matrix with the drive held (every sticking component is among them), and projects the
+ * velocities onto the new sticking set; force_slip as in core/sim.c's mode_decide. */
+ulStatus coulomb_decide(OdeTwin* o, double t, double* y, const signed char* in, int force_slip, bool* changed_out,
+                        char* err, size_t err_sz) {
+  const auto& un = o->w->un;
+  const int nf = o->nf, n = o->w->s.n, nc = o->nc;
+  const size_t nd = o->acc.size();
+  int list[2 * UL_MAX_LINKS], m = 0;
+  o->rc_valid = false;
+  o->ev_valid = false;
+  for (int c = 0; c < nc; ++c) {
+    if (in[c]) list[m++] = c;
+  }
+  if (changed_out) *changed_out = false;
+  if (m == 0) return UL_OK;
+  const std::vector<signed char> old_stuck = o->stuck, old_sigma = o->sigma;
+  std::vector<signed char> skip(in, in + nc);
+  double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0, p_env, p_damp;
+  double b[1 + 2 * UL_MAX_LINKS], bound[2 * UL_MAX_LINKS], z[2 * UL_MAX_LINKS];
+  int state[2 * UL_MAX_LINKS];
+  std::vector<double> a(static_cast<size_t>(m) * m);
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    for (int k = 0; k < m; ++k) o->stuck[static_cast<size_t>(list[k])] = 0;
+    ode_pose(o, t, y, th, thd, &thdd);
+    ode_loads(o, skip.data(), &p_env, &p_damp);
+    if (!(ode_unit(o, t, y) > 0.0)) {
+      return ul_fail(UL_ERR_NUMERIC, err, err_sz, "singular equations of motion at t = %.9g s", t);
+    }
+    rows_make(o, list, m);
+    rows_rates(o, t, y, th, thd, thdd, list, m, b);
+    drive_eliminate(o, m, a.data(), b);
+    for (int k = 0; k < m; ++k) bound[k] = o->cbound[static_cast<size_t>(list[k])] / un.force;
+    ul_regularise(m, a.data());
+    if (!ul_boxqp(m, a.data(), b + 1, bound, z, state, o->work.data())) {
+      return ul_fail(UL_ERR_NUMERIC, err, err_sz,
+                     "undecidable stick/slip mode at t = %.9g s (%d friction components at rest)", t, m);
+    }
+    bool changed = false;
+    for (int k = 0; k < m; ++k) {
+      const size_t c = static_cast<size_t>(list[k]);
+      o->stuck[c] = (state[k] == 0);
+      if (state[k] != 0) o->sigma[c] = static_cast<signed char>(-state[k]); /* force +bound: moving -1 */
+      if (o->stuck[c] != old_stuck[c] || (!o->stuck[c] && o->sigma[c] != old_sigma[c])) changed = true;
+    }
+    if (changed || force_slip < 0 || attempt == 1) break;
+    /* a force at its bound with the mode unchanged (a tie): the component slips */
+    int fk = -1;
+    for (int k = 0; k < m; ++k) {
+      if (list[k] == force_slip) fk = k;
+    }
+    if (fk < 0) break;
+    o->stuck[static_cast<size_t>(force_slip)] = 0;
+    o->sigma[static_cast<size_t>(force_slip)] = static_cast<signed char>(z[fk] > 0.0 ? -1 : 1);
+    skip[static_cast<size_t>(force_slip)] = 0;
+    list[fk] = list[--m];
+    if (m == 0) break;
+  }
+  rebuild_sidx(o);
+  if (changed_out) {
+    for (int c = 0; c < nc; ++c) {
+      const size_t cc = static_cast<size_t>(c);
+      if (o->stuck[cc] != old_stuck[cc] || (!o->stuck[cc] && o->sigma[cc] != old_sigma[cc])) *changed_out = true;
+    }
+  }
+  /* the velocities onto the sticking set: u -= M^-1 G^T (G M^-1 G^T)^-1 G u, the drive held */
+  const int ms = o->ns;
+  if (ms == 0) return UL_OK;
+  ode_pose(o, t, y, th, thd, &thdd);
+  ode_loads(o, nullptr, &p_env, &p_damp); /* (Bullet's responses need the pass) */
+  ode_unit(o, t, y);
+  rows_make(o, o->sidx.data(), ms);
+  std::vector<double> as(static_cast<size_t>(ms) * ms);
+  drive_eliminate(o, ms, as.data(), nullptr);
+  const int how = ul_chol_safe(ms, as.data(), o->work.data());
+  if (!how) return ul_fail(UL_ERR_NUMERIC, err, err_sz, "undecidable stick/slip mode at t = %.9g s", t);
+  double v[2 * UL_MAX_LINKS], wv[2 * UL_MAX_LINKS];
+  comp_motion(o, t, y, nullptr, 0.0, v, nullptr);
+  for (int k = 0; k < ms; ++k) wv[k] = v[o->sidx[static_cast<size_t>(k)]] / un.vel;
+  ul_chol_safe_solve(ms, as.data(), o->work.data(), how, wv);
+  /* the change of Bullet's velocities (its layout, body units), then of the state's */
+  std::vector<double> du(nd, 0.0);
+  for (int k = 0; k < ms; ++k) {
+    const double* rk = &o->resp[static_cast<size_t>(k) * nd];
+    const double dk = o->amat[static_cast<size_t>(k + 1)] / o->amat[0]; /* the drive held */
+    for (size_t i = 0; i < nd; ++i) du[i] -= wv[k] * (rk[i] - dk * o->unit[i]);
+  }
+  const double hl = 0.5 * o->w->s.l, c = std::cos(th[n - 1]), sn = std::sin(th[n - 1]);
+  const double dthn = du[2] / un.time;
+  y[nf] += du[3] * un.vel + hl * dthn * sn;
+  y[nf + 1] += du[4] * un.vel - hl * dthn * c;
+  double cum = dthn;
+  for (int k = 1; k < n; ++k) {
+    cum += du[static_cast<size_t>(6 + k - 1)] / un.time;
+    y[nf + 2 + (n - 1 - k)] += cum;
+  }
+  o->rc_valid = false;
+  o->ev_valid = false;
+  return UL_OK;
+}
+
+/* ul/ode.h's event_apply (as core/sim.c's): decides every sticking component and the
+ * slipping ones at rest; accumulating events (Zeno) end the run. */
+ulStatus coulomb_apply(void* ctx, double t, double* y, char* err, size_t err_sz) {
+  OdeTwin* o = static_cast<OdeTwin*>(ctx);
+  const int nc = o->nc;
+  double g[2 * UL_MAX_LINKS], v[2 * UL_MAX_LINKS];
+  o->ev_valid = false;
+  ulStatus st = coulomb_events(o, t, y, true, g);
+  if (st != UL_OK) return ul_fail(st, err, err_sz, "singular equations of motion at t = %.9g s", t);
+  comp_motion(o, t, y, nullptr, 0.0, v, nullptr);
+  signed char in[2 * UL_MAX_LINKS];
+  int force_slip = -1;
+  double worst = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    const size_t cc = static_cast<size_t>(c);
+    in[c] = o->stuck[cc] || (o->sigma[cc] * v[c] <= o->v_tol);
+    if (o->stuck[cc] && g[c] <= worst) {
+      worst = g[c];
+      force_slip = c;
+    }
+  }
+  if (force_slip < 0) { /* none past its bound: the one closest to it is the candidate */
+    double best = INFINITY;
+    for (int c = 0; c < nc; ++c) {
+      if (o->stuck[static_cast<size_t>(c)] && g[c] < best) {
+        best = g[c];
+        force_slip = (g[c] <= kBoundTol * o->cbound[static_cast<size_t>(c)]) ? c : -1;
+      }
+    }
+  }
+  bool changed = false;
+  if ((st = coulomb_decide(o, t, y, in, force_slip, &changed, err, err_sz)) != UL_OK) return st;
+  if (!changed) return UL_OK;
+  o->events++;
+  const double span = kZenoSpan * 2.0 * UL_PI / o->w->p.omega;
+  const double oldest = o->zeno_t[o->zeno_k];
+  o->zeno_t[o->zeno_k] = t;
+  o->zeno_k = (o->zeno_k + 1) % kZenoN;
+  if (o->events > kZenoN && t - oldest < span) {
+    return ul_fail(UL_ERR_NUMERIC, err, err_sz,
+                   "accumulating stick/slip events (Zeno) at t = %.9g s: %d events within %.3g s", t, kZenoN,
+                   t - oldest);
+  }
+  return UL_OK;
+}
+
+/* ul/ode.h's accepted: the sticking components' time. */
+ulStatus coulomb_accepted(void* ctx, double, double h, const double*, char*, size_t) {
+  OdeTwin* o = static_cast<OdeTwin*>(ctx);
+  for (int k = 0; k < o->ns; ++k) o->stick_time[static_cast<size_t>(o->sidx[static_cast<size_t>(k)])] += h;
+  return UL_OK;
+}
+
+/* The components of the exact law (those with mu > 0, as core/sim.c's), and the initial
+ * mode: every component at rest decided by the box QP. */
+ulStatus coulomb_setup(OdeTwin* o, double rtol, char* err, size_t err_sz) {
+  ulbWorld* w = o->w;
+  const ulParams& p = w->p;
+  const int n = p.nlink;
+  const size_t nd = o->acc.size(), cmax = static_cast<size_t>(2 * n);
+  o->coulomb = true;
+  o->comp_at.assign(cmax, -1);
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < 2; ++d) {
+      const double mu = d ? w->mu_n : w->mu_t;
+      if (!(mu > 0.0)) continue;
+      o->comp_at[static_cast<size_t>(2 * i + d)] = o->nc++;
+      o->cl.push_back(i);
+      o->ck.push_back(d);
+      o->cbound.push_back(mu * w->s.m * p.gravity);
+    }
+  }
+  const size_t nc = static_cast<size_t>(o->nc);
+  o->sigma.assign(nc, 1);
+  o->stuck.assign(nc, 0);
+  o->sidx.assign(nc, 0);
+  o->zs.assign(nc, 0.0);
+  o->stick_time.assign(nc, 0.0);
+  o->ev_g.assign(nc, 0.0);
+  o->jac.assign(nc * nd, 0.0);
+  o->resp.assign(nc * nd, 0.0);
+  o->amat.assign((nc + 1) * (nc + 1), 0.0);
+  o->work.assign((nc + 1) * (nc + 1), 0.0);
+  const double v_scale = p.length * p.omega * std::fabs(p.amplitude);
+  o->v_tol = 2.0 * (rtol * v_scale + p.atol * w->s.l * p.omega);
+  if (o->nc == 0) return UL_OK;
+  o->ode.event_find = coulomb_find;
+  o->ode.event_apply = coulomb_apply;
+  o->ode.accepted = coulomb_accepted;
+  double v[2 * UL_MAX_LINKS];
+  comp_motion(o, 0.0, o->y, nullptr, 0.0, v, nullptr);
+  signed char in[2 * UL_MAX_LINKS];
+  for (int c = 0; c < o->nc; ++c) {
+    in[c] = std::fabs(v[c]) <= o->v_tol;
+    o->sigma[static_cast<size_t>(c)] = static_cast<signed char>(v[c] >= 0.0 ? 1 : -1);
+  }
+  return coulomb_decide(o, 0.0, o->y, in, -1, nullptr, err, err_sz);
 }
 
 /* The sample at the integrator's state: Bullet's body is put there (its state is the
@@ -1178,6 +1748,11 @@ void ode_sample(const void* self, ulSample* out) {
   w->diss_f = o->y[2 * o->nf + 1];
   w->diss_d = o->y[2 * o->nf + 2];
   sample(w, out);
+  for (int c = 0; c < o->nc; ++c) { /* contact mode: the exact law's modes */
+    const size_t cc = static_cast<size_t>(c), i = static_cast<size_t>(o->cl[cc]), d = static_cast<size_t>(o->ck[cc]);
+    out->stuck[i][d] = static_cast<unsigned char>(o->stuck[cc] != 0);
+    out->stick_time[i][d] = o->stick_time[cc];
+  }
 }
 
 ulStatus ode_advance(void* self, double t_target, char* err, size_t err_sz) {
@@ -1197,11 +1772,23 @@ ulStatus ode_advance(void* self, double t_target, char* err, size_t err_sz) {
 
 void ode_stats(const void* self, ulRunStats* out) { *out = static_cast<const OdeTwin*>(self)->is.stats; }
 
+/* The native partner of w's law, whose settings the integrator takes: applied mode's tanh
+ * law of the same width (w->pf), contact mode's exact law (mu_n perturbed as the twin's). */
+ulParams law_partner(const ulbWorld* w) {
+  if (!w->coulomb) return w->pf;
+  ulParams q = w->p;
+  q.friction_law = UL_FRICTION_COULOMB;
+  q.mu_n = w->mu_n;
+  return q;
+}
+
 /* The twin's state at t = 0 (read off the world's body, built in the native initial
  * state), its floating-base body, and the integrator as the native model sets it up for
  * its own state (ul_integrator_setup_body, ul_integrator_set_method: the layouts match)
- * with method (ode_method) at rtol_factor times its tolerance. */
-void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_factor) {
+ * with method (ode_method) at rtol_factor times its tolerance; in contact mode the exact
+ * law's components and initial mode (coulomb_setup). */
+ulStatus ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_factor, char* err,
+                   size_t err_sz) {
   ulbWorld* w = o->w;
   const int n = p.nlink;
   o->nf = n + 1; /* carriers x, y; theta_1 .. theta_{N-1} */
@@ -1231,13 +1818,15 @@ void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_f
   /* the native model's settings for its own state, which has the twin's layout (the
      translation coordinates are P_{N-1} here, u = P_0 there: both against L) */
   ulIntegratorState* is = &o->is;
-  ul_integrator_setup_body(is, &w->pf, 1);
-  ul_integrator_set_method(is, &w->pf, method); /* pf: the law the twin applies (tanh) */
+  const ulParams pl = law_partner(w);
+  ul_integrator_setup_body(is, &pl, 1);
+  ul_integrator_set_method(is, &pl, method);
   is->rtol *= rtol_factor;
   o->ode.n = o->ny;
   o->ode.n_int = 3;
   o->ode.ctx = o;
   o->ode.f = ode_rhs;
+  return w->coulomb ? coulomb_setup(o, p.rtol * rtol_factor, err, err_sz) : UL_OK;
 }
 
 /* stepper = core: the check run's tolerance factor; the energy-balance gap beyond which a
@@ -1246,21 +1835,18 @@ void ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rtol_f
 constexpr double kOdeCheck = 10.0;
 constexpr double kOdeBalanceTol = 0.05;
 
-/* p with the law the twin applies in applied mode: the tanh law of the same width. */
-ulParams tanh_partner(const ulParams* p) {
+/* p with the law of the twin's native partner: the tanh law of the same width in applied
+ * mode, the exact law in contact mode. */
+ulParams native_partner(const ulParams* p, const ulbOptions& o) {
   ulParams q = *p;
-  q.friction_law = UL_FRICTION_TANH;
+  q.friction_law = (o.friction == ULB_FRICTION_CONTACT) ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
   return q;
 }
 
-/* The method the native model runs for the twin's partner p_tanh (run.integrator, or
- * auto's choice with its trial: core/sim.c), with inertia, as the twin has; ROS34PW2's
- * structured W is the native model's own, so RODAS4 (finite-difference Jacobian) stands in
- * for it. */
-ulIntegrator ode_method(const ulParams& p_tanh) {
-  ulIntegrator m = p_tanh.integrator;
+ulIntegrator ode_method(const ulParams& p_n) {
+  ulIntegrator m = p_n.integrator;
   if (m == UL_INTEGRATOR_AUTO) {
-    ulParams q = p_tanh;
+    ulParams q = p_n;
     q.inertia = 1;
     char err[8];
     ulSim* sim = ul_sim_make(&q, err, sizeof err);
@@ -1283,7 +1869,7 @@ ulStatus ode_once(const ulParams* p, const ulbOptions& o, ulIntegrator method, d
   if (st != UL_OK) return st;
   std::unique_ptr<OdeTwin> od(new OdeTwin());
   od->w = w.get();
-  ode_setup(od.get(), pl, method, rtol_factor);
+  if ((st = ode_setup(od.get(), pl, method, rtol_factor, err, err_sz)) != UL_OK) return st;
   const ulStepper stepper = {od.get(), "bullet twin", kOdeBalanceTol, ode_advance, ode_sample, ode_stats};
   st = ul_run_stepper(&pl, &stepper, traj, progress, user, out, err, err_sz);
   for (double& e : out->error_estimate) e = NAN;
@@ -1291,7 +1877,7 @@ ulStatus ode_once(const ulParams* p, const ulbOptions& o, ulIntegrator method, d
   return st;
 }
 
-/* The run with bullet.stepper = core (applied friction; see OdeTwin): the run at the
+/* The run with bullet.stepper = core (see OdeTwin; contact mode: coulomb_rhs): the run at the
  * method's tolerance and, for the error estimate, a check over the same window at
  * kOdeCheck times it; the estimate of speed, COT and power is their difference (on the
  * near-zero scale, bullet_levels.h): about the looser run's error where the error shrinks
@@ -1302,7 +1888,7 @@ ulStatus ode_once(const ulParams* p, const ulbOptions& o, ulIntegrator method, d
 ulStatus run_ode(const ulParams* p, const ulbOptions& o, ulTrajectory* traj, ulProgressFn progress, void* user,
                  ulResult* out, ulbInfo* info, char* err, size_t err_sz) {
   const auto wall0 = std::chrono::steady_clock::now();
-  const ulIntegrator method = ode_method(tanh_partner(p));
+  const ulIntegrator method = ode_method(native_partner(p, o));
   ulbInfo inf;
   std::memset(&inf, 0, sizeof inf);
   ulResult fine, check;

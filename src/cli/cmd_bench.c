@@ -101,12 +101,13 @@ static int load_case(const char* dir, const BenchCase* c, ulsScene* sc) {
 /* Wall time of `undulab run SCENE --quiet [--set ...] [--engine E]` as a whole process (the
  * program people run, the front end, start-up and any hand-over included), best of repeat;
  * NAN if it cannot be started. */
-static double process_wall(const char* dir, const BenchCase* c, const char* engine, int repeat) {
+static double process_wall(const char* dir, const BenchCase* c, const char* engine, const char* extra_set,
+                           int repeat) {
   char exe[4096], scene[1024];
   ul_cli_front_end(exe, sizeof exe);
   if (!exe[0]) return NAN;
   snprintf(scene, sizeof scene, "%s/%s", dir, c->scene);
-  const char* args[12];
+  const char* args[14];
   int na = 0;
   args[na++] = exe;
   args[na++] = "run";
@@ -116,6 +117,10 @@ static double process_wall(const char* dir, const BenchCase* c, const char* engi
     if (!c->sets[k][0]) continue;
     args[na++] = "--set";
     args[na++] = c->sets[k];
+  }
+  if (extra_set && extra_set[0]) {
+    args[na++] = "--set";
+    args[na++] = extra_set;
   }
   if (engine) {
     args[na++] = "--engine";
@@ -144,11 +149,37 @@ static double process_wall(const char* dir, const BenchCase* c, const char* engi
   return best;
 }
 
+/* The variant of engine eng whose native partner is the case's own dry law (the Bullet
+ * twin's contact mode on an exact-law case: its true stiction is compared with the exact
+ * law, applied friction with the tanh law): the value of its variant key into variant,
+ * and the assignment NAME.KEY=VALUE into set; both "" where the scene's own options
+ * already pair with its law, the medium is viscous or the engine has no variants. */
+static void partner_variant(const ulsScene* sc, const uleEngine* eng, char* variant, size_t variant_sz,
+                            char* set, size_t set_sz) {
+  variant[0] = set[0] = '\0';
+  if (!eng->variant_key || !eng->native_law || sc->params.env == UL_ENV_VISCOUS) return;
+  uleOptionsBlock opts;
+  if (uls_scene_engine_options(sc, eng, NULL, &opts, NULL, 0) != UL_OK) return;
+  if (eng->native_law(&opts) == sc->params.friction_law) return;
+  for (int k = 0; k < eng->n_keys; ++k) {
+    const uleKey* key = &eng->keys[k];
+    if (strcmp(key->name, eng->variant_key) != 0 || !key->choices) continue;
+    for (int c = 0; key->choices[c]; ++c) {
+      if (uls_scene_engine_options(sc, eng, key->choices[c], &opts, NULL, 0) == UL_OK &&
+          eng->native_law(&opts) == sc->params.friction_law) {
+        snprintf(variant, variant_sz, "%s", key->choices[c]);
+        snprintf(set, set_sz, "%s.%s=%s", eng->name, key->name, key->choices[c]);
+        return;
+      }
+    }
+  }
+}
+
 static int timings(const char* dir, int repeat) {
   /* every engine resolved before anything is printed: the static front end hands over
      to the full program here as soon as one needs a module */
   for (int e = 0; e < ule_engine_count(); ++e) (void)ule_engine_available(ule_engine_at(e), NULL, 0);
-  printf("%-26s %-8s %-9s %11s %11s %9s %10s %10s %10s %9s\n", "case", "engine", "method",
+  printf("%-26s %-15s %-9s %11s %11s %9s %10s %10s %10s %9s\n", "case", "engine", "method",
          "process[ms]", "in-proc[ms]", "sim [s]", "steps", "f-evals", "jacobians", "x native");
   for (int i = 0; i < NCASES; ++i) {
     ulsScene sc;
@@ -163,23 +194,26 @@ static int timings(const char* dir, int repeat) {
       double best = INFINITY;
       ulResult r;
       uleInfo info;
-      char err[512] = "";
+      char err[512] = "", variant[64], set[160], label[96];
+      partner_variant(&sc, eng, variant, sizeof variant, set, sizeof set);
+      snprintf(label, sizeof label, "%s%s%s", eng->name, variant[0] ? ":" : "", variant);
       for (int k = 0; k < repeat; ++k) {
         const double t0 = ul_cli_wall();
-        ulStatus st = uls_scene_run(&sc, eng, NULL, NULL, NULL, NULL, NULL, &r, &info, err, sizeof err);
+        ulStatus st = uls_scene_run(&sc, eng, variant[0] ? variant : NULL, NULL, NULL, NULL, NULL, &r, &info, err,
+                                    sizeof err);
         if (st != UL_OK) {
           ul_cli_error(CMD, "%s: %s%s%s", kCases[i].label, e ? eng->name : "", e ? ": " : "", err);
           return ul_cli_exit_code(st);
         }
         best = fmin(best, ul_cli_wall() - t0);
       }
-      const double proc = process_wall(dir, &kCases[i], e ? eng->name : NULL, repeat);
+      const double proc = process_wall(dir, &kCases[i], e ? eng->name : NULL, set, repeat);
       if (e == 0) native_best = best;
       /* a twin's method: its fixed step, or an adaptive integrator (the Bullet twin's core
          stepper reports dt 0) */
       const char* method = e ? (info.dt > 0.0 ? "fixed dt" : "adaptive") : ul_integrator_name(r.stats.method);
-      printf("%-26s %-8s %-9s %11.2f %11.2f %9.3g %10ld %10ld %10ld %9.3g\n", kCases[i].label,
-             eng->name, method, 1e3 * proc, 1e3 * best, sc.params.t_end - 0.0, info.steps,
+      printf("%-26s %-15s %-9s %11.2f %11.2f %9.3g %10ld %10ld %10ld %9.3g\n", kCases[i].label,
+             label, method, 1e3 * proc, 1e3 * best, sc.params.t_end - 0.0, info.steps,
              e ? (r.stats.fevals > 0 ? r.stats.fevals : info.steps) : r.stats.fevals,
              e ? 0L : r.stats.jacobians, best / native_best);
       fflush(stdout);
@@ -498,9 +532,10 @@ static void usage(FILE* f) {
           "(`undulab run SCENE --quiet`, start-up included) and in this process, the method\n"
           "that ran, steps, f-evaluations and Jacobians, and a twin's in-process time over the\n"
           "native model's on the same case (x native), of every engine that is available\n"
-          "(native and the others of `undulab run --help`; the twins on the base cases), on\n"
-          "base_dry and corn_snake with both friction laws, base_viscous, and celegans_d with\n"
-          "inertia on and off.\n"
+          "(native and the others of `undulab run --help`; the twins on the base cases, each\n"
+          "in the variant paired with the case's friction law, e.g. bullet:contact with the\n"
+          "exact law), on base_dry and corn_snake with both friction laws, base_viscous, and\n"
+          "celegans_d with inertia on and off.\n"
           "--eps-study     the dry scenes with the tanh law against its width friction_eps, its\n"
           "                limit eps -> 0 (Richardson, checked by a third width) and the exact\n"
           "                Coulomb law against that limit\n"

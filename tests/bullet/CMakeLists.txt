@@ -65,9 +65,9 @@ if(UL_BULLET_FOUND)
                    0 "" -- $<TARGET_FILE:undulab> run ${UL_BULLET_SCENES}/base_dry.ini --engine bullet
                    --json --set run.end=0.5)
   add_test(NAME bullet.cli.stepper_contact
-           COMMAND ${UL_BULLET_EXPECT} -n 2 "bullet\.stepper = core: integrates applied friction only"
+           COMMAND ${UL_BULLET_EXPECT} -n 2 "bullet\.stepper = core: takes each link's weight as its normal load"
                    -- $<TARGET_FILE:undulab> run --engine bullet --set bullet.friction=contact
-                   --set bullet.stepper=core)
+                   --set bullet.normal_load=ground --set bullet.stepper=core)
   add_test(NAME bullet.cli.stepper_unknown
            COMMAND ${UL_BULLET_EXPECT} -n 2 "bullet\.stepper.*must be one of auto, bullet, core"
                    -- $<TARGET_FILE:undulab> run --engine bullet --set bullet.stepper=rk4)

@@ -592,8 +592,9 @@ static void test_sensitivity(void) {
 
 /* ---- bullet.stepper = core ------------------------------------------------------------ */
 
-/* auto picks core for applied friction in dry and hybrid media on up to 10 links with the
- * automatic step, Bullet's own step otherwise; an explicit choice stands. */
+/* auto picks core in dry and hybrid media on up to 10 links with the automatic step and the
+ * weights as normal loads (applied friction or contact's exact law), Bullet's own step
+ * otherwise; an explicit choice stands. */
 static void test_stepper_auto(void) {
   ulParams p = ul_params_default();
   ulbOptions o = ulb_options_default();
@@ -605,8 +606,11 @@ static void test_stepper_auto(void) {
   p.env = UL_ENV_VISCOUS;
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
   p.env = UL_ENV_DRY;
-  o.friction = ULB_FRICTION_CONTACT;
+  o.friction = ULB_FRICTION_CONTACT; /* the exact law over Bullet's dynamics */
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  o.normal_load = ULB_LOAD_GROUND; /* Bullet's contact solver gives the loads */
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
+  o.normal_load = ULB_LOAD_WEIGHT;
   o.friction = ULB_FRICTION_APPLIED;
   o.dt = 1e-4;
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
@@ -627,15 +631,20 @@ static void test_stepper_auto(void) {
  * multibody's coordinates: carriers, relative joint angles) and the native model's
  * (eqs 2.1-2.13, core/physics.c). On base_dry (tanh law) and base_viscous over [0, 2] s,
  * both with RODAS4 at rtol 1e-10, the metrics agree within 1e-8 and every sampled angle
- * within 1e-8 rad (measured: 1.1e-10 and 2.5e-11 rad). */
-static void core_dynamics(const char* name) {
+ * within 1e-8 rad (measured: 1.1e-10 and 2.5e-11 rad). In contact mode the law is the
+ * exact Coulomb law, its sticking forces from Bullet's contact Jacobians and responses:
+ * on base_dry and the corn snake, both with DOPRI5 at rtol 1e-10, the same bounds hold,
+ * and every link's stick fraction agrees within 1e-6 (the modes switch at the same
+ * events). */
+static void core_dynamics(const char* name, ulbFriction mode) {
   Ref* r = ref(name);
   ulParams p = r->sc.params;
   p.t_end = 2.0;
   p.rtol = 1e-10;
   p.atol = 1e-12;
-  p.integrator = UL_INTEGRATOR_RODAS4; /* at rtol itself (auto's RODAS4 scales it: ul_method_rtol) */
-  p.friction_law = UL_FRICTION_TANH;
+  /* at rtol itself (auto's RODAS4 scales it: ul_method_rtol) */
+  p.integrator = mode == ULB_FRICTION_CONTACT ? UL_INTEGRATOR_DOPRI5 : UL_INTEGRATOR_RODAS4;
+  p.friction_law = mode == ULB_FRICTION_CONTACT ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
   ulTrajectory tn, tb;
   ulResult rn, rb;
   ulbInfo info;
@@ -643,27 +652,39 @@ static void core_dynamics(const char* name) {
   UL_CHECK(ul_run(&p, &tn, NULL, NULL, &rn, err, sizeof err) == UL_OK);
   ulbOptions o = scene_options(&r->sc);
   o.stepper = ULB_STEPPER_CORE;
+  o.friction = mode;
   o.extrapolate = 0;
   UL_CHECK(ulb_run(&p, &o, &tb, NULL, NULL, &rb, &info, err, sizeof err) == UL_OK);
   UL_CHECK(info.stepper == ULB_STEPPER_CORE && info.runs == 1);
   const double d[3] = {fabs(rel(rb.metrics.speed, rn.metrics.speed)), fabs(rel(rb.metrics.cot, rn.metrics.cot)),
                        fabs(rel(rb.metrics.power, rn.metrics.power))};
-  double dth = 0.0;
+  double dth = 0.0, dstick = 0.0, stick = 0.0;
   UL_CHECK(tn.count == tb.count && tn.count > 10);
   for (size_t i = 0; i < tn.count && i < tb.count; ++i) {
     UL_CHECK(tn.samples[i].t == tb.samples[i].t);
     for (int k = 0; k < p.nlink; ++k) dth = fmax(dth, fabs(tn.samples[i].theta[k] - tb.samples[i].theta[k]));
   }
-  printf("    %-12s core vs native at rtol 1e-10: speed %.1e  cot %.1e  power %.1e  angles %.1e rad (%s)\n",
-         name, d[0], d[1], d[2], dth, ul_integrator_name(info.method));
+  for (int k = 0; k < p.nlink; ++k) {
+    for (int c = 0; c < 2; ++c) {
+      dstick = fmax(dstick, fabs(rn.stick_fraction[k][c] - rb.stick_fraction[k][c]));
+      stick = fmax(stick, rn.stick_fraction[k][c]);
+    }
+  }
+  printf("    %-12s %-7s core vs native at rtol 1e-10: speed %.1e  cot %.1e  power %.1e  angles %.1e rad  "
+         "stick fractions %.1e (%s)\n",
+         name, ulb_friction_name(mode), d[0], d[1], d[2], dth, dstick, ul_integrator_name(info.method));
   for (int k = 0; k < 3; ++k) UL_CHECK(d[k] < 1e-8);
   UL_CHECK(dth < 1e-8);
+  UL_CHECK(dstick < 1e-6);
+  if (mode == ULB_FRICTION_CONTACT) UL_CHECK(stick > 0.0); /* some component does stick */
   ul_trajectory_destroy(&tn);
   ul_trajectory_destroy(&tb);
 }
 static void test_core_dynamics(void) {
-  core_dynamics("base_dry");
-  core_dynamics("base_viscous");
+  core_dynamics("base_dry", ULB_FRICTION_APPLIED);
+  core_dynamics("base_viscous", ULB_FRICTION_APPLIED);
+  core_dynamics("base_dry", ULB_FRICTION_CONTACT);
+  core_dynamics("corn_snake", ULB_FRICTION_CONTACT);
 }
 
 /* The core stepper's error estimate (a check run at 10 times its tolerance) is finite,
@@ -745,10 +766,11 @@ static void test_errors(void) {
   o.friction = ULB_FRICTION_CONTACT;
   UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
   UL_CHECK(strstr(err, "contact") != NULL);
-  /* the core stepper integrates applied friction only */
+  /* the core stepper takes the normal loads from the weights, not from ground contact */
   p = ul_params_default();
   o = ulb_options_default();
   o.friction = ULB_FRICTION_CONTACT;
+  o.normal_load = ULB_LOAD_GROUND;
   o.stepper = ULB_STEPPER_CORE;
   UL_CHECK(ulb_run(&p, &o, NULL, NULL, NULL, &r, NULL, err, sizeof err) == UL_ERR_RANGE);
   UL_CHECK(strstr(err, "bullet.stepper = core") != NULL);
@@ -874,8 +896,8 @@ static void box_check(const char* name, const ulParams* p0, double tol, BoxWorst
     o.friction = (ulbFriction)mode;
     /* UL_BULLET_TOL=x: the sample at another bullet.tol (studies only) */
     if (getenv("UL_BULLET_TOL")) o.tol = atof(getenv("UL_BULLET_TOL"));
-    /* UL_BULLET_STEPPER=bullet|core: applied mode with that stepper (studies only) */
-    if (getenv("UL_BULLET_STEPPER") && mode == ULB_FRICTION_APPLIED) {
+    /* UL_BULLET_STEPPER=bullet|core: that stepper in both modes (studies only) */
+    if (getenv("UL_BULLET_STEPPER")) {
       o.stepper = strcmp(getenv("UL_BULLET_STEPPER"), "core") == 0 ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
     }
     ulbInfo info;

@@ -100,6 +100,31 @@ void ul_integrator_setup_body(ulIntegratorState* w, const ulParams* p, int inert
  * and whether the ledger leaves the error norm (auto's RODAS4 under the tanh law). */
 void ul_integrator_set_method(ulIntegratorState* w, const ulParams* p, ulIntegrator method);
 
+/* Cubic Hermite interpolation of the step y0 -> y1 (f0, f1 the derivatives) at theta: the
+ * interpolant events are located on (core/integrate.c). */
+void ul_hermite(int n, double h, const double* y0, const double* f0, const double* y1,
+                const double* f1, double theta, double* out);
+
+/* ---- the exact Coulomb law's dense helpers (core/contact.c): the stick/slip decisions of
+ * an engine that integrates the law with its own dynamics (the Bullet twin's contact
+ * mode with bullet.stepper = core) ------------------------------------------------------ */
+
+int ul_chol(int n, double* a);                       /* in place, lower; 0 if not SPD */
+void ul_chol_solve(int n, const double* a, double* b);
+void ul_regularise(int n, double* a);                /* a += 1e-12 max(diag) I */
+/* Cholesky of a in place, exact if it is well conditioned (pivot ratio above 1e-5):
+ * returns 1; else of the regularised a: returns 2; 0 if even that fails. work (n*n) keeps
+ * the original matrix for ul_chol_safe_solve. */
+int ul_chol_safe(int n, double* a, double* work);
+/* Solves with the factor l of ul_chol_safe (how = its return value; a = the original
+ * matrix): regularised systems are refined to the least-norm exact solution. */
+void ul_chol_safe_solve(int n, const double* l, const double* a, int how, double* b);
+/* min 1/2 z^T A z + b^T z over |z_i| <= bound_i (A n x n SPD, row-major); state[i] = -1, 0,
+ * +1 for z at -bound, inside, at +bound. work: n*n doubles. 1 on success, 0 if A is not
+ * positive definite or the iteration did not end (an undecidable mode). */
+int ul_boxqp(int n, const double* a, const double* b, const double* bound, double* z, int* state,
+             double* work);
+
 #ifdef __cplusplus
 }
 #endif

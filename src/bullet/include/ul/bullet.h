@@ -85,22 +85,23 @@ typedef enum ulbNormalLoad {
   ULB_LOAD_COUNT
 } ulbNormalLoad;
 
-/* How the twin advances in time. auto (default): core for applied friction in a dry or
- * hybrid medium on up to ULB_CORE_MAX_LINKS links with the automatic step (bullet.dt = 0),
- * Bullet's own step otherwise (README, "The Bullet twin": why). */
+/* How the twin advances in time. auto (default): core in a dry or hybrid medium on up to
+ * ULB_CORE_MAX_LINKS links with the automatic step (bullet.dt = 0) and each link's weight
+ * as its normal load, Bullet's own step otherwise (README, "The Bullet twin": why). */
 typedef enum ulbStepper {
   ULB_STEPPER_AUTO = 0,
   ULB_STEPPER_BULLET,     /* Bullet's own step (stepSimulation), levels h, 2h, 4h */
   ULB_STEPPER_CORE,       /* Bullet's articulated-body dynamics integrated by core's methods
-                             (ul/ode.h); applied friction only */
+                             (ul/ode.h): applied friction, or contact's exact Coulomb law
+                             with Bullet's contact Jacobians and responses */
   ULB_STEPPER_COUNT
 } ulbStepper;
 
-/* Why stepper core and friction contact do not go together (the engine's parser and
+/* Why stepper core and ground contact do not go together (the engine's parser and
  * ulb_run say it alike). */
-#define ULB_MSG_CORE_CONTACT                                                              \
-  "bullet.stepper = core: integrates applied friction only (bullet.friction = applied); " \
-  "contact's Coulomb rows need Bullet's step"
+#define ULB_MSG_CORE_GROUND                                                                  \
+  "bullet.stepper = core: takes each link's weight as its normal load (bullet.normal_load = " \
+  "weight); ground contact needs Bullet's step and its contact solver"
 
 /* auto's core stepper up to this many links: its RODAS4 differences a dense Jacobian of
  * 2 N + 2 columns, each a pass of Bullet's articulated-body algorithm (O(N)) */
@@ -179,14 +180,15 @@ typedef struct ulbInfo {
 } ulbInfo;
 
 /* The stepper that runs p with o: o's own, or auto's choice. auto takes core where
- * Bullet's first-order step converges irregularly (the tanh law's stick-slip crossings:
- * README, "The Bullet twin") and the dense finite-difference Jacobian is cheap; Bullet's
- * own step in a viscous medium (as cheap there, no crossings), in contact mode (Coulomb
- * rows), on long chains and with an explicit bullet.dt. */
+ * Bullet's first-order step converges irregularly (stick-slip: the tanh law's crossings,
+ * the Coulomb rows' stick-slip changes; README, "The Bullet twin") and the dense
+ * finite-difference Jacobian is cheap; Bullet's own step in a viscous medium (as cheap
+ * there, no crossings), with ground contact, on long chains and with an explicit
+ * bullet.dt. */
 static inline ulbStepper ulb_stepper_resolve(const ulParams* p, const ulbOptions* o) {
   if (o->stepper != ULB_STEPPER_AUTO) return o->stepper;
-  const int core = o->friction == ULB_FRICTION_APPLIED && p->env != UL_ENV_VISCOUS &&
-                   p->nlink <= ULB_CORE_MAX_LINKS && o->dt == 0.0;
+  const int core = p->env != UL_ENV_VISCOUS && p->nlink <= ULB_CORE_MAX_LINKS && o->dt == 0.0 &&
+                   !(o->friction == ULB_FRICTION_CONTACT && o->normal_load == ULB_LOAD_GROUND);
   return core ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
 }
 

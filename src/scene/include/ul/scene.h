@@ -144,7 +144,7 @@ const ulsEntry* uls_scene_tolerance(const ulsScene* sc, const char* name);
 const uleOption* uls_scene_option(const ulsScene* sc, const char* key);
 
 /* The one conversion of a scene into an engine's options block: e's parser
- * (uleEngine.options) over the scene's [e] section, with the spec variant (NAME:VALUE,
+ * (uleEngine.options) over the scene's [e] section, with variant (the VALUE of a spec NAME:VALUE,
  * NULL or "" for none) setting e's variant key. opts: e->options_size bytes (a
  * uleOptionsBlock holds any engine's). UL_OK or
  * the parser's status and message. Nullable: variant, err. */
