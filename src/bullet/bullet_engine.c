@@ -30,8 +30,9 @@ static const uleKey kKeys[] = {
      "automatic step: target of the relative error estimate (default 5e-4)"},
     {"stepper", ULE_KEY_ENUM, 0.0, kStepper, "must be one of auto, bullet, core", "auto", "",
      "core: Bullet's articulated-body dynamics integrated by the native model's methods "
-     "(applied friction); bullet: Bullet's own step; auto (default): core for applied "
-     "friction in dry or hybrid media on up to 10 links with bullet.dt = 0, else bullet"},
+     "(applied friction, or contact's exact Coulomb law; normal_load = weight); bullet: "
+     "Bullet's own step; auto (default): core in dry or hybrid media on up to 10 links with "
+     "bullet.dt = 0 and normal_load = weight, else bullet"},
 };
 
 /* What `undulab run --engine bullet --json` adds to the native keys. */
