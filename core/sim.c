@@ -1202,6 +1202,13 @@ void ul_sim_sample(const ulSim* s, ulSample* out) {
   }
 }
 
+ulStatus ul_sim_w_prepare(ulSim* s, double t, const double* y, double hg) {
+  if (!s->inertia) return UL_ERR_ARG;
+  return w_prepare(s, t, y, NULL, hg);
+}
+
+ulStatus ul_sim_w_solve(ulSim* s, double* x) { return w_solve(s, x); }
+
 const ulOde* ul_sim_ode(ulSim* s) { return &s->ode; }
 
 double* ul_sim_y(ulSim* s) { return s->y; }

@@ -1051,7 +1051,15 @@ struct OdeTwin {
   bool ev_valid = false, rc_valid = false;
   double ev_t = 0.0, rc_t = 0.0, ev_y[UL_MAX_Y] = {0}, rc_y[UL_MAX_Y] = {0};
   std::vector<double> ev_g;
-  ~OdeTwin() { ul_integrator_destroy(&is); }
+
+  /* ROS34PW2: the native model's structured W of the same body (ode_w_prepare), and the
+     angles and rates its change of layout was taken at */
+  ulSim* wsim = nullptr;
+  double w_c[UL_MAX_LINKS] = {0}, w_s[UL_MAX_LINKS] = {0}, w_thd[UL_MAX_LINKS] = {0};
+  ~OdeTwin() {
+    ul_integrator_destroy(&is);
+    ul_sim_free(wsim);
+  }
 };
 
 /* The floating-base body of w's chain (body units, w's link masses and inertias): link N
@@ -1132,12 +1140,15 @@ void ode_pose(OdeTwin* o, double t, const double* y, double* th, double* thd, do
   fb->compTreeLinkVelocities(o->fb_omega.data(), o->fb_vel.data());
 }
 
-/* The loads on the posed body (ode_pose): the environment's smooth laws (ul_link_force
- * with w->pf: the tanh law and RFT drag in applied mode, the drag of a hybrid medium in
- * contact mode), the slipping Coulomb components' -sigma mu m g (but those skip marks),
- * the joint springs and dampers; then Bullet's accelerations without the drive into
- * o->acc. p_env: the power of the link forces (W, <= 0), p_damp: the dampers' (W). */
-void ode_loads(OdeTwin* o, const signed char* skip, double* p_env_out, double* p_damp_out) {
+/* The loads on the body posed at the angles th (ode_pose): the environment's smooth laws
+ * (ul_link_force with w->pf: the tanh law and RFT drag in applied mode, the drag of a
+ * hybrid medium in contact mode), the slipping Coulomb components' -sigma mu m g (but
+ * those skip marks), the joint springs and dampers; then Bullet's accelerations without
+ * the drive into o->acc. A link force goes from the link's frame to the world's by the
+ * link's angle (Bullet's localDirToWorld walks to the base for each link: O(N^2), half
+ * the time of an evaluation on the light filament's 32 links). p_env: the power of the
+ * link forces (W, <= 0), p_damp: the dampers' (W). */
+void ode_loads(OdeTwin* o, const double* th, const signed char* skip, double* p_env_out, double* p_damp_out) {
   ulbWorld* w = o->w;
   btMultiBody* fb = o->fb.get();
   const Spec& s = w->s;
@@ -1156,7 +1167,8 @@ void ode_loads(OdeTwin* o, const signed char* skip, double* p_env_out, double* p
       (d ? fn : ft) -= o->sigma[static_cast<size_t>(c)] * o->cbound[static_cast<size_t>(c)];
     }
     p_env += ft * v[0] + fn * v[1] + tau * v[2];
-    const btVector3 f = fb->localDirToWorld(k - 1, btVector3(ft / un.force, fn / un.force, 0));
+    const double c = std::cos(th[n - 1 - k]), sn = std::sin(th[n - 1 - k]);
+    const btVector3 f((ft * c - fn * sn) / un.force, (ft * sn + fn * c) / un.force, 0);
     const btVector3 tq(0, 0, tau / un.energy);
     if (k == 0) {
       fb->addBaseForce(f);
@@ -1223,7 +1235,7 @@ ulStatus ode_rhs(void* ctx, double t, const double* y, double* yd) {
   const int nf = o->nf, n = o->w->s.n;
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0, p_env = 0.0, p_damp = 0.0;
   ode_pose(o, t, y, th, thd, &thdd);
-  ode_loads(o, nullptr, &p_env, &p_damp);
+  ode_loads(o, th, nullptr, &p_env, &p_damp);
   const double r = ode_unit(o, t, y);
   if (!(r > 0.0) || !std::isfinite(r)) return UL_ERR_NUMERIC;
   const double t2 = un.time * un.time;
@@ -1373,7 +1385,7 @@ ulStatus coulomb_rhs(OdeTwin* o, double t, const double* y, double* yd) {
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0, p_env = 0.0, p_damp = 0.0;
   o->rc_valid = false;
   ode_pose(o, t, y, th, thd, &thdd);
-  ode_loads(o, nullptr, &p_env, &p_damp);
+  ode_loads(o, th, nullptr, &p_env, &p_damp);
   const double r = ode_unit(o, t, y);
   if (!(r > 0.0) || !std::isfinite(r)) return UL_ERR_NUMERIC;
   /* the row forces: the drive's torque and the sticking components' forces (body units) */
@@ -1562,7 +1574,7 @@ ulStatus coulomb_decide(OdeTwin* o, double t, double* y, const signed char* in, 
   for (int attempt = 0; attempt < 2; ++attempt) {
     for (int k = 0; k < m; ++k) o->stuck[static_cast<size_t>(list[k])] = 0;
     ode_pose(o, t, y, th, thd, &thdd);
-    ode_loads(o, skip.data(), &p_env, &p_damp);
+    ode_loads(o, th, skip.data(), &p_env, &p_damp);
     if (!(ode_unit(o, t, y) > 0.0)) {
       return ul_fail(UL_ERR_NUMERIC, err, err_sz, "singular equations of motion at t = %.9g s", t);
     }
@@ -1606,7 +1618,7 @@ ulStatus coulomb_decide(OdeTwin* o, double t, double* y, const signed char* in, 
   const int ms = o->ns;
   if (ms == 0) return UL_OK;
   ode_pose(o, t, y, th, thd, &thdd);
-  ode_loads(o, nullptr, &p_env, &p_damp); /* (Bullet's responses need the pass) */
+  ode_loads(o, th, nullptr, &p_env, &p_damp); /* (Bullet's responses need the pass) */
   ode_unit(o, t, y);
   rows_make(o, o->sidx.data(), ms);
   std::vector<double> as(static_cast<size_t>(ms) * ms);
@@ -1737,6 +1749,61 @@ ulStatus coulomb_setup(OdeTwin* o, double rtol, char* err, size_t err_sz) {
   return coulomb_decide(o, 0.0, o->y, in, -1, nullptr, err, err_sz);
 }
 
+/* ---- ROS34PW2's W ----------------------------------------------------------------------
+ *
+ * The native model's structured W of the same body (ul_sim_w_prepare: the inertia, the
+ * smooth laws' and the dampers' derivatives, the springs; O(N)) in its own layout, whose
+ * translation coordinates are P_0 = P_{N-1} - l sum_{j < N-1} e(theta_j) where the twin's
+ * are P_{N-1}. With y_twin = Phi(y_nat), (I/hg - J_twin)^-1 = DPhi (I/hg - J_nat)^-1
+ * DPhi^-1 for J_twin = DPhi J_nat DPhi^-1 (leaving out the non-stiff term of Phi's
+ * curvature). DPhi adds to the translations l e_perp(theta_j) dtheta_j and to their rates
+ * l e_perp(theta_j) dtheta_j' - l theta_j' e(theta_j) dtheta_j, per free link j; angles,
+ * rates and the ledger pass unchanged. A W-method keeps its order with any W: W only
+ * decides which stiff modes are stable, and the twin's result stays Bullet's dynamics. */
+ulStatus ode_w_prepare(void* ctx, double t, const double* y, const double*, double hg) {
+  OdeTwin* o = static_cast<OdeTwin*>(ctx);
+  const int n = o->w->s.n, nf = o->nf;
+  const double l = o->w->s.l;
+  double yn[UL_MAX_Y];
+  std::copy(y, y + o->ny, yn);
+  for (int j = 0; j < n - 1; ++j) {
+    const double c = std::cos(y[2 + j]), sn = std::sin(y[2 + j]), w = y[nf + 2 + j];
+    o->w_c[j] = c;
+    o->w_s[j] = sn;
+    o->w_thd[j] = w;
+    yn[0] -= l * c;
+    yn[1] -= l * sn;
+    yn[nf] += l * w * sn;
+    yn[nf + 1] -= l * w * c;
+  }
+  return ul_sim_w_prepare(o->wsim, t, yn, hg);
+}
+
+ulStatus ode_w_solve(void* ctx, double* x) {
+  OdeTwin* o = static_cast<OdeTwin*>(ctx);
+  const int n = o->w->s.n, nf = o->nf;
+  const double l = o->w->s.l;
+  double* q = x;       /* translations, then the angles (unchanged) */
+  double* v = x + nf;  /* their rates */
+  for (int j = 0; j < n - 1; ++j) { /* DPhi^-1 */
+    const double c = o->w_c[j], sn = o->w_s[j], w = o->w_thd[j];
+    q[0] += l * sn * q[2 + j];
+    q[1] -= l * c * q[2 + j];
+    v[0] += l * sn * v[2 + j] + l * w * c * q[2 + j];
+    v[1] += -l * c * v[2 + j] + l * w * sn * q[2 + j];
+  }
+  const ulStatus st = ul_sim_w_solve(o->wsim, x);
+  if (st != UL_OK) return st;
+  for (int j = 0; j < n - 1; ++j) { /* DPhi */
+    const double c = o->w_c[j], sn = o->w_s[j], w = o->w_thd[j];
+    q[0] -= l * sn * q[2 + j];
+    q[1] += l * c * q[2 + j];
+    v[0] += -l * sn * v[2 + j] - l * w * c * q[2 + j];
+    v[1] += l * c * v[2 + j] - l * w * sn * q[2 + j];
+  }
+  return UL_OK;
+}
+
 /* The sample at the integrator's state: Bullet's body is put there (its state is the
  * integrator's scratch, not the twin's state) and read as Bullet-stepped runs read it. */
 void ode_sample(const void* self, ulSample* out) {
@@ -1826,6 +1893,18 @@ ulStatus ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rt
   o->ode.n_int = 3;
   o->ode.ctx = o;
   o->ode.f = ode_rhs;
+  if (method == UL_INTEGRATOR_ROS34PW2) {
+    /* the W of the smooth laws: the exact law's components, which would restrict it to a
+       sticking set, left out */
+    ulParams q = pl;
+    q.inertia = 1;
+    if (w->coulomb) q.mu_t = q.mu_n = 0.0;
+    char e[256] = "";
+    o->wsim = ul_sim_make(&q, e, sizeof e);
+    if (!o->wsim) return ul_fail(UL_ERR_NUMERIC, err, err_sz, "bullet twin (stepper = core): the native W: %s", e);
+    o->ode.w_prepare = ode_w_prepare;
+    o->ode.w_solve = ode_w_solve;
+  }
   return w->coulomb ? coulomb_setup(o, p.rtol * rtol_factor, err, err_sz) : UL_OK;
 }
 
@@ -1843,6 +1922,9 @@ ulParams native_partner(const ulParams* p, const ulbOptions& o) {
   return q;
 }
 
+/* The method the native model runs for the twin's partner p_n (run.integrator, or
+ * auto's choice with its trial: core/sim.c), with inertia, as the twin has (ROS34PW2 with
+ * the native model's W: ode_w_prepare). */
 ulIntegrator ode_method(const ulParams& p_n) {
   ulIntegrator m = p_n.integrator;
   if (m == UL_INTEGRATOR_AUTO) {
@@ -1854,7 +1936,7 @@ ulIntegrator ode_method(const ulParams& p_n) {
     ul_sim_free(sim);
     if (m == UL_INTEGRATOR_AUTO) m = UL_INTEGRATOR_RODAS4;
   }
-  return m == UL_INTEGRATOR_ROS34PW2 ? UL_INTEGRATOR_RODAS4 : m;
+  return m;
 }
 
 /* One integration of p's protocol (or the window [t0, t1] when t1 > t0) at rtol_factor

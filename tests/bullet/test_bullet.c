@@ -592,9 +592,9 @@ static void test_sensitivity(void) {
 
 /* ---- bullet.stepper = core ------------------------------------------------------------ */
 
-/* auto picks core in dry and hybrid media on up to 10 links with the automatic step and the
- * weights as normal loads (applied friction or contact's exact law), Bullet's own step
- * otherwise; an explicit choice stands. */
+/* auto picks core with the automatic step and the weights as normal loads, in every
+ * medium and both modes, but under the tanh law (applied, dry or hybrid) only up to 10
+ * links; Bullet's own step otherwise; an explicit choice stands. */
 static void test_stepper_auto(void) {
   ulParams p = ul_params_default();
   ulbOptions o = ulb_options_default();
@@ -604,10 +604,16 @@ static void test_stepper_auto(void) {
   p.env = UL_ENV_HYBRID;
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
   p.env = UL_ENV_VISCOUS;
-  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  p.nlink = ULB_CORE_MAX_LINKS + 1; /* ROS34PW2 with the native W on a long chain */
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  p.nlink = 3;
   p.env = UL_ENV_DRY;
   o.friction = ULB_FRICTION_CONTACT; /* the exact law over Bullet's dynamics */
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  p.nlink = ULB_CORE_MAX_LINKS + 1;
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  p.nlink = 3;
   o.normal_load = ULB_LOAD_GROUND; /* Bullet's contact solver gives the loads */
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
   o.normal_load = ULB_LOAD_WEIGHT;
@@ -615,7 +621,7 @@ static void test_stepper_auto(void) {
   o.dt = 1e-4;
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
   o.dt = 0.0;
-  p.nlink = ULB_CORE_MAX_LINKS + 1;
+  p.nlink = ULB_CORE_MAX_LINKS + 1; /* the tanh law: RODAS4's dense Jacobian */
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
   o.stepper = ULB_STEPPER_CORE;
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
@@ -691,7 +697,7 @@ static void test_core_dynamics(void) {
  * within bullet.tol at the defaults, and within a factor 5 of the run's actual error
  * against a converged native tanh run (RODAS4 at rtol 1e-10) where that error is above
  * 1e-5, on base_dry and the corn snake over [0, 4] s; bullet.extrapolate
- * = no runs once and reports none. */
+ * = no runs once and reports none (the first run's result, where no refinement ran). */
 static void test_core_estimate(void) {
   const char* names[2] = {"base_dry", "corn_snake"};
   for (int s = 0; s < 2; ++s) {
@@ -707,7 +713,9 @@ static void test_core_estimate(void) {
     ulbOptions o = scene_options(&r->sc);
     ulbInfo info;
     const ulResult b = twin_run(&p, &o, &info);
-    UL_CHECK(info.stepper == ULB_STEPPER_CORE && info.runs == 2);
+    /* two runs, or more where the first estimate is above bullet.tol (the corn snake's) */
+    UL_CHECK(info.stepper == ULB_STEPPER_CORE && info.runs >= 2);
+    const int runs = info.runs;
     const double got[3] = {b.metrics.speed, b.metrics.cot, b.metrics.power};
     const double want[3] = {conv.metrics.speed, conv.metrics.cot, conv.metrics.power};
     for (int k = 0; k < 3; ++k) {
@@ -716,14 +724,16 @@ static void test_core_estimate(void) {
       UL_CHECK(isfinite(b.error_estimate[k]) && b.error_estimate[k] <= o.tol);
       /* the estimate's size, not a bound: it can read about 4x low where both runs share
          an error that the tolerance does not control (the corn snake's speed over [0, 4]
-         s: 1.4e-4 against 3.2e-5; the native run at the same tolerance is 1.1e-4 off
-         there); errors below 1e-5 (a tenth of compare's "agree") need no estimate */
+         s once read 1.4e-4 against 3.2e-5, where the native run at the same tolerance is
+         1.1e-4 off; a round-off change of the link forces' rotation moved it to 4.5e-6
+         against 2.4e-4, after one refinement: README, "The Bullet twin"); errors below
+         1e-5 (a tenth of compare's "agree") need no estimate */
       UL_CHECK(actual <= 5.0 * fmax(b.error_estimate[k], 1e-5));
     }
     o.extrapolate = 0;
     const ulResult one = twin_run(&p, &o, &info);
     UL_CHECK(info.runs == 1 && isnan(one.error_estimate[0]));
-    UL_CHECK(one.metrics.speed == b.metrics.speed); /* the same run */
+    if (runs == 2) UL_CHECK(one.metrics.speed == b.metrics.speed); /* the same run */
   }
 }
 
@@ -1053,15 +1063,29 @@ static void test_light_filament_solve(void) {
   for (int lv = 1; lv < 3; ++lv) UL_CHECK(res[lv] > 1.5 * res[lv - 1] && res[lv] < 2.5 * res[lv - 1]);
 }
 
-/* The light filament at the twin's defaults over the scene's window, against native:
- * within 0.25% on speed, COT and power like the reference scenes (measured 0.013%,
- * 0.0077%, 0.0049%), within 4x the twin's own estimate, and with no level wasted: the
- * first three runs (h = period / 512, 2h, 4h) meet tol, no retry, no refinement. */
+/* The light filament over the scene's window, against native, with Bullet's step and with
+ * core (the default): within 0.25% on speed, COT and power like the reference scenes
+ * (measured: Bullet's step 0.013%, 0.0077%, 0.0049%; core 1.5e-6, 1.6e-6, 2.6e-8), within
+ * 4x the twin's own estimate. Bullet's step wastes no level: the first three runs (h =
+ * period / 512, 2h, 4h) meet tol, no retry, no refinement. core runs ROS34PW2 with the
+ * native model's W, a run and its check. */
 static void test_light_filament(void) {
   ulsScene sc = load_scene("light_filament");
   const ulResult n = native_run(&sc.params);
   ulbOptions o = scene_options(&sc);
   ulbInfo info;
+  {
+    const ulResult b = twin_run(&sc.params, &o, &info);
+    print_row("light_filament (core)", &n.metrics, &b.metrics, &info);
+    const double got[3] = {b.metrics.speed, b.metrics.cot, b.metrics.power};
+    const double want[3] = {n.metrics.speed, n.metrics.cot, n.metrics.power};
+    for (int k = 0; k < 3; ++k) {
+      UL_CHECK_NEAR(got[k], want[k], 0, 0.0025);
+      UL_CHECK(fabs(rel(got[k], want[k])) < fmax(4.0 * b.error_estimate[k], 5e-4));
+    }
+    UL_CHECK(info.stepper == ULB_STEPPER_CORE && info.method == UL_INTEGRATOR_ROS34PW2 && info.runs == 2);
+  }
+  o.stepper = ULB_STEPPER_BULLET;
   const double t0 = now_s();
   const ulResult b = twin_run(&sc.params, &o, &info);
   const double wall = now_s() - t0;

@@ -123,7 +123,8 @@ ul_compare_test(gate_short_base_dry "compare;bullet" 300 0 "" -o "^[1-9][0-9]* p
 # a tolerance from the command line overrides the scene's and is printed as such
 ul_compare_test(tolerance_option "compare;bullet" 300 1 "" -o "^  speed .*FAIL +1e-07% \\(option\\)"
                 -o "^  power .*pass +1% \\(line [0-9]+\\)"
-                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --tolerance speed=1e-9)
+                ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --tolerance speed=1e-9
+                --set bullet.stepper=bullet)
 
 # --- formats ------------------------------------------------------------------------------------------
 add_test(NAME compare.json
@@ -153,8 +154,8 @@ set_tests_properties(compare.json compare.deterministic PROPERTIES LABELS "compa
 ul_compare_test(dt_study_short "compare;bullet" 300 0 ""
                 -o "^dt study: bullet against native" -o "^  speed .* numerical$"
                 ${UL_SCENES}/base_viscous.ini --engines native,bullet --set run.end=1 --dt-study
-                --min-checks ${UL_GATE_CHECKS})
-# (Bullet's step: on a dry scene the twin's default stepper is core, which has no step to halve)
+                --set bullet.stepper=bullet --min-checks ${UL_GATE_CHECKS})
+# (Bullet's step: the twin's default stepper is core, which has no step to halve)
 foreach(s base_dry base_viscous)
   ul_compare_test(dt_study.${s} "compare;bullet;slow" 1800 0 "" -o "^  speed .* numerical$"
                   ${UL_SCENES}/${s}.ini --engines native,bullet --dt-study --set bullet.stepper=bullet

@@ -100,6 +100,17 @@ void ul_integrator_setup_body(ulIntegratorState* w, const ulParams* p, int inert
  * and whether the ledger leaves the error norm (auto's RODAS4 under the tanh law). */
 void ul_integrator_set_method(ulIntegratorState* w, const ulParams* p, ulIntegrator method);
 
+/* The native model's structured W of ROS34PW2 (core/sim.c) for a simulation s of the body
+ * (ul_sim_make, with inertia): the inertia, h gamma times the derivatives of the smooth
+ * laws' forces and of the dampers, (h gamma)^2 times the joint springs (with sticking
+ * components of the exact law, restricted to their tangent space; make s without them),
+ * factored in O(N) at (t, y) in the native state layout for the shift hg = h gamma, and
+ * the solve of ulOde.w_solve with it. For an engine that integrates the same body's
+ * equations with its own dynamics in another layout: a W-method keeps its order with any
+ * W, and the structured one keeps the stiff modes stable. UL_ERR_ARG without inertia. */
+ulStatus ul_sim_w_prepare(ulSim* s, double t, const double* y, double hg);
+ulStatus ul_sim_w_solve(ulSim* s, double* x);
+
 /* Cubic Hermite interpolation of the step y0 -> y1 (f0, f1 the derivatives) at theta: the
  * interpolant events are located on (core/integrate.c). */
 void ul_hermite(int n, double h, const double* y0, const double* f0, const double* y1,

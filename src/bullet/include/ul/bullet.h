@@ -85,9 +85,10 @@ typedef enum ulbNormalLoad {
   ULB_LOAD_COUNT
 } ulbNormalLoad;
 
-/* How the twin advances in time. auto (default): core in a dry or hybrid medium on up to
- * ULB_CORE_MAX_LINKS links with the automatic step (bullet.dt = 0) and each link's weight
- * as its normal load, Bullet's own step otherwise (README, "The Bullet twin": why). */
+/* How the twin advances in time. auto (default): core with the automatic step
+ * (bullet.dt = 0), each link's weight as its normal load, and in applied friction in a dry
+ * or hybrid medium (the tanh law) up to ULB_CORE_MAX_LINKS links; Bullet's own step
+ * otherwise (README, "The Bullet twin": why). */
 typedef enum ulbStepper {
   ULB_STEPPER_AUTO = 0,
   ULB_STEPPER_BULLET,     /* Bullet's own step (stepSimulation), levels h, 2h, 4h */
@@ -103,8 +104,10 @@ typedef enum ulbStepper {
   "bullet.stepper = core: takes each link's weight as its normal load (bullet.normal_load = " \
   "weight); ground contact needs Bullet's step and its contact solver"
 
-/* auto's core stepper up to this many links: its RODAS4 differences a dense Jacobian of
- * 2 N + 2 columns, each a pass of Bullet's articulated-body algorithm (O(N)) */
+/* auto's core stepper under the tanh law up to this many links: the native model runs that
+ * law with RODAS4 at any N, whose finite differences of a dense Jacobian of 2 N + 2
+ * columns each cost a pass of Bullet's articulated-body algorithm (O(N)); elsewhere the
+ * methods are explicit, or ROS34PW2 with the native model's O(N) W on long chains */
 #define ULB_CORE_MAX_LINKS 10
 
 /* "auto" / "bullet" / "core" ("?" if out of range). */
@@ -179,17 +182,18 @@ typedef struct ulbInfo {
   ulIntegrator method;     /* stepper core: the integrator that ran */
 } ulbInfo;
 
-/* The stepper that runs p with o: o's own, or auto's choice. auto takes core where
- * Bullet's first-order step converges irregularly (stick-slip: the tanh law's crossings,
- * the Coulomb rows' stick-slip changes; README, "The Bullet twin") and the dense
- * finite-difference Jacobian is cheap; Bullet's own step in a viscous medium (as cheap
- * there, no crossings), with ground contact, on long chains and with an explicit
- * bullet.dt. */
+/* The stepper that runs p with o: o's own, or auto's choice. auto takes core, which costs
+ * 5-9x native everywhere measured, where Bullet's first-order step converges irregularly
+ * (stick-slip: the tanh law's crossings, the Coulomb rows' stick-slip changes) or needs
+ * fine steps (stiff joint modes: up to 63x in viscous media; README, "The Bullet twin");
+ * Bullet's own step with ground contact, with an explicit bullet.dt, and under the tanh
+ * law on chains longer than ULB_CORE_MAX_LINKS. */
 static inline ulbStepper ulb_stepper_resolve(const ulParams* p, const ulbOptions* o) {
   if (o->stepper != ULB_STEPPER_AUTO) return o->stepper;
-  const int core = p->env != UL_ENV_VISCOUS && p->nlink <= ULB_CORE_MAX_LINKS && o->dt == 0.0 &&
-                   !(o->friction == ULB_FRICTION_CONTACT && o->normal_load == ULB_LOAD_GROUND);
-  return core ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
+  const int tanh_long = o->friction == ULB_FRICTION_APPLIED && p->env != UL_ENV_VISCOUS &&
+                        p->nlink > ULB_CORE_MAX_LINKS;
+  const int ground = o->friction == ULB_FRICTION_CONTACT && o->normal_load == ULB_LOAD_GROUND;
+  return (o->dt == 0.0 && !tanh_long && !ground) ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
 }
 
 /* 1 if the twin was built with Bullet; otherwise 0 and the reason in why. Nullable: why. */
