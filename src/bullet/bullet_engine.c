@@ -31,8 +31,8 @@ static const uleKey kKeys[] = {
     {"stepper", ULE_KEY_ENUM, 0.0, kStepper, "must be one of auto, bullet, core", "auto", "",
      "core: Bullet's articulated-body dynamics integrated by the native model's methods "
      "(applied friction, or contact's exact Coulomb law; normal_load = weight); bullet: "
-     "Bullet's own step; auto (default): core in dry or hybrid media on up to 10 links with "
-     "bullet.dt = 0 and normal_load = weight, else bullet"},
+     "Bullet's own step; auto (default): core with bullet.dt = 0 and normal_load = weight, "
+     "but for the tanh law (applied, dry or hybrid) only up to 10 links; else bullet"},
 };
 
 /* What `undulab run --engine bullet --json` adds to the native keys. */
