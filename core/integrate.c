@@ -498,6 +498,34 @@ void ul_hermite(int n, double h, const double* y0, const double* f0, const doubl
   for (int i = 0; i < n; ++i) out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
 }
 
+ulStatus ul_event_root(int n, double t0, double h, const double* y0, const double* f0, const double* y1,
+                       const double* f1, ulEventFn g, void* ctx, double a, double ga, double b, double gb,
+                       double* root) {
+  double yt[UL_MAX_Y];
+  int side = 0;
+  for (int it = 0; it < 60 && b - a > 1e-13; ++it) {
+    double m = b - gb * (b - a) / (gb - ga);
+    if (!(m > a && m < b)) m = 0.5 * (a + b);
+    ul_hermite(n, h, y0, f0, y1, f1, m, yt);
+    double gm;
+    const ulStatus st = g(ctx, t0 + m * h, yt, &gm);
+    if (st != UL_OK) return st;
+    if (gm > 0.0) {
+      a = m;
+      ga = gm;
+      if (side == -1) gb *= 0.5;
+      side = -1;
+    } else {
+      b = m;
+      gb = gm;
+      if (side == 1) ga *= 0.5;
+      side = 1;
+    }
+  }
+  *root = b;
+  return UL_OK;
+}
+
 void ul_integrator_init(ulIntegratorState* w) { memset(w, 0, sizeof *w); }
 
 void ul_integrator_destroy(ulIntegratorState* w) {

@@ -527,34 +527,19 @@ static ulStatus event_values(ulSim* s, double t, const double* y, int with_stuck
   return UL_OK;
 }
 
-/* Illinois iteration for the root of component c's event function plus off on the step's
- * interpolant in [a, b] (g(a) > 0 >= g(b)); returns the end b of the final bracket, where
- * the event has happened. */
-static ulStatus event_root(ulSim* s, int c, double off, double t0, double h, const double* y0,
-                           const double* f0, const double* y1, const double* f1, double a,
-                           double ga, double b, double gb, double* root) {
-  double yt[UL_MAX_Y], gv[NC_MAX];
-  int side = 0;
-  for (int it = 0; it < 60 && b - a > 1e-13; ++it) {
-    double m = b - gb * (b - a) / (gb - ga);
-    if (!(m > a && m < b)) m = 0.5 * (a + b);
-    ul_hermite(s->ny, h, y0, f0, y1, f1, m, yt);
-    ulStatus st = event_values(s, t0 + m * h, yt, s->stuck[c], gv);
-    if (st != UL_OK) return st;
-    const double gm = gv[c] + off;
-    if (gm > 0.0) {
-      a = m;
-      ga = gm;
-      if (side == -1) gb *= 0.5;
-      side = -1;
-    } else {
-      b = m;
-      gb = gm;
-      if (side == 1) ga *= 0.5;
-      side = 1;
-    }
-  }
-  *root = b;
+/* Component c's event function plus off at (t, y), for ul_event_root. */
+typedef struct EventOne {
+  ulSim* s;
+  int c;
+  double off;
+} EventOne;
+
+static ulStatus event_one(void* ctx, double t, const double* y, double* g) {
+  const EventOne* e = (const EventOne*)ctx;
+  double gv[NC_MAX];
+  ulStatus st = event_values(e->s, t, y, e->s->stuck[e->c], gv);
+  if (st != UL_OK) return st;
+  *g = gv[e->c] + e->off;
   return UL_OK;
 }
 
@@ -622,8 +607,9 @@ static ulStatus event_find(void* ctx, double t0, double h, const double* y0, con
         const double off = pass ? s->v_tol : 0.0;
         if (!(g[k][c] + off > 0.0 && g[k + 1][c] + off <= 0.0)) continue;
         double root;
-        if ((st = event_root(s, c, off, t0, h, y0, f0, y1, f1, (double)k / EV_K, g[k][c] + off,
-                             (double)(k + 1) / EV_K, g[k + 1][c] + off, &root)) != UL_OK) {
+        EventOne one = {s, c, off};
+        if ((st = ul_event_root(ny, t0, h, y0, f0, y1, f1, event_one, &one, (double)k / EV_K, g[k][c] + off,
+                                (double)(k + 1) / EV_K, g[k + 1][c] + off, &root)) != UL_OK) {
           return st;
         }
         if (root < best) best = root;

@@ -1453,32 +1453,19 @@ ulStatus coulomb_events(OdeTwin* o, double t, const double* y, bool with_stuck, 
   return UL_OK;
 }
 
-/* Illinois iteration for the root of component c's event function plus off on the step's
- * interpolant in [a, b] (g(a) > 0 >= g(b)); the end b of the final bracket. */
-ulStatus coulomb_root(OdeTwin* o, int c, double off, double t0, double h, const double* y0, const double* f0,
-                      const double* y1, const double* f1, double a, double ga, double b, double gb, double* root) {
-  double yt[UL_MAX_Y], gv[2 * UL_MAX_LINKS];
-  int side = 0;
-  for (int it = 0; it < 60 && b - a > 1e-13; ++it) {
-    double mid = b - gb * (b - a) / (gb - ga);
-    if (!(mid > a && mid < b)) mid = 0.5 * (a + b);
-    ul_hermite(o->ny, h, y0, f0, y1, f1, mid, yt);
-    const ulStatus st = coulomb_events(o, t0 + mid * h, yt, o->stuck[static_cast<size_t>(c)] != 0, gv);
-    if (st != UL_OK) return st;
-    const double gm = gv[c] + off;
-    if (gm > 0.0) {
-      a = mid;
-      ga = gm;
-      if (side == -1) gb *= 0.5;
-      side = -1;
-    } else {
-      b = mid;
-      gb = gm;
-      if (side == 1) ga *= 0.5;
-      side = 1;
-    }
-  }
-  *root = b;
+/* Component c's event function plus off at (t, y), for ul_event_root. */
+struct EventOne {
+  OdeTwin* o;
+  int c;
+  double off;
+};
+
+ulStatus event_one(void* ctx, double t, const double* y, double* g) {
+  const EventOne* e = static_cast<const EventOne*>(ctx);
+  double gv[2 * UL_MAX_LINKS];
+  const ulStatus st = coulomb_events(e->o, t, y, e->o->stuck[static_cast<size_t>(e->c)] != 0, gv);
+  if (st != UL_OK) return st;
+  *g = gv[e->c] + e->off;
   return UL_OK;
 }
 
@@ -1534,8 +1521,9 @@ ulStatus coulomb_find(void* ctx, double t0, double h, const double* y0, const do
         const double off = pass ? o->v_tol : 0.0;
         if (!(g[k][c] + off > 0.0 && g[k + 1][c] + off <= 0.0)) continue;
         double root;
-        if ((st = coulomb_root(o, c, off, t0, h, y0, f0, y1, f1, static_cast<double>(k) / K, g[k][c] + off,
-                               static_cast<double>(k + 1) / K, g[k + 1][c] + off, &root)) != UL_OK) {
+        EventOne one = {o, c, off};
+        if ((st = ul_event_root(ny, t0, h, y0, f0, y1, f1, event_one, &one, static_cast<double>(k) / K,
+                                g[k][c] + off, static_cast<double>(k + 1) / K, g[k + 1][c] + off, &root)) != UL_OK) {
           return st;
         }
         best = std::fmin(best, root);

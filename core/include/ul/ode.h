@@ -116,6 +116,16 @@ ulStatus ul_sim_w_solve(ulSim* s, double* x);
 void ul_hermite(int n, double h, const double* y0, const double* f0, const double* y1,
                 const double* f1, double theta, double* out);
 
+/* An event function's value *g at (t, y) (y on a step's interpolant). */
+typedef ulStatus (*ulEventFn)(void* ctx, double t, const double* y, double* g);
+/* The Illinois iteration for the root of g on the step y0 -> y1 over [t0, t0 + h] (its
+ * Hermite interpolant) between the fractions a and b, g(a) = ga > 0 >= g(b) = gb, to 1e-13
+ * of the step or 60 iterations: *root is the end b of the final bracket, where the event
+ * has happened (core/integrate.c). */
+ulStatus ul_event_root(int n, double t0, double h, const double* y0, const double* f0, const double* y1,
+                       const double* f1, ulEventFn g, void* ctx, double a, double ga, double b, double gb,
+                       double* root);
+
 /* ---- the exact Coulomb law's dense helpers (core/contact.c): the stick/slip decisions of
  * an engine that integrates the law with its own dynamics (the Bullet twin's contact
  * mode with bullet.stepper = core) ------------------------------------------------------ */
