@@ -1803,7 +1803,8 @@ void ode_sample(const void* self, ulSample* out) {
   w->diss_f = o->y[2 * o->nf + 1];
   w->diss_d = o->y[2 * o->nf + 2];
   sample(w, out);
-  for (int c = 0; c < o->nc; ++c) { /* contact mode: the exact law's modes */
+  out->events = o->events; /* contact mode: the exact law's mode changes and modes */
+  for (int c = 0; c < o->nc; ++c) {
     const size_t cc = static_cast<size_t>(c), i = static_cast<size_t>(o->cl[cc]), d = static_cast<size_t>(o->ck[cc]);
     out->stuck[i][d] = static_cast<unsigned char>(o->stuck[cc] != 0);
     out->stick_time[i][d] = o->stick_time[cc];
