@@ -32,7 +32,7 @@ static const uleKey kKeys[] = {
      "core: Bullet's articulated-body dynamics integrated by the native model's methods "
      "(applied friction, or contact's exact Coulomb law; normal_load = weight); bullet: "
      "Bullet's own step; auto (default): core with bullet.dt = 0 and normal_load = weight, "
-     "but for the tanh law (applied, dry or hybrid) only up to 10 links; else bullet"},
+     "in dry and hybrid media up to 10 links; else bullet"},
 };
 
 /* What `undulab run --engine bullet --json` adds to the native keys. */

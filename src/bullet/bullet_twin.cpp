@@ -4,7 +4,10 @@
  * per-link Coulomb rows in contact mode), steps it with the paper's environment
  * forces, keeps the energy ledger from Bullet's own impulses and velocities, and
  * runs its protocols through core's ul_run_stepper (the twin is a ulStepper, so it
- * measures exactly like the native model). See ul/bullet.h for the model; the
+ * measures exactly like the native model). With bullet.stepper = core (the default
+ * almost everywhere: ul/bullet.h) it instead integrates Bullet's articulated-body
+ * dynamics with core's methods (OdeTwin, below), in contact mode with the exact
+ * Coulomb law over Bullet's contact Jacobians (coulomb_rhs). See ul/bullet.h for the model; the
  * traps of Debian's Bullet 3.24 it avoids are listed in dependency-notes.md
  * (float64 build, forces piling up across substeps, link damping 0.04, Bullet's
  * own anisotropic friction on multibody links, one link carrying all the weight),

@@ -592,9 +592,9 @@ static void test_sensitivity(void) {
 
 /* ---- bullet.stepper = core ------------------------------------------------------------ */
 
-/* auto picks core with the automatic step and the weights as normal loads, in every
- * medium and both modes, but under the tanh law (applied, dry or hybrid) only up to 10
- * links; Bullet's own step otherwise; an explicit choice stands. */
+/* auto picks core with the automatic step and the weights as normal loads, in both modes,
+ * in a viscous medium at any N and in dry and hybrid media up to 10 links; Bullet's own
+ * step otherwise; an explicit choice stands. */
 static void test_stepper_auto(void) {
   ulParams p = ul_params_default();
   ulbOptions o = ulb_options_default();
@@ -612,7 +612,7 @@ static void test_stepper_auto(void) {
   o.friction = ULB_FRICTION_CONTACT; /* the exact law over Bullet's dynamics */
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
   p.nlink = ULB_CORE_MAX_LINKS + 1;
-  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_CORE);
+  UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);
   p.nlink = 3;
   o.normal_load = ULB_LOAD_GROUND; /* Bullet's contact solver gives the loads */
   UL_CHECK(ulb_stepper_resolve(&p, &o) == ULB_STEPPER_BULLET);

@@ -86,9 +86,9 @@ typedef enum ulbNormalLoad {
 } ulbNormalLoad;
 
 /* How the twin advances in time. auto (default): core with the automatic step
- * (bullet.dt = 0), each link's weight as its normal load, and in applied friction in a dry
- * or hybrid medium (the tanh law) up to ULB_CORE_MAX_LINKS links; Bullet's own step
- * otherwise (README, "The Bullet twin": why). */
+ * (bullet.dt = 0) and each link's weight as its normal load, in a dry or hybrid medium up
+ * to ULB_CORE_MAX_LINKS links; Bullet's own step otherwise (README, "The Bullet twin":
+ * why). */
 typedef enum ulbStepper {
   ULB_STEPPER_AUTO = 0,
   ULB_STEPPER_BULLET,     /* Bullet's own step (stepSimulation), levels h, 2h, 4h */
@@ -104,10 +104,12 @@ typedef enum ulbStepper {
   "bullet.stepper = core: takes each link's weight as its normal load (bullet.normal_load = " \
   "weight); ground contact needs Bullet's step and its contact solver"
 
-/* auto's core stepper under the tanh law up to this many links: the native model runs that
- * law with RODAS4 at any N, whose finite differences of a dense Jacobian of 2 N + 2
- * columns each cost a pass of Bullet's articulated-body algorithm (O(N)); elsewhere the
- * methods are explicit, or ROS34PW2 with the native model's O(N) W on long chains */
+/* auto's core stepper in dry and hybrid media up to this many links: the native model runs
+ * the tanh law with RODAS4 at any N, whose finite differences of a dense Jacobian of
+ * 2 N + 2 columns each cost a pass of Bullet's articulated-body algorithm (O(N)), and the
+ * exact law on long straight chains meets stick sets with redundant rows (README, "The
+ * Bullet twin"); in a viscous medium the methods are explicit, or ROS34PW2 with the
+ * native model's O(N) W on long chains */
 #define ULB_CORE_MAX_LINKS 10
 
 /* "auto" / "bullet" / "core" ("?" if out of range). */
@@ -186,14 +188,13 @@ typedef struct ulbInfo {
  * 5-9x native everywhere measured, where Bullet's first-order step converges irregularly
  * (stick-slip: the tanh law's crossings, the Coulomb rows' stick-slip changes) or needs
  * fine steps (stiff joint modes: up to 63x in viscous media; README, "The Bullet twin");
- * Bullet's own step with ground contact, with an explicit bullet.dt, and under the tanh
- * law on chains longer than ULB_CORE_MAX_LINKS. */
+ * Bullet's own step with ground contact, with an explicit bullet.dt, and on dry or hybrid
+ * chains longer than ULB_CORE_MAX_LINKS. */
 static inline ulbStepper ulb_stepper_resolve(const ulParams* p, const ulbOptions* o) {
   if (o->stepper != ULB_STEPPER_AUTO) return o->stepper;
-  const int tanh_long = o->friction == ULB_FRICTION_APPLIED && p->env != UL_ENV_VISCOUS &&
-                        p->nlink > ULB_CORE_MAX_LINKS;
+  const int dry_long = p->env != UL_ENV_VISCOUS && p->nlink > ULB_CORE_MAX_LINKS;
   const int ground = o->friction == ULB_FRICTION_CONTACT && o->normal_load == ULB_LOAD_GROUND;
-  return (o->dt == 0.0 && !tanh_long && !ground) ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
+  return (o->dt == 0.0 && !dry_long && !ground) ? ULB_STEPPER_CORE : ULB_STEPPER_BULLET;
 }
 
 /* 1 if the twin was built with Bullet; otherwise 0 and the reason in why. Nullable: why. */
