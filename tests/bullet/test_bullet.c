@@ -6,15 +6,18 @@
  *   drive           link N lands on ul_drive() at the end of every step
  *   agreement_*     applied mode vs native tanh within 0.25% on speed, COT and power on
  *                   scenes/base_dry.ini, base_viscous.ini, corn_snake.ini (defaults)
- *   contact_*       contact mode (per-link Coulomb rows; weight and ground loads) vs
- *                   native Coulomb and applied (first 4 s of the base case; full windows
- *                   by name)
+ *   contact_*       contact mode (the exact law over Bullet's dynamics with core; per-link
+ *                   Coulomb rows with Bullet's step; weight and ground loads) vs native
+ *                   Coulomb and applied (first 4 s of the base case; full windows by name)
+ *   stepper_auto    auto's choice of stepper
+ *   core_*          core's dynamics against native at rtol 1e-10 (both modes), its
+ *                   error estimate
  *   dt_shrinks      one level's discrepancy shrinks as bullet.dt shrinks (base dry)
  *   issue_*         the three points of issue 11, both modes, within 0.25%
  *   box_small       three points of the box sample, both modes, within 0.25%
  *   light_filament* scenes/light_filament.ini (N = 32, M = 1 g; issue 11): every step of
- *                   the default levels solved exactly, and the defaults within 0.25% of
- *                   native in three runs (about 10-20 s)
+ *                   Bullet's default levels solved exactly, and core (the default) and
+ *                   Bullet's step within 0.25% of native (about 15-25 s)
  *   energy_balance  the twin's ledger closes (residual stated below)
  *   probe_*         a single link sliding at yaw 0..90 deg in 15 deg steps in many
  *                   directions feels the per-component law in both modes; in contact
@@ -272,11 +275,13 @@ static void test_agreement_corn_snake(void) { agreement("corn_snake"); }
 
 /* Contact mode on a dry scene: true Coulomb stiction, against native with the exact
  * Coulomb law (the scene's law): within 0.25% (issue 11). The normal loads: each link's
- * weight (bullet.normal_load = weight, the default) and then Bullet's contact solver
- * (ground), where each link carries its own weight (the loads stay at m g to 1e-6 once
- * settled; the vertical dynamics is decoupled from the plane). The difference contact -
- * applied (the width of the regularisation) is printed with the one against native. */
-static void contact_load(const char* name, double t_end, ulbNormalLoad load) {
+ * weight (bullet.normal_load = weight, the default; with the default stepper, core, and
+ * with Bullet's step and its Coulomb rows) and then Bullet's contact solver (ground, on
+ * Bullet's step), where each link carries its own weight (the loads stay at m g to 1e-6
+ * once settled; the vertical dynamics is decoupled from the plane). The difference
+ * contact - applied (the width of the regularisation) is printed with the one against
+ * native. */
+static void contact_load(const char* name, double t_end, ulbNormalLoad load, ulbStepper stepper) {
   Ref* r = ref(name);
   ulParams p = r->sc.params;
   ulResult nat = r->native;
@@ -287,15 +292,17 @@ static void contact_load(const char* name, double t_end, ulbNormalLoad load) {
   ulbOptions o = scene_options(&r->sc);
   o.friction = ULB_FRICTION_CONTACT;
   o.normal_load = load;
+  o.stepper = stepper;
   ulbInfo info;
   const ulResult c = twin_run(&p, &o, &info);
+  o.stepper = ULB_STEPPER_AUTO;
   o.friction = ULB_FRICTION_APPLIED;
   ulbInfo info_a;
   const ulResult a = twin_run(&p, &o, &info_a);
   const ulMetrics* n = &nat.metrics;
   char label[64];
-  snprintf(label, sizeof label, "%s [%g, %g] s %s", name, p.t_start, p.t_end,
-           load == ULB_LOAD_GROUND ? "ground" : "weight");
+  snprintf(label, sizeof label, "%s [%g, %g] s %s %s", name, p.t_start, p.t_end,
+           load == ULB_LOAD_GROUND ? "ground" : "weight", ulb_stepper_name(info.stepper));
   print_row(label, n, &c.metrics, &info);
   printf("    %-28s speed %+.3e  cot %+.3e  power %+.3e  (contact vs applied)\n", "",
          rel(c.metrics.speed, a.metrics.speed), rel(c.metrics.cot, a.metrics.cot),
@@ -314,8 +321,9 @@ static void contact_load(const char* name, double t_end, ulbNormalLoad load) {
 }
 
 static void contact(const char* name, double t_end) {
-  contact_load(name, t_end, ULB_LOAD_WEIGHT);
-  contact_load(name, t_end, ULB_LOAD_GROUND);
+  contact_load(name, t_end, ULB_LOAD_WEIGHT, ULB_STEPPER_AUTO);
+  contact_load(name, t_end, ULB_LOAD_WEIGHT, ULB_STEPPER_BULLET);
+  contact_load(name, t_end, ULB_LOAD_GROUND, ULB_STEPPER_AUTO);
 }
 
 /* default suite: the first 4 s of the base case; full windows: by name (slow) */
