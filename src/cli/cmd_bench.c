@@ -66,16 +66,22 @@ typedef struct BenchCase {
   const char* scene;
   const char* label;
   const char* sets[2];   /* --set overrides ("" none) */
+  const char* twin;      /* the engines besides native that run it: NULL every one, "" none,
+                            else one engine's name */
 } BenchCase;
 
+/* The twins on the base cases; the Bullet twin, whose cost targets cover every shipped
+ * scene (issue 11), also on celegans_d and the light filament (the stiff viscous bodies;
+ * with inertia, as the twin has) */
 static const BenchCase kCases[] = {
-    {"base_dry.ini", "base_dry", {"", ""}},
-    {"base_dry.ini", "base_dry (tanh)", {"environment.friction_law=tanh", ""}},
-    {"base_viscous.ini", "base_viscous", {"", ""}},
-    {"corn_snake.ini", "corn_snake", {"", ""}},
-    {"corn_snake.ini", "corn_snake (tanh)", {"environment.friction_law=tanh", ""}},
-    {"celegans_d.ini", "celegans_d", {"", ""}},
-    {"celegans_d.ini", "celegans_d (inertia off)", {"body.inertia=off", ""}},
+    {"base_dry.ini", "base_dry", {"", ""}, NULL},
+    {"base_dry.ini", "base_dry (tanh)", {"environment.friction_law=tanh", ""}, NULL},
+    {"base_viscous.ini", "base_viscous", {"", ""}, NULL},
+    {"corn_snake.ini", "corn_snake", {"", ""}, NULL},
+    {"corn_snake.ini", "corn_snake (tanh)", {"environment.friction_law=tanh", ""}, NULL},
+    {"celegans_d.ini", "celegans_d", {"", ""}, "bullet"},
+    {"celegans_d.ini", "celegans_d (inertia off)", {"body.inertia=off", ""}, ""},
+    {"light_filament.ini", "light_filament", {"", ""}, "bullet"},
 };
 #define NCASES (int)(sizeof kCases / sizeof kCases[0])
 
@@ -189,8 +195,7 @@ static int timings(const char* dir, int repeat) {
     for (int e = 0; e < ule_engine_count(); ++e) {
       const uleEngine* eng = ule_engine_at(e);
       if (!ule_engine_available(eng, NULL, 0)) continue;
-      /* the twins on the base cases only (their cost is in the README's twin sections) */
-      if (e > 0 && strstr(kCases[i].label, "celegans")) continue;
+      if (e > 0 && kCases[i].twin && strcmp(kCases[i].twin, eng->name) != 0) continue;
       double best = INFINITY;
       ulResult r;
       uleInfo info;
@@ -534,8 +539,9 @@ static void usage(FILE* f) {
           "native model's on the same case (x native), of every engine that is available\n"
           "(native and the others of `undulab run --help`; the twins on the base cases, each\n"
           "in the variant paired with the case's friction law, e.g. bullet:contact with the\n"
-          "exact law), on base_dry and corn_snake with both friction laws, base_viscous, and\n"
-          "celegans_d with inertia on and off.\n"
+          "exact law, and the Bullet twin also on celegans_d and the light filament), on\n"
+          "base_dry and corn_snake with both friction laws, base_viscous, celegans_d with\n"
+          "inertia on and off, and light_filament.\n"
           "--eps-study     the dry scenes with the tanh law against its width friction_eps, its\n"
           "                limit eps -> 0 (Richardson, checked by a third width) and the exact\n"
           "                Coulomb law against that limit\n"
