@@ -1049,6 +1049,8 @@ struct OdeTwin {
   double zeno_t[kZenoN] = {0};
   int zeno_k = 0;
   std::vector<double> jac, resp, amat, work; /* constraint rows (rows_make) */
+  std::vector<double> qp, du; /* coulomb_decide's matrix and velocity change: no allocation
+                                 inside the integrator's callbacks */
   /* the event functions at the end of the last accepted step, and the state of the last
      complete coulomb_rhs (zs holds its forces), as core/sim.c keeps them */
   bool ev_valid = false, rc_valid = false;
@@ -1556,25 +1558,27 @@ ulStatus coulomb_decide(OdeTwin* o, double t, double* y, const signed char* in, 
   }
   if (changed_out) *changed_out = false;
   if (m == 0) return UL_OK;
-  const std::vector<signed char> old_stuck = o->stuck, old_sigma = o->sigma;
-  std::vector<signed char> skip(in, in + nc);
+  signed char old_stuck[2 * UL_MAX_LINKS], old_sigma[2 * UL_MAX_LINKS], skip[2 * UL_MAX_LINKS];
+  std::copy(o->stuck.begin(), o->stuck.end(), old_stuck);
+  std::copy(o->sigma.begin(), o->sigma.end(), old_sigma);
+  std::copy(in, in + nc, skip);
   double th[UL_MAX_LINKS], thd[UL_MAX_LINKS], thdd = 0.0, p_env, p_damp;
   double b[1 + 2 * UL_MAX_LINKS], bound[2 * UL_MAX_LINKS], z[2 * UL_MAX_LINKS];
   int state[2 * UL_MAX_LINKS];
-  std::vector<double> a(static_cast<size_t>(m) * m);
+  double* a = o->qp.data();
   for (int attempt = 0; attempt < 2; ++attempt) {
     for (int k = 0; k < m; ++k) o->stuck[static_cast<size_t>(list[k])] = 0;
     ode_pose(o, t, y, th, thd, &thdd);
-    ode_loads(o, th, skip.data(), &p_env, &p_damp);
+    ode_loads(o, th, skip, &p_env, &p_damp);
     if (!(ode_unit(o, t, y) > 0.0)) {
       return ul_fail(UL_ERR_NUMERIC, err, err_sz, "singular equations of motion at t = %.9g s", t);
     }
     rows_make(o, list, m);
     rows_rates(o, t, y, th, thd, thdd, list, m, b);
-    drive_eliminate(o, m, a.data(), b);
+    drive_eliminate(o, m, a, b);
     for (int k = 0; k < m; ++k) bound[k] = o->cbound[static_cast<size_t>(list[k])] / un.force;
-    ul_regularise(m, a.data());
-    if (!ul_boxqp(m, a.data(), b + 1, bound, z, state, o->work.data())) {
+    ul_regularise(m, a);
+    if (!ul_boxqp(m, a, b + 1, bound, z, state, o->work.data())) {
       return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                      "undecidable stick/slip mode at t = %.9g s (%d friction components at rest)", t, m);
     }
@@ -1612,16 +1616,17 @@ ulStatus coulomb_decide(OdeTwin* o, double t, double* y, const signed char* in, 
   ode_loads(o, th, nullptr, &p_env, &p_damp); /* (Bullet's responses need the pass) */
   ode_unit(o, t, y);
   rows_make(o, o->sidx.data(), ms);
-  std::vector<double> as(static_cast<size_t>(ms) * ms);
-  drive_eliminate(o, ms, as.data(), nullptr);
-  const int how = ul_chol_safe(ms, as.data(), o->work.data());
+  double* as = o->qp.data();
+  drive_eliminate(o, ms, as, nullptr);
+  const int how = ul_chol_safe(ms, as, o->work.data());
   if (!how) return ul_fail(UL_ERR_NUMERIC, err, err_sz, "undecidable stick/slip mode at t = %.9g s", t);
   double v[2 * UL_MAX_LINKS], wv[2 * UL_MAX_LINKS];
   comp_motion(o, t, y, nullptr, 0.0, v, nullptr);
   for (int k = 0; k < ms; ++k) wv[k] = v[o->sidx[static_cast<size_t>(k)]] / un.vel;
-  ul_chol_safe_solve(ms, as.data(), o->work.data(), how, wv);
+  ul_chol_safe_solve(ms, as, o->work.data(), how, wv);
   /* the change of Bullet's velocities (its layout, body units), then of the state's */
-  std::vector<double> du(nd, 0.0);
+  double* du = o->du.data();
+  std::fill(o->du.begin(), o->du.end(), 0.0);
   for (int k = 0; k < ms; ++k) {
     const double* rk = &o->resp[static_cast<size_t>(k) * nd];
     const double dk = o->amat[static_cast<size_t>(k + 1)] / o->amat[0]; /* the drive held */
@@ -1724,6 +1729,8 @@ ulStatus coulomb_setup(OdeTwin* o, double rtol, char* err, size_t err_sz) {
   o->resp.assign(nc * nd, 0.0);
   o->amat.assign((nc + 1) * (nc + 1), 0.0);
   o->work.assign((nc + 1) * (nc + 1), 0.0);
+  o->qp.assign(nc * nc + 1, 0.0);
+  o->du.assign(nd, 0.0);
   const double v_scale = p.length * p.omega * std::fabs(p.amplitude);
   o->v_tol = 2.0 * (rtol * v_scale + p.atol * w->s.l * p.omega);
   if (o->nc == 0) return UL_OK;
