@@ -43,9 +43,6 @@
 #include "internal.h"
 
 #define NC_MAX (2 * UL_MAX_LINKS)  /* friction components */
-#define ZENO_N 32                  /* events within ZENO_SPAN periods end the run */
-#define ZENO_SPAN 1e-7
-#define BOUND_TOL 1e-6             /* a sticking force within this fraction of its bound is at it */
 
 struct ulSim {
   ulParams p;
@@ -71,7 +68,7 @@ struct ulSim {
   double zs[NC_MAX];               /* their forces at the last evaluation, N */
   long events;
   double stick_time[NC_MAX];       /* s */
-  double zeno_t[ZENO_N];
+  double zeno_t[UL_ZENO_N];
   int zeno_k;
   /* event functions at the end of the last accepted step (the next one's start) */
   int ev_valid;
@@ -591,7 +588,7 @@ static ulStatus event_find(void* ctx, double t0, double h, const double* y0, con
      projection): the mode must be decided again right away */
   for (int j = 0; j < s->ns; ++j) {
     const int c = s->sidx[j];
-    if (g[0][c] < -BOUND_TOL * s->cbound[c]) {
+    if (g[0][c] < -UL_BOUND_TOL * s->cbound[c]) {
       *theta = 0.0;
       return UL_OK;
     }
@@ -743,7 +740,7 @@ static ulStatus event_apply(void* ctx, double t, double* y, char* err, size_t er
     for (int c = 0; c < s->nc; ++c) {
       if (s->stuck[c] && g[c] < best) {
         best = g[c];
-        force_slip = (g[c] <= BOUND_TOL * s->cbound[c]) ? c : -1;
+        force_slip = (g[c] <= UL_BOUND_TOL * s->cbound[c]) ? c : -1;
       }
     }
   }
@@ -751,15 +748,15 @@ static ulStatus event_apply(void* ctx, double t, double* y, char* err, size_t er
   if ((st = mode_decide(s, t, y, in, force_slip, &changed, err, err_sz)) != UL_OK) return st;
   if (!changed) return UL_OK; /* an event is a change of mode */
   s->events++;
-  /* accumulating events (Zeno): ZENO_N events within ZENO_SPAN periods */
-  const double span = ZENO_SPAN * 2.0 * UL_PI / s->p.omega;
+  /* accumulating events (Zeno): UL_ZENO_N events within UL_ZENO_SPAN periods */
+  const double span = UL_ZENO_SPAN * 2.0 * UL_PI / s->p.omega;
   const double oldest = s->zeno_t[s->zeno_k];
   s->zeno_t[s->zeno_k] = t;
-  s->zeno_k = (s->zeno_k + 1) % ZENO_N;
-  if (s->events > ZENO_N && t - oldest < span) {
+  s->zeno_k = (s->zeno_k + 1) % UL_ZENO_N;
+  if (s->events > UL_ZENO_N && t - oldest < span) {
     return ul_fail(UL_ERR_NUMERIC, err, err_sz,
                    "accumulating stick/slip events (Zeno) at t = %.9g s: %d events within %.3g s",
-                   t, ZENO_N, t - oldest);
+                   t, UL_ZENO_N, t - oldest);
   }
   return UL_OK;
 }
@@ -1010,6 +1007,11 @@ void ul_integrator_setup_body(ulIntegratorState* w, const ulParams* p, int inert
   w->max_steps = p->max_steps;
 }
 
+double ul_coulomb_rest_speed(const ulParams* p, double rtol) {
+  const double v_scale = p->length * p->omega * fabs(p->amplitude);
+  return 2.0 * (rtol * v_scale + p->atol * (p->length / p->nlink) * p->omega);
+}
+
 ulSim* ul_sim_make(const ulParams* p, char* err, size_t err_sz) {
   return sim_make(p, UL_INTEGRATOR_AUTO, err, err_sz);
 }
@@ -1028,7 +1030,7 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
   s->inertia = p->inertia;
   s->coulomb = p->inertia && ul_env_coulomb(p);
   s->ny = (s->inertia ? 2 * nq : nq) + 3;
-  const double l = p->length / n, m = p->mass / n;
+  const double m = p->mass / n;
 
   /* friction components of the exact Coulomb law */
   if (s->coulomb) {
@@ -1070,8 +1072,7 @@ static ulSim* sim_make(const ulParams* p, ulIntegrator forced, char* err, size_t
   for (int i = 0; i < n - 1; ++i) s->y[2 + i] = th[i];
   s->t = 0.0;
   s->e_scale = ul_energy_scale(p);
-  const double v_scale = p->length * p->omega * fabs(p->amplitude);
-  s->v_tol = 2.0 * (p->rtol * v_scale + p->atol * l * p->omega);
+  s->v_tol = ul_coulomb_rest_speed(p, p->rtol);
 
   ul_integrator_setup_body(&s->w, p, s->inertia);
 

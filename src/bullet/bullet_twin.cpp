@@ -1010,12 +1010,6 @@ ulParams window_params(const ulParams* p, double t0, double t1) {
  * stiff forces depend on t through every link (base_dry, RODAS4 at rtol 1e-8: 73,350 steps
  * against 50,554; DOP853 on base_viscous, where nothing is stiff, took 3,225 against 7,901
  * steps with relative angles, but a viscous medium runs Bullet's step by default). */
-/* The exact Coulomb law's constants, core/sim.c's: ZENO_N events within ZENO_SPAN periods
- * end a run; a sticking force within BOUND_TOL of its bound is at it. */
-constexpr int kZenoN = 32;
-constexpr double kZenoSpan = 1e-7;
-constexpr double kBoundTol = 1e-6;
-
 struct OdeTwin {
   ulbWorld* w = nullptr;      /* owns nothing: the world of the run */
   int nf = 0;                 /* free coordinates: N + 1 */
@@ -1046,7 +1040,7 @@ struct OdeTwin {
   std::vector<signed char> stuck, sigma;   /* sigma: a slipping component's direction */
   double v_tol = 0.0;                      /* slower than this: at rest, m/s */
   long events = 0;
-  double zeno_t[kZenoN] = {0};
+  double zeno_t[UL_ZENO_N] = {0};
   int zeno_k = 0;
   std::vector<double> jac, resp, amat, work; /* constraint rows (rows_make) */
   std::vector<double> qp, du; /* coulomb_decide's matrix and velocity change: no allocation
@@ -1357,12 +1351,13 @@ void rows_make(OdeTwin* o, const int* list, int m) {
 }
 
 /* The rates (body units) of row 0 (the drive: theta_N'' minus its prescribed value) and of
- * the components of list, in Bullet's accelerations o->acc. */
+ * the components of list, in Bullet's accelerations o->acc; v: every component's velocity
+ * (SI). */
 void rows_rates(const OdeTwin* o, double t, const double* y, const double* th, const double* thd, double thdd,
-                const int* list, int m, double* b) {
+                const int* list, int m, double* b, double* v) {
   const auto& un = o->w->un;
   const double t2 = un.time * un.time;
-  double yd[UL_MAX_Y], v[2 * UL_MAX_LINKS], rate[2 * UL_MAX_LINKS];
+  double yd[UL_MAX_Y], rate[2 * UL_MAX_LINKS];
   const double thdd_free = o->acc[2] / t2;
   ode_accel(o, th, thd, thdd_free, o->acc.data(), yd);
   comp_motion(o, t, y, yd, thdd_free, v, rate);
@@ -1396,7 +1391,8 @@ ulStatus coulomb_rhs(OdeTwin* o, double t, const double* y, double* yd) {
   /* the row forces: the drive's torque and the sticking components' forces (body units) */
   double z[1 + 2 * UL_MAX_LINKS];
   rows_make(o, o->sidx.data(), m);
-  rows_rates(o, t, y, th, thd, thdd, o->sidx.data(), m, z);
+  double v[2 * UL_MAX_LINKS];
+  rows_rates(o, t, y, th, thd, thdd, o->sidx.data(), m, z, v);
   for (int k = 0; k <= m; ++k) z[k] = -z[k];
   const int how = ul_chol_safe(m + 1, o->amat.data(), o->work.data());
   if (!how) return UL_ERR_NUMERIC;
@@ -1409,8 +1405,6 @@ ulStatus coulomb_rhs(OdeTwin* o, double t, const double* y, double* yd) {
   }
   for (int i = 0; i < nf; ++i) yd[i] = y[nf + i];
   ode_accel(o, th, thd, thdd, a, yd);
-  double v[2 * UL_MAX_LINKS];
-  if (m > 0) comp_motion(o, t, y, nullptr, 0.0, v, nullptr);
   for (int k = 0; k < m; ++k) {
     o->zs[static_cast<size_t>(k)] = z[k + 1] * un.force;
     p_env += o->zs[static_cast<size_t>(k)] * v[o->sidx[static_cast<size_t>(k)]];
@@ -1514,7 +1508,7 @@ ulStatus coulomb_find(void* ctx, double t0, double h, const double* y0, const do
   std::copy(g[K], g[K] + nc, o->ev_g.begin());
   for (int j = 0; j < o->ns; ++j) { /* a sticking force past its bound at the start */
     const int c = o->sidx[static_cast<size_t>(j)];
-    if (g[0][c] < -kBoundTol * o->cbound[static_cast<size_t>(c)]) {
+    if (g[0][c] < -UL_BOUND_TOL * o->cbound[static_cast<size_t>(c)]) {
       *theta = 0.0;
       return UL_OK;
     }
@@ -1574,7 +1568,8 @@ ulStatus coulomb_decide(OdeTwin* o, double t, double* y, const signed char* in, 
       return ul_fail(UL_ERR_NUMERIC, err, err_sz, "singular equations of motion at t = %.9g s", t);
     }
     rows_make(o, list, m);
-    rows_rates(o, t, y, th, thd, thdd, list, m, b);
+    double v[2 * UL_MAX_LINKS];
+    rows_rates(o, t, y, th, thd, thdd, list, m, b, v);
     drive_eliminate(o, m, a, b);
     for (int k = 0; k < m; ++k) bound[k] = o->cbound[static_cast<size_t>(list[k])] / un.force;
     ul_regularise(m, a);
@@ -1672,7 +1667,7 @@ ulStatus coulomb_apply(void* ctx, double t, double* y, char* err, size_t err_sz)
     for (int c = 0; c < nc; ++c) {
       if (o->stuck[static_cast<size_t>(c)] && g[c] < best) {
         best = g[c];
-        force_slip = (g[c] <= kBoundTol * o->cbound[static_cast<size_t>(c)]) ? c : -1;
+        force_slip = (g[c] <= UL_BOUND_TOL * o->cbound[static_cast<size_t>(c)]) ? c : -1;
       }
     }
   }
@@ -1680,13 +1675,13 @@ ulStatus coulomb_apply(void* ctx, double t, double* y, char* err, size_t err_sz)
   if ((st = coulomb_decide(o, t, y, in, force_slip, &changed, err, err_sz)) != UL_OK) return st;
   if (!changed) return UL_OK;
   o->events++;
-  const double span = kZenoSpan * 2.0 * UL_PI / o->w->p.omega;
+  const double span = UL_ZENO_SPAN * 2.0 * UL_PI / o->w->p.omega;
   const double oldest = o->zeno_t[o->zeno_k];
   o->zeno_t[o->zeno_k] = t;
-  o->zeno_k = (o->zeno_k + 1) % kZenoN;
-  if (o->events > kZenoN && t - oldest < span) {
+  o->zeno_k = (o->zeno_k + 1) % UL_ZENO_N;
+  if (o->events > UL_ZENO_N && t - oldest < span) {
     return ul_fail(UL_ERR_NUMERIC, err, err_sz,
-                   "accumulating stick/slip events (Zeno) at t = %.9g s: %d events within %.3g s", t, kZenoN,
+                   "accumulating stick/slip events (Zeno) at t = %.9g s: %d events within %.3g s", t, UL_ZENO_N,
                    t - oldest);
   }
   return UL_OK;
@@ -1731,8 +1726,7 @@ ulStatus coulomb_setup(OdeTwin* o, double rtol, char* err, size_t err_sz) {
   o->work.assign((nc + 1) * (nc + 1), 0.0);
   o->qp.assign(nc * nc + 1, 0.0);
   o->du.assign(nd, 0.0);
-  const double v_scale = p.length * p.omega * std::fabs(p.amplitude);
-  o->v_tol = 2.0 * (rtol * v_scale + p.atol * w->s.l * p.omega);
+  o->v_tol = ul_coulomb_rest_speed(&p, rtol);
   if (o->nc == 0) return UL_OK;
   o->ode.event_find = coulomb_find;
   o->ode.event_apply = coulomb_apply;
@@ -1838,13 +1832,13 @@ ulStatus ode_advance(void* self, double t_target, char* err, size_t err_sz) {
 
 void ode_stats(const void* self, ulRunStats* out) { *out = static_cast<const OdeTwin*>(self)->is.stats; }
 
-/* The native partner of w's law, whose settings the integrator takes: applied mode's tanh
- * law of the same width (w->pf), contact mode's exact law (mu_n perturbed as the twin's). */
-ulParams law_partner(const ulbWorld* w) {
-  if (!w->coulomb) return w->pf;
-  ulParams q = w->p;
-  q.friction_law = UL_FRICTION_COULOMB;
-  q.mu_n = w->mu_n;
+/* p with the law of the twin's native partner, whose method and settings the integrator
+ * takes: the tanh law of the same width in applied mode, the exact law in contact mode;
+ * mu_n perturbed as the twin's (test_scale_mu_n). */
+ulParams native_partner(const ulParams* p, const ulbOptions& o) {
+  ulParams q = *p;
+  q.friction_law = (o.friction == ULB_FRICTION_CONTACT) ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
+  q.mu_n = p->mu_n * o.test_scale_mu_n;
   return q;
 }
 
@@ -1884,7 +1878,7 @@ ulStatus ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rt
   /* the native model's settings for its own state, which has the twin's layout (the
      translation coordinates are P_{N-1} here, u = P_0 there: both against L) */
   ulIntegratorState* is = &o->is;
-  const ulParams pl = law_partner(w);
+  const ulParams pl = native_partner(&p, w->o);
   ul_integrator_setup_body(is, &pl, 1);
   ul_integrator_set_method(is, &pl, method);
   is->rtol *= rtol_factor;
@@ -1912,14 +1906,6 @@ ulStatus ode_setup(OdeTwin* o, const ulParams& p, ulIntegrator method, double rt
  * from a failed integration, as for the other engines) */
 constexpr double kOdeCheck = 10.0;
 constexpr double kOdeBalanceTol = 0.05;
-
-/* p with the law of the twin's native partner: the tanh law of the same width in applied
- * mode, the exact law in contact mode. */
-ulParams native_partner(const ulParams* p, const ulbOptions& o) {
-  ulParams q = *p;
-  q.friction_law = (o.friction == ULB_FRICTION_CONTACT) ? UL_FRICTION_COULOMB : UL_FRICTION_TANH;
-  return q;
-}
 
 /* The method the native model runs for the twin's partner p_n (run.integrator, or
  * auto's choice with its trial: core/sim.c), with inertia, as the twin has (ROS34PW2 with

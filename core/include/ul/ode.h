@@ -116,6 +116,16 @@ ulStatus ul_sim_w_solve(ulSim* s, double* x);
 void ul_hermite(int n, double h, const double* y0, const double* f0, const double* y1,
                 const double* f1, double theta, double* out);
 
+/* The exact Coulomb law's event rules (core/sim.c): UL_ZENO_N events within UL_ZENO_SPAN
+ * periods end a run (accumulating events, Zeno); a sticking force within UL_BOUND_TOL of
+ * its bound is at it. */
+#define UL_ZENO_N 32
+#define UL_ZENO_SPAN 1e-7
+#define UL_BOUND_TOL 1e-6
+/* The speed below which a friction component of a body of p counts as at rest at the
+ * relative tolerance rtol, m/s: twice the error the integrator allows a link-tip velocity. */
+double ul_coulomb_rest_speed(const ulParams* p, double rtol);
+
 /* An event function's value *g at (t, y) (y on a step's interpolant). */
 typedef ulStatus (*ulEventFn)(void* ctx, double t, const double* y, double* g);
 /* The Illinois iteration for the root of g on the step y0 -> y1 over [t0, t0 + h] (its
