@@ -46,9 +46,11 @@ rows_at_least() { [ -f "$1" ] && [ "$(data_lines "$1")" -gt "$2" ]; }
 
 case "$MODE" in
 sweep_*)
-  # 120 points of about 0.1 s each: the signal comes after a few rows (under mpirun the
-  # launcher forwards it with a delay; with shorter runs every row could finish first)
-  W="$S/base_viscous.ini --set run.end=5 --vary body.length=0.1:0.5:120 --quiet"
+  # 120 points of about 30 ms each (native base_viscous over [0, 20] s): the signal comes
+  # after a few rows (under mpirun the launcher forwards it with a delay; over [0, 5] s,
+  # about 7 ms a point, every row of the MPI sweep could finish first). 240 points took
+  # the ASan build past the 300 s timeout.
+  W="$S/base_viscous.ini --set run.end=20 --vary body.length=0.1:0.5:120 --quiet"
   "$U" sweep $W --threads 1 --out "$T/ref.csv" || fail "the reference sweep failed"
   case "$MODE" in
   sweep_serial) RUN="$U sweep $W --threads 1" ;;
